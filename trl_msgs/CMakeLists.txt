@@ -1,0 +1,40 @@
+cmake_minimum_required(VERSION 3.8)
+project(trl_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+find_package(sensor_msgs REQUIRED)
+find_package(geometry_msgs REQUIRED)
+
+# One list, so the generator, the docs and the tests agree on what the package offers.
+set(msg_files
+  "msg/Action.msg"
+  "msg/TaskState.msg"
+  "msg/Observation.msg"
+  "msg/RewardTerms.msg"
+  "msg/LabelledEpisode.msg"
+  "msg/PhaseStatus.msg"
+  "msg/KeyframeSet.msg"
+)
+set(srv_files
+  "srv/Reset.srv"
+  "srv/Step.srv"
+  "srv/SetState.srv"
+  "srv/GetState.srv"
+  "srv/EvaluateTendency.srv"
+  "srv/SubmitEpisodes.srv"
+  "srv/TrainTendency.srv"
+  "srv/SampleStart.srv"
+  "srv/ReportOutcome.srv"
+  "srv/SetKeyframes.srv"
+)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  ${msg_files}
+  ${srv_files}
+  DEPENDENCIES std_msgs sensor_msgs geometry_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()
