@@ -1,6 +1,7 @@
 # State of the reverse curriculum (paper Alg. 1-3), published on a transient-local topic so that a
 # late subscriber gets the latest status.
 
+# header.stamp: when this status was published (wall time of the curriculum node).
 std_msgs/Header header
 
 # 1-based index i of the current phase P_i.

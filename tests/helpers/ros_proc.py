@@ -1,0 +1,43 @@
+"""Helpers for tests that run ROS 2 nodes in separate OS processes."""
+import os
+import pathlib
+import signal
+import subprocess
+import sys
+import time
+
+REPO = pathlib.Path(__file__).resolve().parents[2]
+
+
+def start_process(args, log_path=None, env=None):
+    """Start a child in its own process group (so a test can stop it and all it started)."""
+    out = open(log_path, 'w') if log_path else subprocess.DEVNULL
+    return subprocess.Popen(args, stdout=out, stderr=subprocess.STDOUT, env=env or os.environ.copy(),
+                            start_new_session=True)
+
+
+def stop_process(proc, timeout=10.0):
+    """SIGINT (what Ctrl-C sends), then SIGKILL if it does not stop. Returns the exit code."""
+    if proc.poll() is None:
+        os.killpg(proc.pid, signal.SIGINT)
+        try:
+            return proc.wait(timeout)
+        except subprocess.TimeoutExpired:
+            os.killpg(proc.pid, signal.SIGKILL)
+            return proc.wait(timeout)
+    return proc.returncode
+
+
+def call_service(node, executor, client, request, timeout=10.0):
+    """call_async + spin_once: the fast pattern (spin_until_future_complete is ~20x slower)."""
+    future = client.call_async(request)
+    deadline = time.monotonic() + timeout
+    while not future.done():
+        if time.monotonic() > deadline:
+            raise TimeoutError(f'no answer from {client.srv_name} within {timeout} s')
+        executor.spin_once(timeout_sec=0.05)
+    return future.result()
+
+
+def python():
+    return sys.executable

@@ -1,0 +1,86 @@
+"""scripts/setup.sh: a second run is a no-op, bad input is refused clearly, an interrupted run is not trusted."""
+import os
+import pathlib
+import shutil
+import signal
+import subprocess
+import time
+
+import pytest
+
+from helpers.ros_proc import REPO
+
+def _run(args=(), env=None, cwd=REPO, timeout=600):
+    return subprocess.run([str(cwd / 'scripts' / 'setup.sh'), *args], capture_output=True, text=True, timeout=timeout, cwd=cwd,
+                          env=env or os.environ.copy())
+
+
+def _mtimes(*paths):
+    return [p.stat().st_mtime_ns for p in paths]
+
+
+def test_second_run_is_a_no_op():
+    first = _run()
+    assert first.returncode == 0, first.stderr
+    watched = [REPO / '.venv' / 'current' / '.complete', REPO / 'ros2_ws' / 'install' / '.trl-build-stamp']
+    before = _mtimes(*watched)
+    t0 = time.monotonic()
+    second = _run()
+    elapsed = time.monotonic() - t0
+    assert second.returncode == 0, second.stderr
+    assert 'building' not in second.stderr, second.stderr
+    assert 'ready' in second.stderr
+    assert _mtimes(*watched) == before
+    assert elapsed < 30, f'a no-op setup took {elapsed:.1f} s'
+
+
+def test_unsupported_python_names_the_supported_versions(tmp_path):
+    fake = tmp_path / 'python3.9'
+    fake.write_text('#!/bin/sh\necho 3.9\n')  # answers the version query the way Python 3.9 would
+    fake.chmod(0o755)
+    env = dict(os.environ, TRL_PYTHON=str(fake))
+    env.pop('ROS_DISTRO', None)
+    out = _run(env=env)
+    assert out.returncode != 0
+    assert 'Python 3.9' in out.stderr and '3.10' in out.stderr and '3.13' in out.stderr
+
+
+def test_unknown_option_is_refused():
+    out = _run(['--frobnicate'])
+    assert out.returncode == 2 and "unknown option '--frobnicate'" in out.stderr
+
+
+@pytest.fixture
+def repo_copy(tmp_path):
+    """A copy of the tracked tree that shares this checkout's venv (same key), with its own ros2_ws."""
+    dst = tmp_path / 'repo'
+    files = subprocess.run(['git', 'ls-files', '-co', '--exclude-standard'], cwd=REPO, capture_output=True,
+                           text=True, check=True).stdout.split()
+    for rel in files:
+        src = REPO / rel
+        if src.is_symlink() or not src.exists():
+            continue
+        (dst / rel).parent.mkdir(parents=True, exist_ok=True)
+        shutil.copy2(src, dst / rel)
+    (dst / '.venv').symlink_to(REPO / '.venv')
+    return dst
+
+
+def test_interrupted_build_is_not_trusted_by_the_next_run(repo_copy):
+    proc = subprocess.Popen([str(repo_copy / 'scripts' / 'setup.sh')], cwd=repo_copy, stderr=subprocess.PIPE,
+                            text=True, start_new_session=True)
+    for line in proc.stderr:  # wait until colcon is running, then Ctrl-C the whole group
+        if 'building ros2_ws' in line:
+            time.sleep(3)
+            os.killpg(proc.pid, signal.SIGINT)
+            break
+    proc.wait(timeout=120)
+    assert proc.returncode != 0
+    assert not (repo_copy / 'ros2_ws' / 'install' / '.trl-build-stamp').exists()
+    assert not (repo_copy / 'env.sh').exists()  # nothing claims a working environment yet
+
+    again = _run(cwd=repo_copy)
+    assert again.returncode == 0, again.stderr
+    assert 'building ros2_ws' in again.stderr  # it redid the interrupted part
+    assert (repo_copy / 'env.sh').exists()
+    assert (repo_copy / 'ros2_ws' / 'install' / '.trl-build-stamp').exists()
