@@ -1,0 +1,63 @@
+"""The hybrid reward of Tendency RL (paper Eq. 3), with the revisit rule of Eq. 1-2.
+
+r(s) = lambda T(s) + r_f(s) for the state s the agent arrives at, except that a revisited state (rho > 0.9 over
+the d most recent frames of the episode) earns no tendency term. Terms are kept apart ('task' = r_f,
+'tendency' = lambda T(s)) so logs and bags show both.
+
+Hints are fetched for a whole rollout in one call (`hint_fn(batch) -> hints`): in-process that is the
+classifier, behind the policy node it is one EvaluateTendency service call per rollout.
+"""
+import dataclasses
+from typing import Callable, Optional
+
+import numpy as np
+
+from trl_learning.kernel import RevisitDetector
+from trl_learning.trl_config import TRLConfig
+
+HintFn = Callable[[np.ndarray], np.ndarray]
+
+
+@dataclasses.dataclass
+class RewardTerms:
+    task: np.ndarray
+    tendency: np.ndarray
+    revisited: np.ndarray
+
+    @property
+    def total(self) -> np.ndarray:
+        return self.task + self.tendency
+
+
+class HybridReward:
+    """One per environment (worker): it keeps the episode's revisit window."""
+
+    def __init__(self, config: TRLConfig, max_episode_steps: int, hint_fn: Optional[HintFn] = None):
+        config.validate()
+        if config.uses_tendency and hint_fn is None:
+            raise ValueError(f'variant {config.variant!r} uses the tendency reward: give a hint_fn')
+        self.config = config
+        self.hint_fn = hint_fn if config.uses_tendency else None
+        self.detector = RevisitDetector(config.revisit_window(max_episode_steps), config.kernel_sigma,
+                                        config.kernel_delta, config.revisit_threshold)
+
+    def start_episode(self, first_observation=None) -> None:
+        """Clear the revisit window; the reset observation, if given, is the first frame of it."""
+        self.detector.reset()
+        if first_observation is not None:
+            self.detector.observe(first_observation)
+
+    def shape(self, next_observations, task_rewards) -> RewardTerms:
+        """Terms for a rollout segment: next_observations[t] is the state reached by step t."""
+        task = np.asarray(task_rewards, dtype=np.float64)
+        obs = np.asarray(next_observations)
+        if len(obs) != len(task):
+            raise ValueError(f'hybrid reward: {len(obs)} observations for {len(task)} task rewards')
+        revisited = np.array([self.detector.observe(o) for o in obs], dtype=bool)
+        tendency = np.zeros_like(task)
+        if self.hint_fn is not None and len(obs):
+            hints = np.asarray(self.hint_fn(obs), dtype=np.float64)
+            if hints.shape != task.shape:
+                raise ValueError(f'hybrid reward: hint_fn gave {hints.shape} hints for {task.shape} steps')
+            tendency = np.where(revisited, 0.0, self.config.tendency_scale * hints)
+        return RewardTerms(task=task, tendency=tendency, revisited=revisited)

@@ -1,0 +1,97 @@
+"""The phase administrator of Tendency RL (paper Sec. 4.2, Eq. 4, Alg. 2).
+
+x_i = ceil(x_max / (1 + exp(N_i - mean(N_1 .. N_{i-1}))))                      (Eq. 4)
+P_{i+1}: sample s_old from P_i, random-walk x_i steps to s_new, keep s_new iff
+alpha < SuccessRate(s_new) < beta and s_new is not already in P_{i+1}, until |P_{i+1}| = K   (Alg. 2)
+
+Choices where the paper is silent (documented in TRLConfig too):
+- First phase (no earlier N to average): mean := N_i, so x_1 = ceil(x_max / 2), the sigmoid's midpoint.
+- x_i >= 1: for N_i far above the mean, x_max / (1 + e^z) rounds up to 1, never to 0 (a walk of 0 steps would
+  only re-sample P_i).
+- "Already in P_{i+1}": equal state vectors (np.array_equal), exact for discrete tasks.
+- Candidates that keep failing the filter: see TRLConfig.candidate_budget (bounded, walk length adapted,
+  'partial' or 'failed' status).
+"""
+import dataclasses
+import math
+from typing import Callable, List, Sequence
+
+import numpy as np
+
+from trl_learning.curriculum_api import CurriculumEnv, State
+from trl_learning.trl_config import TRLConfig
+
+
+def step_size(x_max: int, n_i: float, earlier_n: Sequence[float]) -> int:
+    """Eq. 4. `earlier_n` are N_1 .. N_{i-1} (empty for the first phase)."""
+    if x_max < 1:
+        raise ValueError(f'x_max must be >= 1, got {x_max}')
+    n_bar = float(np.mean(earlier_n)) if len(earlier_n) else float(n_i)
+    z = float(n_i) - n_bar
+    sigmoid = 1.0 / (1.0 + math.exp(z)) if z < 700 else 0.0  # exp(710) overflows a float
+    return max(1, math.ceil(x_max * sigmoid))
+
+
+@dataclasses.dataclass
+class Extension:
+    states: List[State]
+    step_size: int            # x_i from Eq. 4 (or the fixed step size)
+    final_step_size: int      # the walk length in use when the extension ended (after adaptation)
+    candidates: int           # SuccessRate measurements made (candidates + duplicates <= budget * K)
+    too_hard: int             # rejected with SuccessRate <= alpha
+    too_easy: int             # rejected with SuccessRate >= beta
+    duplicates: int           # rejected as already in P_{i+1}
+    status: str               # 'full' (K states), 'partial' (budget ran out, >= min fraction), 'failed'
+    message: str = ''
+
+
+class PhaseAdministrator:
+    def __init__(self, config: TRLConfig):
+        self.config = config.validate()
+
+    def step_size_for(self, n_i: float, earlier_n: Sequence[float]) -> int:
+        if self.config.step_size_mode == 'fixed':
+            return self.config.fixed_step_size
+        return step_size(self.config.max_walk_steps, n_i, earlier_n)
+
+    def extend(self, phase: Sequence[State], n_i: float, earlier_n: Sequence[float], env: CurriculumEnv,
+               success_rate: Callable[[State, int], float], rng: np.random.Generator) -> Extension:
+        """Alg. 2 with the bounded retry policy of TRLConfig.candidate_budget."""
+        cfg = self.config
+        if not len(phase):
+            raise ValueError('phase administrator: the current phase is empty')
+        k = cfg.phase_size
+        x = x_i = self.step_size_for(n_i, earlier_n)
+        new_states, new_vectors = [], []
+        candidates = too_hard = too_easy = duplicates = 0
+        run_hard = run_easy = 0  # rejections since the last accepted state or adaptation
+        while len(new_states) < k and candidates + duplicates < cfg.candidate_budget * k:
+            s_old = phase[int(rng.integers(len(phase)))]
+            s_new = env.random_walk(s_old, x, rng)
+            vec = np.asarray(env.state_vector(s_new), dtype=np.float64)
+            if any(np.array_equal(vec, v) for v in new_vectors):
+                duplicates += 1  # no rollouts spent, but it uses up budget: a walk that only ever finds
+                continue         # accepted states must not loop forever
+            candidates += 1
+            rate = success_rate(s_new, cfg.success_rollouts)
+            if cfg.success_lower < rate < cfg.success_upper:
+                new_states.append(s_new)
+                new_vectors.append(vec)
+                run_hard = run_easy = 0
+                continue
+            if rate <= cfg.success_lower:
+                too_hard, run_hard = too_hard + 1, run_hard + 1
+            else:
+                too_easy, run_easy = too_easy + 1, run_easy + 1
+            if run_hard + run_easy >= k:  # K rejections in a row: adapt the walk length
+                x = max(1, x // 2) if run_hard >= run_easy else min(cfg.max_walk_steps, 2 * x)
+                run_hard = run_easy = 0
+        summary = (f'{len(new_states)}/{k} states from {candidates} candidates (x_i = {x_i}, ended at {x}; '
+                   f'{too_hard} too hard, {too_easy} too easy, {duplicates} duplicates)')
+        if len(new_states) == k:
+            status = 'full'
+        elif len(new_states) >= max(1, math.ceil(cfg.min_phase_fraction * k)):
+            status = 'partial'
+        else:
+            status = 'failed'
+        return Extension(new_states, x_i, x, candidates, too_hard, too_easy, duplicates, status, summary)

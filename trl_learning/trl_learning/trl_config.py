@@ -1,0 +1,138 @@
+"""The one typed config of the TRL core: every constant of the paper, with the paper's value as default.
+
+Paper references are to "Tendency RL" (../shared/paper/tendency-rl-paper.txt). Values the paper does not give
+are marked "our choice" with the reason. `validate()` names the parameter and its allowed range on bad input.
+"""
+import dataclasses
+import math
+
+VARIANTS = ('trl', 'rcg', 'plain')
+STEP_SIZE_MODES = ('administrator', 'fixed')
+HINT_MAPPINGS = ('centered', 'sign')
+
+
+@dataclasses.dataclass
+class TRLConfig:
+    # --- tendency reward (Sec. 4.1, Eq. 1-3)
+    tendency_scale: float = 1e-3
+    """lambda of Eq. 3, r(s) = lambda T(s) + r_f(s). Paper: 1e-3."""
+    hint_mapping: str = 'centered'
+    """How the classifier's P(success|O) becomes the hint T(O). 'centered': T = 2p - 1 in [-1, 1] (positive iff
+    p > 0.5, and graded, so an unsure classifier gives a small hint). 'sign': T = +1 if p > 0.5 else -1.
+    The paper says only "favorable -> positive hint, otherwise negative"; our choice: 'centered'."""
+    kernel_sigma: float = 1.0
+    """sigma of the revisit kernel, Eq. 1. Paper: 1."""
+    kernel_delta: float = 0.0
+    """delta of the revisit kernel, Eq. 1 (per-dimension squared difference below delta counts as 0). Paper: 0."""
+    revisit_threshold: float = 0.9
+    """A state is revisited when rho (Eq. 2) exceeds this; revisited states earn no tendency reward. Paper: 0.9."""
+    revisit_window_fraction: float = 0.2
+    """d, the number of recent frames of Eq. 2, as a fraction of the task's max episode steps. Paper: 20 %."""
+
+    # --- phase administrator (Sec. 4.2, Eq. 4, Alg. 2)
+    phase_size: int = 20
+    """K, start states per phase. Paper: not given; our choice 20 (small enough for m rollouts per candidate)."""
+    success_lower: float = 0.1
+    """alpha: a candidate start state is kept only if alpha < SuccessRate. Paper: 0.1."""
+    success_upper: float = 0.9
+    """beta: a candidate start state is kept only if SuccessRate < beta. Paper: 0.9."""
+    mastery_threshold: float = 0.8
+    """A phase is mastered when the policy succeeds from at least this fraction of its start set. Paper: 80 %."""
+    max_walk_steps: int = 20
+    """x_max of Eq. 4, the most random-walk steps of one extension. Paper: not given; our choice 20, set it per
+    task (config/<task>.yaml)."""
+    success_rollouts: int = 10
+    """m, rollouts of the current policy that measure SuccessRate(s_new). Paper: not given; our choice 10 (the
+    0.1 / 0.9 bounds then mean "1 to 8 successes of 10" and can be told apart)."""
+    step_size_mode: str = 'administrator'
+    """'administrator': x_i from Eq. 4; 'fixed': x_i = fixed_step_size always (the ablation of Fig. 4)."""
+    fixed_step_size: int = 10
+    """x_i when step_size_mode == 'fixed'."""
+    candidate_budget: int = 10
+    """Our choice (the paper is silent on candidates that keep failing the alpha/beta filter): at most
+    candidate_budget * K random walks (measured candidates and duplicates together) make one new phase. Every K rejections in a row the walk length
+    is adapted (halved when most rejected candidates were too hard, doubled up to x_max when too easy). When
+    the budget runs out the phase is returned partial if it holds at least min_phase_fraction * K states, and
+    the extension fails with a clear status otherwise (the curriculum then trains on P_i again and retries)."""
+    min_phase_fraction: float = 0.25
+    """See candidate_budget."""
+
+    # --- keyframes (Sec. 4.3, Eq. 5, Alg. 3)
+    keyframe_coverage: float = 0.3
+    """Jump to keyframe set Q_j when J(P) > keyframe_coverage * K (Eq. 5). Paper: 0.3."""
+
+    # --- the loop (Alg. 1)
+    variant: str = 'trl'
+    """'trl': tendency reward, no history; 'rcg': reverse curriculum generation (Florensa et al. 2017): old start
+    states replayed alongside new ones, no tendency reward; 'plain': neither tendency nor history."""
+    rcg_replay_fraction: float = 0.5
+    """RCG: fraction of each phase's training start set drawn from all earlier phases' start states (Florensa et
+    al. 2017 sample old starts alongside new ones; our choice 0.5, as in their code's default of one old start
+    for each new one)."""
+    task_match_threshold: float = 0.9
+    """P_i meets P_task when some s in P_i and t in P_task have k(s, t) > this (exact equality for discrete
+    states gives k = 1). Our choice: the revisit threshold of the paper, 0.9."""
+    max_failed_extensions: int = 5
+    """Stop with status 'failed' after this many failed extensions in a row (each one retrains on P_i first)."""
+    max_phases: int = 1000
+    """Stop with status 'failed' after this many phases (a bound, not a paper constant)."""
+    seed: int = 0
+    """Seed of every random choice of the curriculum (sampling, walks)."""
+
+    def revisit_window(self, max_episode_steps: int) -> int:
+        """d = 20 % of the task's max steps (at least 1 frame)."""
+        if max_episode_steps <= 0:
+            raise ValueError(f'max_episode_steps must be > 0, got {max_episode_steps}')
+        return max(1, int(round(self.revisit_window_fraction * max_episode_steps)))
+
+    def validate(self) -> 'TRLConfig':
+        def need(cond, name, allowed):
+            if not cond:
+                raise ValueError(f'TRLConfig.{name} = {getattr(self, name)!r}: must be {allowed}')
+
+        def finite(name):
+            need(isinstance(getattr(self, name), (int, float)) and math.isfinite(getattr(self, name)),
+                 name, 'a finite number')
+        for name in ('tendency_scale', 'kernel_sigma', 'kernel_delta', 'revisit_threshold',
+                     'revisit_window_fraction', 'success_lower', 'success_upper', 'mastery_threshold',
+                     'keyframe_coverage', 'rcg_replay_fraction', 'task_match_threshold', 'min_phase_fraction'):
+            finite(name)
+        need(self.tendency_scale >= 0, 'tendency_scale', '>= 0 (lambda of Eq. 3)')
+        need(self.hint_mapping in HINT_MAPPINGS, 'hint_mapping', f'one of {HINT_MAPPINGS}')
+        need(self.kernel_sigma > 0, 'kernel_sigma', '> 0')
+        need(self.kernel_delta >= 0, 'kernel_delta', '>= 0')
+        need(0 < self.revisit_threshold <= 1, 'revisit_threshold', 'in (0, 1]')
+        need(0 < self.revisit_window_fraction <= 1, 'revisit_window_fraction', 'in (0, 1]')
+        need(isinstance(self.phase_size, int) and self.phase_size > 0, 'phase_size', 'an integer > 0 (K)')
+        need(0 <= self.success_lower < 1, 'success_lower', 'in [0, 1) (alpha)')
+        need(0 < self.success_upper <= 1, 'success_upper', 'in (0, 1] (beta)')
+        if self.success_lower >= self.success_upper:
+            raise ValueError(f'TRLConfig.success_lower (alpha = {self.success_lower}) must be < success_upper '
+                             f'(beta = {self.success_upper})')
+        need(0 < self.mastery_threshold <= 1, 'mastery_threshold', 'in (0, 1]')
+        need(isinstance(self.max_walk_steps, int) and self.max_walk_steps >= 1, 'max_walk_steps',
+             'an integer >= 1 (x_max)')
+        need(isinstance(self.success_rollouts, int) and self.success_rollouts >= 1, 'success_rollouts',
+             'an integer >= 1 (m)')
+        need(self.step_size_mode in STEP_SIZE_MODES, 'step_size_mode', f'one of {STEP_SIZE_MODES}')
+        need(isinstance(self.fixed_step_size, int) and self.fixed_step_size >= 1, 'fixed_step_size',
+             'an integer >= 1')
+        need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
+             'an integer >= 1')
+        need(0 < self.min_phase_fraction <= 1, 'min_phase_fraction', 'in (0, 1]')
+        need(0 < self.keyframe_coverage <= 1, 'keyframe_coverage', 'in (0, 1]')
+        need(self.variant in VARIANTS, 'variant', f'one of {VARIANTS}')
+        need(0 <= self.rcg_replay_fraction < 1, 'rcg_replay_fraction', 'in [0, 1)')
+        need(0 < self.task_match_threshold <= 1, 'task_match_threshold', 'in (0, 1]')
+        need(isinstance(self.max_failed_extensions, int) and self.max_failed_extensions >= 1,
+             'max_failed_extensions', 'an integer >= 1')
+        need(isinstance(self.max_phases, int) and self.max_phases >= 1, 'max_phases', 'an integer >= 1')
+        return self
+
+    @property
+    def uses_tendency(self) -> bool:
+        return self.variant == 'trl'
+
+    @property
+    def keeps_history(self) -> bool:
+        return self.variant == 'rcg'

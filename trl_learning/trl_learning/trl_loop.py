@@ -1,0 +1,132 @@
+"""The Tendency RL loop (paper Alg. 1, with the keyframes of Alg. 3), and its baselines on the same code path.
+
+    P_1 <- SampleNearby(s^g, K); train from P_1 with the environment's reward; train T
+    while P_i does not meet P^task:
+        P_{i+1} <- Q_j if P_i covers keyframe set Q_j (Alg. 3) else PhaseAdministrator(P_i, N_i)   (Alg. 2)
+        train from P_{i+1} with the hybrid reward; update T (then drop the phase's data); i <- i + 1
+
+Variants (TRLConfig.variant): 'trl' as above; 'rcg' (Florensa et al. 2017) trains each phase on its new starts
+plus old starts replayed from every earlier phase, with no tendency reward, and so keeps a growing history;
+'plain' keeps neither. TRLConfig.step_size_mode = 'fixed' replaces Eq. 4 by a constant x (Fig. 4's ablation).
+
+"P_i meets P^task": some s in P_i and t in P^task with k(s, t) > task_match_threshold (Eq. 1; equal discrete
+states give k = 1).
+
+An extension that fails (TRLConfig.candidate_budget) trains on P_i again and retries; the retraining's
+iterations add to N_i, so Eq. 4 then picks a shorter walk. After max_failed_extensions failures in a row, or
+max_phases phases, the loop stops 'failed' with the last extension's numbers in its message.
+"""
+import dataclasses
+from typing import Callable, List, Optional, Sequence
+
+import numpy as np
+
+from trl_learning.curriculum_api import CurriculumEnv, State, Tendency, Trainer
+from trl_learning.kernel import kernel_matrix
+from trl_learning.keyframes import KeyframeScheme
+from trl_learning.phase_administrator import Extension, PhaseAdministrator
+from trl_learning.trl_config import TRLConfig
+
+
+@dataclasses.dataclass
+class PhaseRecord:
+    index: int
+    source: str               # 'goal', 'extension', 'keyframe', 'retry'
+    size: int
+    step_size: int            # x used to make this phase (0 for goal / keyframe phases)
+    iterations: int           # N_i
+    mastered: bool
+    training_starts: int      # start states trained from (RCG adds replayed old starts)
+    history_size: int         # start states the curriculum keeps from earlier phases (0 for TRL and plain)
+    tendency_held: int        # observations the tendency classifier still holds after the phase (0 for TRL)
+    extension: Optional[Extension] = None
+    states: List[State] = dataclasses.field(default_factory=list, repr=False)
+
+
+@dataclasses.dataclass
+class CurriculumResult:
+    status: str               # 'done' (met P^task) or 'failed'
+    message: str
+    phases: List[PhaseRecord]
+    keyframe_jumps: int
+
+
+def meets(phase_vectors: np.ndarray, task_vectors: np.ndarray, config: TRLConfig) -> bool:
+    k = kernel_matrix(phase_vectors, task_vectors, config.kernel_sigma, config.kernel_delta)
+    return bool((k > config.task_match_threshold).any())
+
+
+def _vectors(env: CurriculumEnv, states: Sequence[State]) -> np.ndarray:
+    return np.stack([np.asarray(env.state_vector(s), dtype=np.float64) for s in states])
+
+
+def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tendency: Optional[Tendency] = None,
+                   keyframes: Optional[Sequence[State]] = None,
+                   on_phase: Optional[Callable[[PhaseRecord], None]] = None) -> CurriculumResult:
+    config.validate()
+    if config.uses_tendency and tendency is None:
+        raise ValueError("variant 'trl' needs a tendency classifier")
+    rng = np.random.default_rng(config.seed)
+    administrator = PhaseAdministrator(config)
+    scheme = KeyframeScheme(keyframes, env, config, rng) if keyframes is not None else None
+    task_vectors = _vectors(env, env.task_start_states())
+    history: List[State] = []   # RCG's replay of every earlier start state; stays empty for TRL and plain
+    earlier_n: List[float] = []
+    phases: List[PhaseRecord] = []
+
+    def train(states, source, x, extension=None) -> PhaseRecord:
+        starts = list(states)
+        if config.keeps_history and history:
+            n_old = int(round(config.rcg_replay_fraction / (1 - config.rcg_replay_fraction) * len(starts)))
+            picks = rng.integers(len(history), size=max(1, n_old))
+            starts += [history[int(p)] for p in picks]
+        # Phase 1 trains with the environment's reward alone (Alg. 1): the classifier has seen nothing yet.
+        hint_fn = tendency.hints if (config.uses_tendency and phases) else None
+        result = trainer.train_phase(starts, hint_fn, config.mastery_threshold)
+        if config.uses_tendency:
+            for episode in result.episodes:
+                tendency.add_episode(episode.observations, episode.success)
+            if result.episodes:
+                tendency.update()  # and the phase's data is dropped inside
+        if config.keeps_history:
+            history.extend(states)
+        record = PhaseRecord(index=len(phases) + 1, source=source, size=len(states), step_size=x,
+                             iterations=result.iterations, mastered=result.mastered,
+                             training_starts=len(starts), history_size=len(history),
+                             tendency_held=tendency.held_observations if tendency is not None else 0,
+                             extension=extension, states=list(states))
+        phases.append(record)
+        if on_phase:
+            on_phase(record)
+        return record
+
+    current = env.sample_nearby(env.goal_state(), config.phase_size, rng)
+    record = train(current, 'goal', 0)
+    n_i = float(record.iterations)
+    failures = 0
+    while not meets(_vectors(env, current), task_vectors, config):
+        if len(phases) >= config.max_phases:
+            return CurriculumResult('failed', f'max_phases = {config.max_phases} reached before P_task',
+                                    phases, scheme.jumps if scheme else 0)
+        jump = scheme.jump(current) if scheme else None
+        if jump is not None:
+            earlier_n.append(n_i)
+            current = jump
+            record = train(current, 'keyframe', 0)
+            n_i = float(record.iterations)
+            continue
+        ext = administrator.extend(current, n_i, earlier_n, env, trainer.success_rate, rng)
+        if ext.status == 'failed':
+            failures += 1
+            if failures >= config.max_failed_extensions:
+                return CurriculumResult('failed', f'{failures} extensions in a row failed the alpha/beta filter; '
+                                        f'last: {ext.message}', phases, scheme.jumps if scheme else 0)
+            record = train(current, 'retry', ext.step_size, ext)  # same phase again; N_i grows
+            n_i += record.iterations
+            continue
+        failures = 0
+        earlier_n.append(n_i)
+        current = ext.states
+        record = train(current, 'extension', ext.step_size, ext)
+        n_i = float(record.iterations)
+    return CurriculumResult('done', f'P_{len(phases)} meets P_task', phases, scheme.jumps if scheme else 0)
