@@ -28,9 +28,7 @@ class KeyframeScheme:
         if keyframes is None or len(keyframes) == 0:
             raise ValueError('keyframes: the set is empty; give at least one key state, or no keyframe scheme')
         self.env = env
-        sizes = set()
-        self.remaining: List[List[State]] = []
-        self._vectors: List[np.ndarray] = []
+        vectors = []
         for j, key in enumerate(keyframes):
             try:
                 vec = np.asarray(env.state_vector(key), dtype=np.float64)
@@ -38,12 +36,16 @@ class KeyframeScheme:
                 raise ValueError(f'keyframes[{j}]: not a state of this task ({exc})') from exc
             if not np.isfinite(vec).all():
                 raise ValueError(f'keyframes[{j}]: holds NaN or inf')
-            sizes.add(vec.size)
+            vectors.append(vec)
+        sizes = sorted({v.size for v in vectors})
+        if len(sizes) != 1:
+            raise ValueError(f'keyframes: state vectors of different lengths {sizes}')
+        self.remaining: List[List[State]] = []
+        self._vectors: List[np.ndarray] = []
+        for key in keyframes:  # Q_j = SampleNearby(s_kj, K)
             nearby = env.sample_nearby(key, config.phase_size, rng)
             self.remaining.append(list(nearby))
             self._vectors.append(np.stack([env.state_vector(s) for s in nearby]).astype(np.float64))
-        if len(sizes) != 1:
-            raise ValueError(f'keyframes: state vectors of different lengths {sorted(sizes)}')
         self.jumps = 0
 
     def coverages(self, phase: Sequence[State]) -> List[float]:

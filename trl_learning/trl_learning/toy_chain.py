@@ -21,7 +21,7 @@ from trl_learning.trl_config import TRLConfig
 
 
 class ChainMDP:
-    def __init__(self, length: int = 40, max_steps: int = 80, slip: float = 0.3, nearby_steps: int = 2,
+    def __init__(self, length: int = 16, max_steps: int = 80, slip: float = 0.3, nearby_steps: int = 2,
                  state_padding: int = 0):
         if length < 2 or max_steps < 1 or nearby_steps < 1 or state_padding < 0 or not 0 <= slip < 0.5:
             raise ValueError('ChainMDP: length >= 2, max_steps >= 1, 0 <= slip < 0.5, nearby_steps >= 1, '

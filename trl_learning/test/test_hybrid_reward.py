@@ -1,0 +1,57 @@
+"""Eq. 3 with the revisit rule: r = lambda T(s) + r_f, and no tendency term on a revisited state."""
+import numpy as np
+import pytest
+
+from trl_learning.hybrid_reward import HybridReward
+from trl_learning.trl_config import TRLConfig
+
+
+def _obs(*cells):
+    return np.eye(4, dtype=np.float32)[list(cells)]
+
+
+def test_terms_follow_eq_3():
+    hints = np.array([0.5, -0.5, 1.0])
+    shaper = HybridReward(TRLConfig(), max_episode_steps=50, hint_fn=lambda obs: hints)
+    terms = shaper.shape(_obs(1, 2, 3), [0.0, 0.0, 1.0])
+    assert terms.task.tolist() == [0.0, 0.0, 1.0]
+    assert terms.tendency == pytest.approx([5e-4, -5e-4, 1e-3])
+    assert terms.total == pytest.approx([5e-4, -5e-4, 1.001])
+
+
+def test_a_revisited_state_earns_no_tendency():
+    shaper = HybridReward(TRLConfig(), max_episode_steps=50, hint_fn=lambda obs: np.ones(len(obs)))
+    shaper.start_episode(_obs(0)[0])
+    terms = shaper.shape(_obs(1, 0, 2, 1), np.zeros(4))  # 0 and 1 come back within d = 10 frames
+    assert terms.revisited.tolist() == [False, True, False, True]
+    assert terms.tendency == pytest.approx([1e-3, 0.0, 1e-3, 0.0])
+
+
+def test_the_window_spans_rollout_segments_of_one_episode():
+    shaper = HybridReward(TRLConfig(), max_episode_steps=50, hint_fn=lambda obs: np.ones(len(obs)))
+    shaper.start_episode()
+    shaper.shape(_obs(1), [0.0])
+    assert shaper.shape(_obs(1), [0.0]).revisited.tolist() == [True]
+    shaper.start_episode()
+    assert shaper.shape(_obs(1), [0.0]).revisited.tolist() == [False]
+
+
+@pytest.mark.parametrize('variant', ['rcg', 'plain'])
+def test_baselines_get_no_tendency_term(variant):
+    def never(obs):
+        raise AssertionError('hint_fn called for a baseline')
+    shaper = HybridReward(TRLConfig(variant=variant), max_episode_steps=50, hint_fn=never)
+    terms = shaper.shape(_obs(1, 2), [0.0, 1.0])
+    assert terms.tendency.tolist() == [0.0, 0.0] and terms.total.tolist() == [0.0, 1.0]
+
+
+def test_bad_input():
+    with pytest.raises(ValueError, match='give a hint_fn'):
+        HybridReward(TRLConfig(), max_episode_steps=50)
+    shaper = HybridReward(TRLConfig(), max_episode_steps=50, hint_fn=lambda obs: np.ones(1))
+    with pytest.raises(ValueError, match='2 observations for 3 task rewards'):
+        shaper.shape(_obs(1, 2), [0, 0, 0])
+    with pytest.raises(ValueError, match='hint_fn gave'):
+        shaper.shape(_obs(1, 2), [0, 0])
+    with pytest.raises(ValueError, match='tendency_scale'):
+        HybridReward(TRLConfig(tendency_scale=-1), max_episode_steps=50, hint_fn=lambda o: o)

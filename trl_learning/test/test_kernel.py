@@ -1,0 +1,100 @@
+"""Eq. 1 and Eq. 2 against hand-computed values."""
+import math
+
+import numpy as np
+import pytest
+
+from trl_learning.kernel import RevisitDetector, kernel, kernel_matrix, normalise
+from trl_learning.trl_config import TRLConfig
+
+
+def test_identical_vectors_give_one():
+    assert kernel([0.3, 0.7], [0.3, 0.7]) == 1.0
+
+
+def test_hand_computed_value():
+    # (0 - 0.5)^2 + (0 - 0.2)^2 = 0.25 + 0.04 = 0.29
+    assert kernel([0, 0], [0.5, 0.2]) == pytest.approx(math.exp(-0.29))
+
+
+def test_sigma_divides_the_sum():
+    assert kernel([0, 0], [0.5, 0.2], sigma=2.0) == pytest.approx(math.exp(-0.145))
+
+
+def test_delta_forgives_small_differences_per_dimension():
+    # max(0.25 - 0.1, 0) + max(0.04 - 0.1, 0) = 0.15 + 0
+    assert kernel([0, 0], [0.5, 0.2], delta=0.1) == pytest.approx(math.exp(-0.15))
+
+
+def test_each_dimension_is_clipped_at_one():
+    assert kernel([0], [3.0]) == pytest.approx(math.exp(-1))          # 9 -> 1
+    assert kernel([0, 0], [3.0, 10.0]) == pytest.approx(math.exp(-2))  # 9, 100 -> 1, 1
+    assert kernel([0, 0], [3.0, 0.5]) == pytest.approx(math.exp(-1.25))
+
+
+def test_matrix_matches_pairwise_values():
+    xs, ys = np.array([[0, 0], [1, 1]]), np.array([[0.5, 0.2], [0, 0], [3, 0]])
+    m = kernel_matrix(xs, ys, sigma=1.5, delta=0.05)
+    for a in range(2):
+        for b in range(3):
+            assert m[a, b] == pytest.approx(kernel(xs[a], ys[b], sigma=1.5, delta=0.05))
+
+
+def test_shape_mismatch_is_an_error():
+    with pytest.raises(ValueError, match='different shapes'):
+        kernel([0, 0], [0, 0, 0])
+
+
+def test_uint8_images_are_scaled_to_unit_range():
+    img = np.array([[0, 255], [51, 102]], dtype=np.uint8)
+    assert normalise(img).tolist() == [0.0, 1.0, 0.2, 0.4]
+    assert normalise(np.array([2.5, -1.0])).tolist() == [2.5, -1.0]  # floats as they are
+
+
+def test_rho_is_the_max_over_the_window():
+    det = RevisitDetector(window=3)
+    det.observe(np.array([0.0]))
+    det.observe(np.array([0.5]))
+    # k([0.1],[0]) = exp(-0.01), k([0.1],[0.5]) = exp(-0.16)
+    assert det.rho(np.array([0.1])) == pytest.approx(math.exp(-0.01))
+
+
+def test_a_state_seen_within_d_frames_is_a_revisit():
+    a, b = np.array([0.0, 0.0]), np.array([1.0, 1.0])  # k(a, b) = exp(-2) < 0.9
+    det = RevisitDetector(window=2, threshold=0.9)
+    assert [det.observe(x) for x in (a, b, a)] == [False, False, True]
+
+
+def test_a_state_older_than_d_frames_is_not_a_revisit():
+    a, b = np.array([0.0, 0.0]), np.array([1.0, 1.0])
+    det = RevisitDetector(window=1, threshold=0.9)
+    assert [det.observe(x) for x in (a, b, a)] == [False, False, False]
+
+
+def test_reset_forgets_the_episode():
+    det = RevisitDetector(window=5)
+    det.observe(np.zeros(2))
+    det.reset()
+    assert det.observe(np.zeros(2)) is False
+
+
+def test_threshold_is_strict():
+    # rho = exp(-0.01) ~ 0.990: a revisit for threshold 0.9, not for 0.995
+    for threshold, expected in ((0.9, True), (0.995, False)):
+        det = RevisitDetector(window=2, threshold=threshold)
+        det.observe(np.array([0.0]))
+        assert det.observe(np.array([0.1])) is expected
+
+
+def test_window_is_twenty_percent_of_max_steps():
+    assert TRLConfig().revisit_window(100) == 20
+    assert TRLConfig().revisit_window(3) == 1
+    with pytest.raises(ValueError, match='max_episode_steps'):
+        TRLConfig().revisit_window(0)
+
+
+def test_observation_of_another_size_is_an_error():
+    det = RevisitDetector(window=2)
+    det.observe(np.zeros(4))
+    with pytest.raises(ValueError, match='3 values'):
+        det.observe(np.zeros(3))

@@ -1,0 +1,112 @@
+"""Eq. 4 and Alg. 2: step sizes for given N histories, the alpha/beta filter, de-duplication, the budget."""
+import math
+
+import numpy as np
+import pytest
+
+from trl_learning.phase_administrator import PhaseAdministrator, step_size
+from trl_learning.trl_config import TRLConfig
+
+
+def test_n_equal_to_the_mean_gives_half_of_x_max():
+    assert step_size(10, 5, [5, 5]) == 5             # ceil(10 / (1 + e^0))
+
+
+def test_n_above_the_mean_shortens_the_walk():
+    assert step_size(10, 6, [4, 6]) == math.ceil(10 / (1 + math.e))      # = 3
+
+
+def test_n_below_the_mean_lengthens_the_walk():
+    assert step_size(10, 4, [5]) == math.ceil(10 / (1 + math.exp(-1)))   # = 8
+
+
+def test_the_mean_is_over_all_earlier_phases():
+    assert step_size(20, 3, [1, 2, 6]) == math.ceil(20 / (1 + math.exp(0)))  # mean 3
+
+
+def test_first_phase_takes_the_sigmoid_midpoint():
+    assert step_size(9, 123, []) == 5                # our documented choice: ceil(9 / 2)
+
+
+def test_walk_is_at_least_one_step():
+    assert step_size(10, 1e6, [0]) == 1
+    assert step_size(10, -1e6, [0]) == 10
+
+
+class ScriptedEnv:
+    """random_walk returns the next scripted state and records the walk length asked for."""
+
+    def __init__(self, states):
+        self.states, self.walks = list(states), []
+
+    def random_walk(self, state, steps, rng):
+        self.walks.append(steps)
+        return self.states.pop(0) if self.states else -1
+
+    def state_vector(self, state):
+        return np.array([float(state)])
+
+
+def _admin(**kw):
+    return PhaseAdministrator(TRLConfig(**kw))
+
+
+def test_filter_keeps_strictly_between_alpha_and_beta_and_drops_duplicates():
+    rates = {1: 0.1, 2: 0.9, 3: 0.5, 4: 0.11, 5: 0.0, 6: 0.89}
+    env = ScriptedEnv([1, 2, 3, 3, 4, 5, 6])
+    ext = _admin(phase_size=3).extend([0], 5, [], env, lambda s, m: rates[s], np.random.default_rng(0))
+    assert ext.states == [3, 4, 6] and ext.status == 'full'
+    assert (ext.too_hard, ext.too_easy, ext.duplicates) == (2, 1, 1)  # 0.1 and 0.0; 0.9; the second 3
+
+
+def test_success_rate_is_measured_with_m_rollouts():
+    asked = []
+    env = ScriptedEnv([1, 2])
+    _admin(phase_size=2, success_rollouts=7).extend([0], 1, [], env, lambda s, m: asked.append(m) or 0.5,
+                                                    np.random.default_rng(0))
+    assert asked == [7, 7]
+
+
+def test_all_too_hard_fails_within_the_budget_and_halves_the_walk():
+    env = ScriptedEnv(range(1, 1000))
+    ext = _admin(phase_size=4, candidate_budget=3, max_walk_steps=16).extend(
+        [0], 1, [1], env, lambda s, m: 0.0, np.random.default_rng(0))
+    assert ext.status == 'failed' and ext.states == [] and ext.candidates == 12
+    assert ext.step_size == 8                              # Eq. 4 with N_i = mean
+    assert env.walks == [8] * 4 + [4] * 4 + [2] * 4        # halved after every K rejections
+    assert '0/4 states from 12 candidates' in ext.message and '12 too hard' in ext.message
+
+
+def test_all_too_easy_doubles_the_walk_up_to_x_max():
+    env = ScriptedEnv(range(1, 1000))
+    ext = _admin(phase_size=2, candidate_budget=4, max_walk_steps=10).extend(
+        [0], 1, [1], env, lambda s, m: 1.0, np.random.default_rng(0))
+    assert env.walks == [5, 5, 10, 10, 10, 10, 10, 10]
+    assert ext.too_easy == 8 and ext.final_step_size == 10
+
+
+def test_a_partly_filled_phase_is_partial():
+    rates = iter([0.5, 0.5] + [0.0] * 100)
+    env = ScriptedEnv(range(1, 1000))
+    ext = _admin(phase_size=8, candidate_budget=2, min_phase_fraction=0.25).extend(
+        [0], 1, [], env, lambda s, m: next(rates), np.random.default_rng(0))
+    assert ext.status == 'partial' and len(ext.states) == 2
+
+
+def test_duplicates_use_up_the_budget():
+    env = ScriptedEnv([7] * 1000)
+    ext = _admin(phase_size=3, candidate_budget=2).extend([0], 1, [], env, lambda s, m: 0.5,
+                                                          np.random.default_rng(0))
+    assert ext.states == [7] and ext.duplicates == 5 and ext.status == 'partial'
+
+
+def test_fixed_step_size_ablation():
+    env = ScriptedEnv([1])
+    ext = _admin(phase_size=1, step_size_mode='fixed', fixed_step_size=4).extend(
+        [0], 100, [1], env, lambda s, m: 0.5, np.random.default_rng(0))
+    assert ext.step_size == 4 and env.walks == [4]
+
+
+def test_empty_phase_is_an_error():
+    with pytest.raises(ValueError, match='current phase is empty'):
+        _admin().extend([], 1, [], ScriptedEnv([]), lambda s, m: 0.5, np.random.default_rng(0))

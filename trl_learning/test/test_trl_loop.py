@@ -1,0 +1,108 @@
+"""Alg. 1 end to end on the toy chain, for every variant on the same code path."""
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from trl_learning.curriculum_api import MasteryTracker
+from trl_learning.tendency import TendencyClassifier
+from trl_learning.toy_chain import ChainMDP, TabularQTrainer
+from trl_learning.trl_config import TRLConfig
+from trl_learning.trl_loop import meets, run_curriculum
+
+LENGTH = 16
+
+
+def _run(variant, seed=0, keyframes=None, **kw):
+    cfg = TRLConfig(variant=variant, phase_size=8, max_walk_steps=8, seed=seed, max_phases=60, **kw)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)  # drift ~0.26 cells/step: 15 cells fit in 80
+    trainer = TabularQTrainer(env, cfg, seed=seed, max_episodes_per_phase=500)
+    tendency = TendencyClassifier((LENGTH,), epochs=3, seed=seed) if variant == 'trl' else None
+    return run_curriculum(env, trainer, cfg, tendency=tendency, keyframes=keyframes), trainer
+
+
+@pytest.mark.parametrize('variant', ['trl', 'rcg', 'plain'])
+def test_phases_advance_to_the_task_start(variant):
+    result, trainer = _run(variant)
+    assert result.status == 'done', result.message
+    assert result.phases[0].source == 'goal' and len(result.phases) >= 3
+    assert 0 in result.phases[-1].states                  # P_last meets P_task = {0}
+    assert all(min(p.states) > 0 for p in result.phases[:-1])  # and no earlier phase did
+    untrained = TabularQTrainer(ChainMDP(length=LENGTH, max_steps=5 * LENGTH), seed=0).success_rate(0, 40)
+    assert trainer.success_rate(0, 40) > untrained + 0.3   # the policy learned the task from its start
+
+
+def test_trl_keeps_no_history_and_rcg_does():
+    trl, _ = _run('trl')
+    assert all(p.history_size == 0 and p.tendency_held == 0 for p in trl.phases)
+    assert all(p.training_starts == p.size for p in trl.phases)
+    rcg, _ = _run('rcg')
+    sizes = [p.history_size for p in rcg.phases]
+    assert sizes == sorted(sizes) and sizes[-1] == sum(p.size for p in rcg.phases)
+    assert all(p.training_starts > p.size for p in rcg.phases[1:])  # old starts replayed
+
+
+def test_fixed_step_size_ablation_runs_the_same_loop():
+    result, _ = _run('trl', step_size_mode='fixed', fixed_step_size=3)
+    assert result.status == 'done'
+    assert {p.step_size for p in result.phases if p.source == 'extension'} == {3}
+
+
+def test_keyframe_near_the_start_is_jumped_to():
+    result, _ = _run('trl', keyframes=[4])
+    assert result.keyframe_jumps == 1 and 'keyframe' in [p.source for p in result.phases]
+
+
+def test_same_seed_same_curriculum():
+    a, _ = _run('trl', seed=3)
+    b, _ = _run('trl', seed=3)
+    assert [(p.source, p.step_size, p.iterations, p.states) for p in a.phases] == \
+           [(p.source, p.step_size, p.iterations, p.states) for p in b.phases]
+
+
+def test_failing_extensions_stop_with_a_clear_status():
+    # alpha = 0.98: no candidate's measured success rate (a multiple of 1/10) can lie in (0.98, 1.0)
+    result, _ = _run('plain', success_lower=0.98, success_upper=1.0, max_failed_extensions=2)
+    assert result.status == 'failed' and '2 extensions in a row failed' in result.message
+    assert [p.source for p in result.phases] == ['goal', 'retry']
+
+
+def test_random_walks_stay_in_the_communicating_class():
+    env, rng = ChainMDP(length=LENGTH, max_steps=32), np.random.default_rng(0)
+    reached = {env.random_walk(int(rng.integers(LENGTH)), 40, rng) for _ in range(2000)}
+    assert reached <= set(range(LENGTH)) and {0, LENGTH - 1} <= reached
+
+
+def test_meets_uses_the_kernel_threshold():
+    cfg = TRLConfig()
+    assert meets(np.array([[0.0], [5.0]]), np.array([[0.0]]), cfg)
+    assert not meets(np.array([[1.0]]), np.array([[0.0]]), cfg)         # k = e^-1 < 0.9
+    assert meets(np.array([[0.3]]), np.array([[0.0]]), cfg)             # k = e^-0.09 > 0.9
+
+
+def test_mastery_counts_untried_starts_as_failures():
+    tracker = MasteryTracker(5, 0.8)
+    for i in range(4):
+        tracker.report(i, True)
+    assert tracker.mastered and tracker.success_rate == 0.8
+    tracker.report(0, False)
+    assert not tracker.mastered
+    with pytest.raises(ValueError, match='start index 5'):
+        tracker.report(5, True)
+
+
+def test_trl_without_a_classifier_is_refused():
+    env = ChainMDP(length=LENGTH)
+    with pytest.raises(ValueError, match="needs a tendency classifier"):
+        run_curriculum(env, TabularQTrainer(env), TRLConfig(variant='trl'))
+
+
+def test_core_imports_without_rclpy():
+    code = ('import sys; sys.modules["rclpy"] = None\n'  # any `import rclpy` now raises ImportError
+            'import trl_learning.trl_config, trl_learning.kernel, trl_learning.tendency, '
+            'trl_learning.hybrid_reward, trl_learning.phase_administrator, trl_learning.keyframes, '
+            'trl_learning.trl_loop, trl_learning.toy_chain, trl_learning.curriculum_api\n'
+            'print("ok")')
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0 and out.stdout.strip() == 'ok', out.stderr
