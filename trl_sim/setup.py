@@ -8,6 +8,9 @@ setup(
     name=package_name,
     version='0.1.0',
     packages=find_packages(exclude=['test']),
+    # Task models ship inside the Python package, so they are found the same way from a source tree,
+    # a colcon install and a symlink install.
+    package_data={package_name: ['models/*/*']},
     data_files=[
         ('share/ament_index/resource_index/packages', ['resource/' + package_name]),
         ('share/' + package_name, ['package.xml']),

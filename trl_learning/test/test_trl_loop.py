@@ -19,7 +19,7 @@ def _run(variant, seed=0, keyframes=None, **kw):
     env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)  # drift ~0.26 cells/step: 15 cells fit in 80
     trainer = TabularQTrainer(env, cfg, seed=seed, max_episodes_per_phase=500)
     tendency = TendencyClassifier((LENGTH,), epochs=3, seed=seed) if variant == 'trl' else None
-    return run_curriculum(env, trainer, cfg, tendency=tendency, keyframes=keyframes), trainer
+    return run_curriculum(env, trainer, cfg, tendency=tendency, keyframes=keyframes, record_states=True), trainer
 
 
 @pytest.mark.parametrize('variant', ['trl', 'rcg', 'plain'])
@@ -41,6 +41,16 @@ def test_trl_keeps_no_history_and_rcg_does():
     sizes = [p.history_size for p in rcg.phases]
     assert sizes == sorted(sizes) and sizes[-1] == sum(p.size for p in rcg.phases)
     assert all(p.training_starts > p.size for p in rcg.phases[1:])  # old starts replayed
+
+
+def test_records_hold_no_start_states_unless_asked():
+    cfg = TRLConfig(phase_size=8, max_walk_steps=8, max_phases=60)
+    env = ChainMDP(length=LENGTH)
+    result = run_curriculum(env, TabularQTrainer(env, cfg), cfg, tendency=TendencyClassifier((LENGTH,), epochs=3))
+    assert result.status == 'done' and all(p.states == [] for p in result.phases)
+    assert 0 in result.final_phase
+    assert all(p.extension.states == [] for p in result.phases if p.extension is not None)
+    assert any(p.extension is not None for p in result.phases)
 
 
 def test_fixed_step_size_ablation_runs_the_same_loop():

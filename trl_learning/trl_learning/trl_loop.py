@@ -40,6 +40,8 @@ class PhaseRecord:
     history_size: int         # start states the curriculum keeps from earlier phases (0 for TRL and plain)
     tendency_held: int        # observations the tendency classifier still holds after the phase (0 for TRL)
     extension: Optional[Extension] = None
+    # The phase's start states, only with run_curriculum(record_states=True) (plots, tests): kept for every
+    # phase they would be a history of all start sets, which TRL must not keep.
     states: List[State] = dataclasses.field(default_factory=list, repr=False)
 
 
@@ -49,6 +51,7 @@ class CurriculumResult:
     message: str
     phases: List[PhaseRecord]
     keyframe_jumps: int
+    final_phase: List[State] = dataclasses.field(default_factory=list, repr=False)  # the last P_i
 
 
 def meets(phase_vectors: np.ndarray, task_vectors: np.ndarray, config: TRLConfig) -> bool:
@@ -62,7 +65,8 @@ def _vectors(env: CurriculumEnv, states: Sequence[State]) -> np.ndarray:
 
 def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tendency: Optional[Tendency] = None,
                    keyframes: Optional[Sequence[State]] = None,
-                   on_phase: Optional[Callable[[PhaseRecord], None]] = None) -> CurriculumResult:
+                   on_phase: Optional[Callable[[PhaseRecord], None]] = None,
+                   record_states: bool = False) -> CurriculumResult:
     config.validate()
     if config.uses_tendency and tendency is None:
         raise ValueError("variant 'trl' needs a tendency classifier")
@@ -94,7 +98,9 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
                              iterations=result.iterations, mastered=result.mastered,
                              training_starts=len(starts), history_size=len(history),
                              tendency_held=tendency.held_observations if tendency is not None else 0,
-                             extension=extension, states=list(states))
+                             extension=extension if record_states or extension is None
+                             else dataclasses.replace(extension, states=[]),
+                             states=list(states) if record_states else [])
         phases.append(record)
         if on_phase:
             on_phase(record)
@@ -107,7 +113,7 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
     while not meets(_vectors(env, current), task_vectors, config):
         if len(phases) >= config.max_phases:
             return CurriculumResult('failed', f'max_phases = {config.max_phases} reached before P_task',
-                                    phases, scheme.jumps if scheme else 0)
+                                    phases, scheme.jumps if scheme else 0, list(current))
         jump = scheme.jump(current) if scheme else None
         if jump is not None:
             earlier_n.append(n_i)
@@ -120,7 +126,8 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
             failures += 1
             if failures >= config.max_failed_extensions:
                 return CurriculumResult('failed', f'{failures} extensions in a row failed the alpha/beta filter; '
-                                        f'last: {ext.message}', phases, scheme.jumps if scheme else 0)
+                                        f'last: {ext.message}', phases, scheme.jumps if scheme else 0,
+                                        list(current))
             record = train(current, 'retry', ext.step_size, ext)  # same phase again; N_i grows
             n_i += record.iterations
             continue
@@ -129,4 +136,5 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
         current = ext.states
         record = train(current, 'extension', ext.step_size, ext)
         n_i = float(record.iterations)
-    return CurriculumResult('done', f'P_{len(phases)} meets P_task', phases, scheme.jumps if scheme else 0)
+    return CurriculumResult('done', f'P_{len(phases)} meets P_task', phases, scheme.jumps if scheme else 0,
+                            list(current))

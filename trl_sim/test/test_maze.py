@@ -1,0 +1,145 @@
+"""The Maze (paper App. C.1): layout, dynamics, observation, reset-to-state, bad input."""
+import math
+
+import numpy as np
+import pytest
+
+from trl_sim.maze import (AGENT, EXIT, FREE, OUTSIDE, WALL, MODELS, Maze, generate_layout, load_layout, solve)
+from trl_sim.task_api import TaskState
+
+
+def _reachable(grid, start):
+    n, seen, todo = grid.shape[0], {start}, [start]
+    while todo:
+        r, c = todo.pop()
+        for dr, dc in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+            nxt = (r + dr, c + dc)
+            if 0 <= nxt[0] < n and 0 <= nxt[1] < n and grid[nxt] == FREE and nxt not in seen:
+                seen.add(nxt)
+                todo.append(nxt)
+    return seen
+
+
+@pytest.mark.parametrize('n,seed', [(3, 0), (7, 1), (8, 2), (40, 40), (41, 3), (100, 100)])
+def test_every_free_cell_is_reachable_and_start_and_exit_are_open(n, seed):
+    grid = generate_layout(n, seed)
+    assert grid[0, n // 2] == FREE and grid[n - 1, n // 2] == FREE
+    free = {tuple(x) for x in np.argwhere(grid == FREE)}
+    assert _reachable(grid, (0, n // 2)) == free
+
+
+@pytest.mark.parametrize('n', [40, 100])
+def test_shipped_layouts_are_the_documented_generator_output(n):
+    assert np.array_equal(load_layout(MODELS / f'maze{n}.txt'), generate_layout(n, n))
+    assert Maze(n).name == f'maze{n}'
+
+
+def test_scripted_solver_reaches_the_exit_with_reward_one():
+    for n in (7, 40, 100):
+        maze = Maze(n, max_steps=100_000)
+        maze.reset()
+        actions = solve(maze)
+        results = [maze.step(a) for a in actions]
+        assert results[-1].terminated and results[-1].reward_terms == {'task': 1.0}
+        assert not any(r.terminated or r.truncated for r in results[:-1])
+        assert all(r.reward == 0.0 for r in results[:-1])
+
+
+def test_blocked_moves_leave_the_agent_in_place():
+    maze = Maze(7)
+    maze.reset()
+    before = maze.get_state().extra_values[:2]
+    maze.step(0)  # north from row 0: off the grid
+    assert maze.get_state().extra_values[:2] == before
+
+
+def test_truncation_at_max_steps_is_not_termination():
+    maze = Maze(7, max_steps=3)
+    maze.reset()
+    steps = [maze.step(0) for _ in range(3)]
+    assert [s.truncated for s in steps] == [False, False, True]
+    assert not any(s.terminated for s in steps)
+
+
+def test_observation_is_the_9x9_egocentric_view():
+    maze = Maze(7)
+    obs = maze.reset()
+    assert obs.shape == (9, 9) and obs.dtype == np.uint8
+    assert obs[4, 4] == AGENT
+    assert (obs[:4] == OUTSIDE).all()          # the agent is on row 0: everything north is outside
+    maze.set_state(maze.cell_state(6, 2))
+    assert maze.observe()[4, 5] == EXIT        # the exit [6, 3] is east of [6, 2]
+    assert set(np.unique(maze.observe())) <= {FREE, WALL, EXIT, AGENT, OUTSIDE}
+
+
+def test_get_then_set_state_reproduces_the_observation_bit_for_bit():
+    maze = Maze(40)
+    maze.reset()
+    rng = np.random.default_rng(0)
+    for _ in range(50):
+        maze.step(int(rng.integers(4)))
+    state, obs = maze.get_state(), maze.observe()
+    other = Maze(40)
+    other.reset()
+    assert np.array_equal(other.set_state(state), obs)
+    assert other.get_state() == state
+
+
+def test_same_seed_same_trajectory():
+    def run(seed):
+        maze, rng = Maze(40), np.random.default_rng(seed)
+        maze.reset(seed=seed)
+        return [maze.step(int(rng.integers(4))).observation.tobytes() for _ in range(100)]
+    assert run(5) == run(5)
+
+
+@pytest.mark.parametrize('state,needle', [
+    (TaskState(extra_names=['row', 'col'], extra_values=[0.0]), '2 extra names but 1 values'),
+    (TaskState(extra_names=['row', 'col'], extra_values=[math.nan, 3.0]), 'not a finite number'),
+    (TaskState(extra_names=['row', 'col'], extra_values=[0.0, math.inf]), 'not a finite number'),
+    (TaskState(extra_names=['row', 'colum'], extra_values=[0.0, 3.0]), "unknown extra ['colum']"),
+    (TaskState(extra_names=['row', 'col'], extra_values=[0.5, 3.0]), 'row = 0.5 is not an integer'),
+    (TaskState(extra_names=['row', 'col'], extra_values=[9.0, 3.0]), 'outside the 7 x 7 maze'),
+    (TaskState(extra_names=['row', 'col'], extra_values=[1.0, 1.0]), 'is a wall'),
+    (TaskState(joint_names=['elbow'], joint_positions=[0.1]), 'no joints or objects'),
+    (TaskState(extra_names=['row'], extra_values=[0.0]), "needs extras 'row' and 'col'"),
+])
+def test_bad_states_are_refused_and_change_nothing(state, needle):
+    maze = Maze(7)
+    maze.reset()
+    maze.step(2)
+    before, obs = maze.get_state(), maze.observe()
+    with pytest.raises(ValueError) as err:
+        maze.set_state(state)
+    assert needle in str(err.value)
+    assert maze.get_state() == before and np.array_equal(maze.observe(), obs)
+
+
+@pytest.mark.parametrize('action', [-1, 4, 1.5, True, 'N'])
+def test_bad_actions_are_refused(action):
+    maze = Maze(7)
+    maze.reset()
+    with pytest.raises(ValueError, match='action'):
+        maze.step(action)
+
+
+def test_bad_layout_files_name_the_problem(tmp_path):
+    bad = tmp_path / 'bad.txt'
+    bad.write_text('...\n.x.\n...\n')
+    with pytest.raises(ValueError, match="unknown characters"):
+        load_layout(bad)
+    bad.write_text('.#.\n...\n')
+    with pytest.raises(ValueError, match='n x n grid'):
+        load_layout(bad)
+    bad.write_text('...\n...\n.#.\n')
+    with pytest.raises(ValueError, match='exit cell'):
+        load_layout(bad)
+
+
+def test_random_walk_helper_returns_a_reachable_state():
+    maze = Maze(7)
+    rng = np.random.default_rng(0)
+    free = {tuple(x) for x in np.argwhere(maze.grid == FREE)}
+    for _ in range(50):
+        s = maze.random_walk(maze.cell_state(0, 3), 10, rng)
+        assert (int(s.extra_values[0]), int(s.extra_values[1])) in free

@@ -1,0 +1,138 @@
+"""The pure environment API every trl_sim task implements (no rclpy): the sim node and the learners use it.
+
+Like dm_env / Gymnasium, an episode ends either `terminated` (a terminal state of the MDP: do not bootstrap) or
+`truncated` (the max-steps limit: bootstrap), never both. Rewards come as named terms ('task' = r_f).
+A task's resettable state (paper Assumption 1) is a plain dict of named float values, so it maps one to one
+onto trl_msgs/TaskState: joints (name -> position, velocity), object poses, and named extras.
+"""
+import abc
+import dataclasses
+import math
+from typing import Dict, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+
+@dataclasses.dataclass
+class Step:
+    observation: np.ndarray
+    reward_terms: Dict[str, float]
+    terminated: bool
+    truncated: bool
+
+    @property
+    def reward(self) -> float:
+        return float(sum(self.reward_terms.values()))
+
+
+@dataclasses.dataclass
+class ObservationSpec:
+    shape: Tuple[int, ...]
+    dtype: str            # numpy dtype name
+    encoding: str         # sensor_msgs/Image encoding: 'mono8' (codes), 'rgb8', '32FC1' (depth in metres)
+
+
+@dataclasses.dataclass
+class ActionSpec:
+    num_actions: int
+    names: List[str]
+
+    def check(self, action) -> int:
+        if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
+            raise ValueError(f'action {action!r}: must be an integer index in [0, {self.num_actions})')
+        if not 0 <= int(action) < self.num_actions:
+            raise ValueError(f'action {int(action)} out of range [0, {self.num_actions}) '
+                             f'({", ".join(f"{i}={n}" for i, n in enumerate(self.names))})')
+        return int(action)
+
+
+@dataclasses.dataclass
+class TaskState:
+    """Pure-Python mirror of trl_msgs/TaskState."""
+    joint_names: List[str] = dataclasses.field(default_factory=list)
+    joint_positions: List[float] = dataclasses.field(default_factory=list)
+    joint_velocities: List[float] = dataclasses.field(default_factory=list)
+    object_names: List[str] = dataclasses.field(default_factory=list)
+    object_poses: List[List[float]] = dataclasses.field(default_factory=list)  # [x y z qw qx qy qz] each
+    extra_names: List[str] = dataclasses.field(default_factory=list)
+    extra_values: List[float] = dataclasses.field(default_factory=list)
+
+    def vector(self) -> np.ndarray:
+        """All values in a fixed order, for the curriculum's kernel and de-duplication."""
+        parts = [self.joint_positions, self.joint_velocities, [v for p in self.object_poses for v in p],
+                 self.extra_values]
+        return np.array([v for part in parts for v in part], dtype=np.float64)
+
+    def check_shape(self) -> None:
+        """Lengths agree and every value is finite, or ValueError naming the field."""
+        if len(self.joint_positions) != len(self.joint_names):
+            raise ValueError(f'state: {len(self.joint_names)} joint names but {len(self.joint_positions)} positions')
+        if self.joint_velocities and len(self.joint_velocities) != len(self.joint_names):
+            raise ValueError(f'state: {len(self.joint_names)} joint names but {len(self.joint_velocities)} '
+                             f'velocities')
+        if len(self.object_poses) != len(self.object_names):
+            raise ValueError(f'state: {len(self.object_names)} object names but {len(self.object_poses)} poses')
+        for name, pose in zip(self.object_names, self.object_poses):
+            if len(pose) != 7:
+                raise ValueError(f'state: pose of {name!r} has {len(pose)} values, needs 7 (x y z qw qx qy qz)')
+        if len(self.extra_values) != len(self.extra_names):
+            raise ValueError(f'state: {len(self.extra_names)} extra names but {len(self.extra_values)} values')
+        for field in ('joint_positions', 'joint_velocities', 'extra_values'):
+            for i, v in enumerate(getattr(self, field)):
+                if not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
+                    raise ValueError(f'state: {field}[{i}] = {v!r} is not a finite number')
+        for name, pose in zip(self.object_names, self.object_poses):
+            if not all(math.isfinite(v) for v in pose):
+                raise ValueError(f'state: pose of {name!r} holds NaN or inf')
+
+
+class Task(abc.ABC):
+    """One environment instance. `set_state` either applies the whole state or raises and changes nothing."""
+
+    name: str
+    observation_spec: ObservationSpec
+    action_spec: ActionSpec
+    max_steps: int
+
+    @abc.abstractmethod
+    def reset(self, seed: Optional[int] = None) -> np.ndarray: ...
+
+    @abc.abstractmethod
+    def step(self, action: int) -> Step: ...
+
+    @abc.abstractmethod
+    def get_state(self) -> TaskState: ...
+
+    @abc.abstractmethod
+    def set_state(self, state: TaskState) -> np.ndarray: ...
+
+    @abc.abstractmethod
+    def observe(self) -> np.ndarray: ...
+
+    def random_walk(self, state: TaskState, steps: int, rng: np.random.Generator) -> TaskState:
+        """Reset to `state`, take `steps` uniformly random actions (stopping early at a terminal state), return
+        the state reached. The curriculum's RandomWalk (paper Alg. 2)."""
+        self.set_state(state)
+        for _ in range(steps):
+            if self.step(int(rng.integers(self.action_spec.num_actions))).terminated:
+                break
+        return self.get_state()
+
+    def sample_nearby(self, state: TaskState, count: int, rng: np.random.Generator,
+                      steps: int = 2) -> List[TaskState]:
+        """SampleNearby(s, K): `count` short random walks from `state` (paper Alg. 1 and 3)."""
+        return [self.random_walk(state, steps, rng) for _ in range(count)]
+
+
+def check_seed(seed) -> Optional[int]:
+    if seed is None:
+        return None
+    if isinstance(seed, (bool, np.bool_)) or not isinstance(seed, (int, np.integer)) or seed < 0:
+        raise ValueError(f'seed {seed!r}: must be a non-negative integer')
+    return int(seed)
+
+
+def require_names(given: Sequence[str], known: Sequence[str], what: str) -> None:
+    unknown = [n for n in given if n not in known]
+    if unknown:
+        raise ValueError(f'state: unknown {what} {unknown}; this task has {list(known)}')
