@@ -18,6 +18,7 @@ a seed at start-up.
 
 Resettable state: extras 'row', 'col' (the agent's cell) and 'steps' (steps taken in the episode).
 """
+import dataclasses
 import pathlib
 from typing import Optional
 
@@ -184,6 +185,17 @@ class Maze(Task):
             raise ValueError(f'state: steps = {steps} outside [0, {self.max_steps})')
         self.pos, self.steps = (r, c), steps  # validated whole before anything changes
         return self.observe()
+
+
+@dataclasses.dataclass
+class MazeFactory:
+    """A picklable maker of Maze instances, one per A3C worker process."""
+    size: int = 7
+    max_steps: int = 100
+    layout_seed: Optional[int] = None
+
+    def __call__(self, worker_id: int = 0) -> Maze:
+        return Maze(self.size, self.max_steps, self.layout_seed)
 
 
 def solve(maze: Maze) -> list:

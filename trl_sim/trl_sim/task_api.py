@@ -109,6 +109,10 @@ class Task(abc.ABC):
     @abc.abstractmethod
     def observe(self) -> np.ndarray: ...
 
+    def reset_to(self, start: Optional[TaskState]) -> np.ndarray:
+        """Start an episode at `start`, or at the task start when None (the learner's entry point)."""
+        return self.reset() if start is None else self.set_state(start)
+
     def random_walk(self, state: TaskState, steps: int, rng: np.random.Generator) -> TaskState:
         """Reset to `state`, take `steps` uniformly random actions (stopping early at a terminal state), return
         the state reached. The curriculum's RandomWalk (paper Alg. 2)."""

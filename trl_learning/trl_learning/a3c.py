@@ -1,0 +1,320 @@
+"""A3C (Mnih et al. 2016), the RL solver of every experiment in the Tendency RL paper. Pure torch/numpy.
+
+The split follows SB3's policy / rollout / update: `ActorCritic` (networks.py) is the policy, `Worker.rollout`
+collects up to t_max steps, `Worker.update` computes returns (returns.py) and the loss and applies it to the
+shared model through the shared optimizer. `A3C.train` runs N workers as processes (Hogwild: each computes
+gradients on a local copy and writes them into the shared model; Adam's statistics live in shared memory too).
+One torch thread per worker, so workers do not serialise each other on the cores.
+
+What comes in through interfaces, not ROS: the environment (`env_factory(worker_id)` -> an object with
+`reset_to(start) -> obs` and `step(action) -> trl_sim.task_api.Step`), the reward shaper
+(`shaper_factory()` -> a trl_learning.hybrid_reward.HybridReward, or None for the task reward alone), the start
+states (`start_source.sample(rng) -> (start_id, start)`), and the outcome sink (`outcome_sink(EpisodeOutcome)`,
+called in the main process).
+"""
+import dataclasses
+import math
+import multiprocessing
+import queue as queue_module
+import time
+from typing import Any, Callable, List, Optional, Sequence
+
+import numpy as np
+import torch
+from torch import nn
+
+from trl_learning.networks import ActorCritic, build_network, encode_observation
+from trl_learning.returns import gae, n_step_returns
+
+
+@dataclasses.dataclass
+class A3CConfig:
+    network: str = 'maze'
+    """Network preset of paper App. D: maze, mario, mujoco, pick_and_place."""
+    observation_encoding: str = 'maze_codes'
+    """How raw observations become network input (networks.encode_observation)."""
+    workers: int = 2
+    """Asynchronous workers (processes). The paper ran 8 or 12 threads on a GPU; this machine has 2 cores."""
+    t_max: int = 20
+    """Steps per rollout before an update (A3C's t_max; 20 as in ikostrikov/pytorch-a3c and the LSTM agents of
+    universe-starter-agent)."""
+    gamma: float = 0.99
+    """Discount (Mnih et al. 2016)."""
+    gae_lambda: float = 1.0
+    """GAE lambda; 1.0 gives A3C's plain n-step advantage (ikostrikov/pytorch-a3c's default)."""
+    learning_rate: float = 1e-4
+    """Adam step size (ikostrikov/pytorch-a3c: 1e-4)."""
+    entropy_coef: float = 0.01
+    """Entropy bonus beta (Mnih et al. 2016: 0.01)."""
+    value_loss_coef: float = 0.5
+    """Weight of the critic's squared error (ikostrikov/pytorch-a3c: 0.5)."""
+    max_grad_norm: float = 50.0
+    """Gradient-norm clip (ikostrikov/pytorch-a3c: 50)."""
+    seed: int = 0
+    """Worker w seeds torch and numpy with seed + w."""
+
+    def validate(self) -> 'A3CConfig':
+        checks = [
+            (self.workers >= 1, 'workers', 'an integer >= 1'),
+            (self.t_max >= 1, 't_max', 'an integer >= 1'),
+            (0 <= self.gamma <= 1, 'gamma', 'in [0, 1]'),
+            (0 <= self.gae_lambda <= 1, 'gae_lambda', 'in [0, 1]'),
+            (self.learning_rate > 0, 'learning_rate', '> 0'),
+            (self.entropy_coef >= 0, 'entropy_coef', '>= 0'),
+            (self.value_loss_coef >= 0, 'value_loss_coef', '>= 0'),
+            (self.max_grad_norm > 0, 'max_grad_norm', '> 0'),
+        ]
+        for ok, name, allowed in checks:
+            value = getattr(self, name)
+            if not ok or (isinstance(value, float) and not math.isfinite(value)):
+                raise ValueError(f'A3CConfig.{name} = {value!r}: must be {allowed}')
+        return self
+
+
+class SharedAdam(torch.optim.Adam):
+    """Adam whose moment estimates and step counts are in shared memory, created eagerly so that worker
+    processes share them (the pattern of ikostrikov/pytorch-a3c)."""
+
+    def __init__(self, params, lr: float):
+        super().__init__(params, lr=lr)
+        for group in self.param_groups:
+            for p in group['params']:
+                state = self.state[p]
+                state['step'] = torch.zeros(())
+                state['exp_avg'] = torch.zeros_like(p.data)
+                state['exp_avg_sq'] = torch.zeros_like(p.data)
+        self.share_memory()
+
+    def share_memory(self) -> None:
+        for group in self.param_groups:
+            for p in group['params']:
+                for value in self.state[p].values():
+                    value.share_memory_()
+
+
+@dataclasses.dataclass
+class EpisodeOutcome:
+    worker: int
+    start_id: int
+    success: bool
+    steps: int
+    task_return: float
+    total_return: float
+    global_steps: int
+
+
+class TaskStartSource:
+    """Every episode starts at the task start (reset())."""
+
+    def sample(self, rng: np.random.Generator):
+        return 0, None
+
+
+@dataclasses.dataclass
+class FixedStartSet:
+    """Start states drawn uniformly from a list (a curriculum phase); start_id = index + 1."""
+    states: Sequence[Any]
+
+    def sample(self, rng: np.random.Generator):
+        i = int(rng.integers(len(self.states)))
+        return i + 1, self.states[i]
+
+
+@dataclasses.dataclass
+class Rollout:
+    """Up to t_max steps of one episode: enough to replay them through the network for the update."""
+    inputs: List[torch.Tensor]           # encoded observations the actions were chosen from
+    actions: List[int]
+    initial_state: Any                   # LSTM state before the first step (detached)
+    task_rewards: List[float]
+    next_observations: List[np.ndarray]  # raw observations each step produced (for the reward shaper)
+    terminated: bool
+    truncated: bool
+    bootstrap: float                     # V of the last next observation (0 when terminated)
+
+
+class Worker:
+    """One environment, one local network; `run_update()` = one rollout + one update of the shared model."""
+
+    def __init__(self, worker_id: int, config: A3CConfig, shared_model: ActorCritic, optimizer, env,
+                 shaper=None, start_source=None):
+        self.id, self.config, self.shared, self.optimizer = worker_id, config, shared_model, optimizer
+        self.env, self.shaper = env, shaper
+        self.start_source = start_source or TaskStartSource()
+        self.rng = np.random.default_rng(config.seed + worker_id)
+        self.local = build_network(config.network, shared_model.input_shape, shared_model.num_actions)
+        self.lstm_state = None
+        self.obs = None
+        self.start_id = 0
+        self.episode_steps = 0
+        self.total_steps = 0
+        self.episode_task_return = self.episode_total_return = 0.0
+
+    def encode(self, obs) -> torch.Tensor:
+        return torch.from_numpy(encode_observation(obs, self.config.observation_encoding)).unsqueeze(0)
+
+    def begin_episode(self) -> None:
+        self.start_id, start = self.start_source.sample(self.rng)
+        self.obs = self.env.reset_to(start)
+        self.lstm_state = self.local.initial_state()  # LSTM state reset at every episode start
+        self.episode_steps = 0
+        self.episode_task_return = self.episode_total_return = 0.0
+        if self.shaper is not None:
+            self.shaper.start_episode(self.obs)
+
+    def rollout(self) -> Rollout:
+        """Act for up to t_max steps (no graph kept: the update replays the steps with gradients)."""
+        if self.obs is None:
+            self.begin_episode()
+        # Truncated backprop through time: the LSTM state carries over, its gradient does not.
+        self.lstm_state = tuple(s.detach() for s in self.lstm_state)
+        r = Rollout([], [], self.lstm_state, [], [], False, False, 0.0)
+        with torch.no_grad():
+            for _ in range(self.config.t_max):
+                x = self.encode(self.obs)
+                logits, _, self.lstm_state = self.local(x, self.lstm_state)
+                action = int(torch.distributions.Categorical(logits=logits).sample().item())
+                step = self.env.step(action)
+                r.inputs.append(x)
+                r.actions.append(action)
+                r.task_rewards.append(float(step.reward_terms.get('task', step.reward)))
+                r.next_observations.append(step.observation)
+                self.obs = step.observation
+                self.episode_steps += 1
+                self.total_steps += 1
+                if step.terminated or step.truncated:
+                    r.terminated, r.truncated = step.terminated, step.truncated
+                    break
+            if not r.terminated:
+                _, v, _ = self.local(self.encode(self.obs), self.lstm_state)
+                r.bootstrap = float(v[0])
+        return r
+
+    def rewards(self, r: Rollout) -> np.ndarray:
+        task = np.array(r.task_rewards)
+        if self.shaper is None:
+            return task
+        return self.shaper.shape(np.stack(r.next_observations), task).total  # one hint batch per rollout
+
+    def loss(self, r: Rollout, rewards: np.ndarray, model: Optional[ActorCritic] = None) -> torch.Tensor:
+        """A3C loss: policy gradient with the n-step (or GAE) advantage, critic MSE, entropy bonus."""
+        model = model or self.local
+        state, log_probs, entropies, values = r.initial_state, [], [], []
+        for x, a in zip(r.inputs, r.actions):
+            logits, value, state = model(x, state)
+            dist = torch.distributions.Categorical(logits=logits)
+            log_probs.append(dist.log_prob(torch.tensor([a]))[0])
+            entropies.append(dist.entropy()[0])
+            values.append(value[0])
+        values_t = torch.stack(values)
+        v = values_t.detach().numpy().astype(np.float64)
+        next_values = np.append(v[1:], r.bootstrap)
+        n = len(rewards)
+        terminated, truncated = np.zeros(n, bool), np.zeros(n, bool)
+        terminated[-1], truncated[-1] = r.terminated, r.truncated
+        cfg = self.config
+        returns = n_step_returns(rewards, v, next_values, terminated, truncated, cfg.gamma)
+        if cfg.gae_lambda < 1.0:
+            advantages = gae(rewards, v, next_values, terminated, truncated, cfg.gamma, cfg.gae_lambda)
+        else:
+            advantages = returns - v
+        policy_loss = -(torch.stack(log_probs) * torch.as_tensor(advantages, dtype=torch.float32)).sum()
+        value_loss = 0.5 * ((torch.as_tensor(returns, dtype=torch.float32) - values_t) ** 2).sum()
+        entropy = torch.stack(entropies).sum()
+        return policy_loss + cfg.value_loss_coef * value_loss - cfg.entropy_coef * entropy
+
+    def apply(self, loss: torch.Tensor) -> None:
+        self.local.zero_grad()
+        loss.backward()
+        nn.utils.clip_grad_norm_(self.local.parameters(), self.config.max_grad_norm)
+        for local_p, shared_p in zip(self.local.parameters(), self.shared.parameters()):
+            shared_p.grad = local_p.grad  # Hogwild: hand this worker's gradient to the shared model
+        self.optimizer.step()
+
+    def run_update(self) -> Optional[EpisodeOutcome]:
+        """Sync from the shared model, one rollout, one update. Returns the episode's outcome if it ended."""
+        self.local.load_state_dict(self.shared.state_dict())
+        r = self.rollout()
+        rewards = self.rewards(r)
+        self.apply(self.loss(r, rewards))
+        self.episode_task_return += float(np.sum(r.task_rewards))
+        self.episode_total_return += float(np.sum(rewards))
+        if r.terminated or r.truncated:
+            outcome = EpisodeOutcome(self.id, self.start_id, bool(r.terminated and self.episode_task_return > 0),
+                                     self.episode_steps, self.episode_task_return, self.episode_total_return, 0)
+            self.obs = None  # the next rollout begins a new episode (and resets the LSTM state)
+            return outcome
+        return None
+
+
+def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper_factory, start_source,
+                 counter, lock, stop_at, outcomes, errors):
+    torch.set_num_threads(1)
+    torch.manual_seed(config.seed + worker_id)
+    try:
+        worker = Worker(worker_id, config, shared_model, optimizer, env_factory(worker_id),
+                        shaper_factory() if shaper_factory else None, start_source)
+        while counter.value < stop_at:
+            before = worker.total_steps
+            outcome = worker.run_update()
+            with lock:
+                counter.value += worker.total_steps - before
+                total = counter.value
+            if outcome:
+                outcome.global_steps = total
+                outcomes.put(outcome)
+    except BaseException as exc:  # noqa: B902 - reported to the parent, which raises it
+        import traceback
+        errors.put(f'worker {worker_id}: {type(exc).__name__}: {exc}\n{traceback.format_exc()}')
+
+
+class A3C:
+    """The shared model and optimizer, and the worker processes that train them."""
+
+    def __init__(self, config: A3CConfig, input_shape: Sequence[int], num_actions: int):
+        self.config = config.validate()
+        torch.manual_seed(config.seed)
+        self.model = build_network(config.network, input_shape, num_actions)
+        self.model.share_memory()
+        self.optimizer = SharedAdam(self.model.parameters(), lr=config.learning_rate)
+        self.global_steps = 0
+        self.episodes = 0
+
+    def train(self, env_factory: Callable[[int], Any], steps: int, shaper_factory: Optional[Callable] = None,
+              start_source=None, outcome_sink: Optional[Callable[[EpisodeOutcome], None]] = None,
+              timeout_s: float = 3600.0) -> List[EpisodeOutcome]:
+        """Run the workers until `steps` more env steps are done. Factories and the start source must pickle
+        (worker processes are spawned, not forked: safe with threads, rclpy and torch)."""
+        ctx = multiprocessing.get_context('spawn')
+        counter, lock = ctx.Value('q', self.global_steps), ctx.Lock()
+        outcomes, errors = ctx.Queue(), ctx.Queue()
+        stop_at = self.global_steps + steps
+        procs = [ctx.Process(target=_worker_main, daemon=True,
+                             args=(w, self.config, self.model, self.optimizer, env_factory, shaper_factory,
+                                   start_source, counter, lock, stop_at, outcomes, errors))
+                 for w in range(self.config.workers)]
+        for p in procs:
+            p.start()
+        results = []
+        deadline = time.monotonic() + timeout_s
+        try:
+            while any(p.is_alive() for p in procs) or not outcomes.empty():
+                try:
+                    outcome = outcomes.get(timeout=0.1)
+                except queue_module.Empty:
+                    if time.monotonic() > deadline:
+                        raise TimeoutError(f'A3C.train: workers still running after {timeout_s} s')
+                    continue
+                results.append(outcome)
+                if outcome_sink:
+                    outcome_sink(outcome)
+        finally:
+            for p in procs:
+                p.join(timeout=5)
+                if p.is_alive():
+                    p.terminate()
+        if not errors.empty():
+            raise RuntimeError(errors.get())
+        self.global_steps = counter.value
+        self.episodes += len(results)
+        return results

@@ -1,0 +1,78 @@
+"""Crash-safe A3C checkpoints: model, optimizer state, counters and RNG states.
+
+Written atomically (a temporary file in the same folder, fsync, then rename over the target), so a crash or a
+full disk mid-save leaves the previous checkpoint whole. Loaded with torch.load(weights_only=True): a checkpoint
+is data, never code. Every failure names the file and what is wrong with it.
+"""
+import os
+import pathlib
+import random
+
+import numpy as np
+import torch
+
+FORMAT = 'trl-a3c-checkpoint/1'
+
+
+def save_checkpoint(path, a3c, extra: dict = None) -> pathlib.Path:
+    path = pathlib.Path(path)
+    model = a3c.model
+    payload = {
+        'format': FORMAT,
+        'network': {'preset': a3c.config.network, 'input_shape': list(model.input_shape),
+                    'num_actions': model.num_actions},
+        'model': model.state_dict(),
+        'optimizer': a3c.optimizer.state_dict(),
+        'counters': {'global_steps': int(a3c.global_steps), 'episodes': int(a3c.episodes)},
+        'rng': {'torch': torch.get_rng_state(), 'python': list(random.getstate()[1]),
+                'python_version': random.getstate()[0], 'python_gauss': random.getstate()[2],
+                'numpy': np.random.get_state()[1].tolist(), 'numpy_pos': int(np.random.get_state()[2])},
+        'extra': extra or {},
+    }
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f'.{path.name}.tmp-{os.getpid()}')
+    try:
+        with open(tmp, 'wb') as f:
+            torch.save(payload, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)  # atomic on POSIX: readers see the old file or the new one, never half of one
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path
+
+
+def load_checkpoint(path, a3c, restore_rng: bool = True) -> dict:
+    """Load into an A3C whose network matches; returns the checkpoint's `extra` dict."""
+    path = pathlib.Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f'{path}: no such checkpoint')
+    try:
+        payload = torch.load(path, weights_only=True)
+    except Exception as exc:
+        raise ValueError(f'{path}: not a readable checkpoint (corrupt or truncated?): {type(exc).__name__}: '
+                         f'{str(exc).splitlines()[0] if str(exc) else ""}') from exc
+    if not isinstance(payload, dict) or payload.get('format') != FORMAT:
+        raise ValueError(f'{path}: not a {FORMAT} file')
+    net = payload['network']
+    model = a3c.model
+    mine = {'preset': a3c.config.network, 'input_shape': list(model.input_shape), 'num_actions': model.num_actions}
+    if net != mine:
+        raise ValueError(f'{path}: checkpoint of network {net["preset"]} with input shape {net["input_shape"]} and '
+                         f'{net["num_actions"]} actions; this learner is {mine["preset"]} with input shape '
+                         f'{mine["input_shape"]} and {mine["num_actions"]} actions')
+    try:
+        model.load_state_dict(payload['model'])
+        a3c.optimizer.load_state_dict(payload['optimizer'])
+    except (RuntimeError, KeyError, ValueError) as exc:
+        raise ValueError(f'{path}: weights do not fit this network: {str(exc).splitlines()[0]}') from exc
+    a3c.optimizer.share_memory()  # load_state_dict replaces the state tensors: share the new ones
+    a3c.global_steps = payload['counters']['global_steps']
+    a3c.episodes = payload['counters']['episodes']
+    if restore_rng:
+        rng = payload['rng']
+        torch.set_rng_state(rng['torch'])
+        random.setstate((rng['python_version'], tuple(rng['python']), rng['python_gauss']))
+        np.random.set_state(('MT19937', np.array(rng['numpy'], dtype=np.uint32), rng['numpy_pos']))
+    return payload['extra']

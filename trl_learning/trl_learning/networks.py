@@ -1,0 +1,102 @@
+"""The policy networks of paper App. D: convolutions (stride 1), an LSTM, a fully connected layer, and actor and
+critic heads. ReLU after every convolution and after the FC layer (the paper does not name the activation;
+ReLU is what A3C used, Mnih et al. 2016).
+
+| preset          | convolutions (filters @ size)          | LSTM | FC  |
+| maze            | 12@4x4, 24@3x3, 48@2x2                 | 384  | 96  |
+| mario           | 48@4x4, 48@3x3, 96@2x2                 | 960  | 240 |
+| mujoco          | 12@4x4, 24@3x3, 48@2x2, 48@2x2         | 1536 | 96  |
+| pick_and_place  | mujoco + 96@2x2                        | 480  | 96  |
+
+Inputs are float tensors (batch, channels, height, width). `encode_observation` turns a task's raw observation
+into that: Maze codes (uint8 0..4) become 5 one-hot channels, rgb8 images are scaled to [0, 1] channels-first,
+depth (H, W) float gets one channel.
+"""
+import dataclasses
+from typing import Dict, Optional, Sequence, Tuple
+
+import numpy as np
+import torch
+from torch import nn
+
+
+@dataclasses.dataclass(frozen=True)
+class NetworkSpec:
+    convs: Tuple[Tuple[int, int], ...]   # (filters, kernel size), stride 1
+    lstm: int
+    fc: int
+
+
+PRESETS: Dict[str, NetworkSpec] = {
+    'maze': NetworkSpec(((12, 4), (24, 3), (48, 2)), 384, 96),
+    'mario': NetworkSpec(((48, 4), (48, 3), (96, 2)), 960, 240),
+    'mujoco': NetworkSpec(((12, 4), (24, 3), (48, 2), (48, 2)), 1536, 96),
+    'pick_and_place': NetworkSpec(((12, 4), (24, 3), (48, 2), (48, 2), (96, 2)), 480, 96),
+}
+
+MAZE_CODES = 5  # free, wall, exit, agent, outside
+
+
+def encode_observation(obs: np.ndarray, encoding: str) -> np.ndarray:
+    """Raw observation -> float32 (C, H, W)."""
+    arr = np.asarray(obs)
+    if encoding == 'maze_codes':
+        if arr.ndim != 2:
+            raise ValueError(f'maze observation of shape {arr.shape}: expected (H, W) codes')
+        return (np.arange(MAZE_CODES)[:, None, None] == arr[None]).astype(np.float32)
+    if encoding == 'rgb8':
+        if arr.ndim != 3 or arr.shape[2] != 3:
+            raise ValueError(f'rgb8 observation of shape {arr.shape}: expected (H, W, 3)')
+        return np.ascontiguousarray(arr.transpose(2, 0, 1), dtype=np.float32) / 255.0
+    if encoding == 'depth':
+        if arr.ndim != 2:
+            raise ValueError(f'depth observation of shape {arr.shape}: expected (H, W)')
+        return arr[None].astype(np.float32)
+    raise ValueError(f'observation encoding {encoding!r}: one of maze_codes, rgb8, depth')
+
+
+class ActorCritic(nn.Module):
+    def __init__(self, input_shape: Sequence[int], num_actions: int, spec: NetworkSpec):
+        super().__init__()
+        self.input_shape = tuple(int(s) for s in input_shape)
+        if len(self.input_shape) != 3:
+            raise ValueError(f'ActorCritic: input shape {self.input_shape} must be (channels, height, width)')
+        layers, channels = [], self.input_shape[0]
+        h, w = self.input_shape[1:]
+        for filters, size in spec.convs:
+            layers += [nn.Conv2d(channels, filters, size, stride=1), nn.ReLU()]
+            channels, h, w = filters, h - size + 1, w - size + 1
+            if h < 1 or w < 1:
+                raise ValueError(f'ActorCritic: input {self.input_shape} is too small for convolutions {spec.convs}')
+        self.convs = nn.Sequential(*layers, nn.Flatten())
+        self.lstm = nn.LSTMCell(channels * h * w, spec.lstm)
+        self.fc = nn.Sequential(nn.Linear(spec.lstm, spec.fc), nn.ReLU())
+        self.actor = nn.Linear(spec.fc, num_actions)
+        self.critic = nn.Linear(spec.fc, 1)
+        self.spec, self.num_actions = spec, num_actions
+        # Small initial policy logits: a near-uniform first policy explores (as in common A3C implementations).
+        nn.init.normal_(self.actor.weight, std=0.01)
+        nn.init.zeros_(self.actor.bias)
+        self.lstm.bias_ih.data.zero_()
+        self.lstm.bias_hh.data.zero_()
+
+    def initial_state(self, batch: int = 1) -> Tuple[torch.Tensor, torch.Tensor]:
+        zeros = torch.zeros(batch, self.spec.lstm)
+        return zeros, zeros.clone()
+
+    def forward(self, x: torch.Tensor, state: Optional[Tuple[torch.Tensor, torch.Tensor]] = None):
+        """x: (batch, C, H, W). Returns policy logits, values (batch,), and the next LSTM state."""
+        if x.dim() != 4 or tuple(x.shape[1:]) != self.input_shape:
+            raise ValueError(f'ActorCritic: observation batch of shape {tuple(x.shape)}, the network takes '
+                             f'(batch, {", ".join(map(str, self.input_shape))})')
+        if state is None:
+            state = self.initial_state(x.shape[0])
+        h, c = self.lstm(self.convs(x), state)
+        features = self.fc(h)
+        return self.actor(features), self.critic(features).squeeze(-1), (h, c)
+
+
+def build_network(preset: str, input_shape: Sequence[int], num_actions: int) -> ActorCritic:
+    if preset not in PRESETS:
+        raise ValueError(f'network preset {preset!r}: one of {sorted(PRESETS)}')
+    return ActorCritic(input_shape, num_actions, PRESETS[preset])
