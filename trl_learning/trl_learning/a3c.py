@@ -101,6 +101,7 @@ class EpisodeOutcome:
     task_return: float
     total_return: float
     global_steps: int
+    wall_time: float = 0.0  # time.time() when the worker finished the episode
 
 
 class TaskStartSource:
@@ -199,14 +200,10 @@ class Worker:
     def loss(self, r: Rollout, rewards: np.ndarray, model: Optional[ActorCritic] = None) -> torch.Tensor:
         """A3C loss: policy gradient with the n-step (or GAE) advantage, critic MSE, entropy bonus."""
         model = model or self.local
-        state, log_probs, entropies, values = r.initial_state, [], [], []
-        for x, a in zip(r.inputs, r.actions):
-            logits, value, state = model(x, state)
-            dist = torch.distributions.Categorical(logits=logits)
-            log_probs.append(dist.log_prob(torch.tensor([a]))[0])
-            entropies.append(dist.entropy()[0])
-            values.append(value[0])
-        values_t = torch.stack(values)
+        logits, values_t, _ = model.forward_sequence(torch.cat(r.inputs), r.initial_state)
+        dist = torch.distributions.Categorical(logits=logits)
+        log_probs = dist.log_prob(torch.tensor(r.actions))
+        entropy = dist.entropy().sum()
         v = values_t.detach().numpy().astype(np.float64)
         next_values = np.append(v[1:], r.bootstrap)
         n = len(rewards)
@@ -218,9 +215,8 @@ class Worker:
             advantages = gae(rewards, v, next_values, terminated, truncated, cfg.gamma, cfg.gae_lambda)
         else:
             advantages = returns - v
-        policy_loss = -(torch.stack(log_probs) * torch.as_tensor(advantages, dtype=torch.float32)).sum()
+        policy_loss = -(log_probs * torch.as_tensor(advantages, dtype=torch.float32)).sum()
         value_loss = 0.5 * ((torch.as_tensor(returns, dtype=torch.float32) - values_t) ** 2).sum()
-        entropy = torch.stack(entropies).sum()
         return policy_loss + cfg.value_loss_coef * value_loss - cfg.entropy_coef * entropy
 
     def apply(self, loss: torch.Tensor) -> None:
@@ -261,7 +257,7 @@ def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper
                 counter.value += worker.total_steps - before
                 total = counter.value
             if outcome:
-                outcome.global_steps = total
+                outcome.global_steps, outcome.wall_time = total, time.time()
                 outcomes.put(outcome)
     except BaseException as exc:  # noqa: B902 - reported to the parent, which raises it
         import traceback

@@ -8,6 +8,12 @@ ReLU is what A3C used, Mnih et al. 2016).
 | mujoco          | 12@4x4, 24@3x3, 48@2x2, 48@2x2         | 1536 | 96  |
 | pick_and_place  | mujoco + 96@2x2                        | 480  | 96  |
 
+Pooling (our choice; App. D names none): the MuJoCo presets put a 2 x 2 max-pool (ceil mode) after each of their
+first three convolutions. Taken literally, four stride-1 convolutions on a 64 x 64 image leave 48 x 57 x 57 =
+155,952 features, and an LSTM of 1536 units on them has 958 M input weights (3.8 GB): no machine trains that in
+A3C. With the pools: 48 x 6 x 6 = 1,728 features (64 x 64) and 96 x 1 x 17 (160 x 32). Maze and Mario inputs are
+small (9 x 9, 16 x 13) and stay exactly as the paper gives them.
+
 Inputs are float tensors (batch, channels, height, width). `encode_observation` turns a task's raw observation
 into that: Maze codes (uint8 0..4) become 5 one-hot channels, rgb8 images are scaled to [0, 1] channels-first,
 depth (H, W) float gets one channel.
@@ -25,13 +31,14 @@ class NetworkSpec:
     convs: Tuple[Tuple[int, int], ...]   # (filters, kernel size), stride 1
     lstm: int
     fc: int
+    pool_after: int = 0                  # the first `pool_after` convolutions are followed by a 2 x 2 max-pool
 
 
 PRESETS: Dict[str, NetworkSpec] = {
     'maze': NetworkSpec(((12, 4), (24, 3), (48, 2)), 384, 96),
     'mario': NetworkSpec(((48, 4), (48, 3), (96, 2)), 960, 240),
-    'mujoco': NetworkSpec(((12, 4), (24, 3), (48, 2), (48, 2)), 1536, 96),
-    'pick_and_place': NetworkSpec(((12, 4), (24, 3), (48, 2), (48, 2), (96, 2)), 480, 96),
+    'mujoco': NetworkSpec(((12, 4), (24, 3), (48, 2), (48, 2)), 1536, 96, pool_after=3),
+    'pick_and_place': NetworkSpec(((12, 4), (24, 3), (48, 2), (48, 2), (96, 2)), 480, 96, pool_after=3),
 }
 
 MAZE_CODES = 5  # free, wall, exit, agent, outside
@@ -63,11 +70,14 @@ class ActorCritic(nn.Module):
             raise ValueError(f'ActorCritic: input shape {self.input_shape} must be (channels, height, width)')
         layers, channels = [], self.input_shape[0]
         h, w = self.input_shape[1:]
-        for filters, size in spec.convs:
+        for i, (filters, size) in enumerate(spec.convs):
             layers += [nn.Conv2d(channels, filters, size, stride=1), nn.ReLU()]
             channels, h, w = filters, h - size + 1, w - size + 1
             if h < 1 or w < 1:
                 raise ValueError(f'ActorCritic: input {self.input_shape} is too small for convolutions {spec.convs}')
+            if i < spec.pool_after:
+                layers.append(nn.MaxPool2d(2, ceil_mode=True))
+                h, w = -(-h // 2), -(-w // 2)
         self.convs = nn.Sequential(*layers, nn.Flatten())
         self.lstm = nn.LSTMCell(channels * h * w, spec.lstm)
         self.fc = nn.Sequential(nn.Linear(spec.lstm, spec.fc), nn.ReLU())
@@ -94,6 +104,21 @@ class ActorCritic(nn.Module):
         h, c = self.lstm(self.convs(x), state)
         features = self.fc(h)
         return self.actor(features), self.critic(features).squeeze(-1), (h, c)
+
+    def forward_sequence(self, x: torch.Tensor, state: Tuple[torch.Tensor, torch.Tensor]):
+        """One episode's steps x: (T, C, H, W) from LSTM state `state` (batch 1). The convolutions and heads run
+        as one batch (they are not recurrent); only the LSTM cell steps through time. Same result as T forward
+        calls (tested), much cheaper to backpropagate."""
+        if x.dim() != 4 or tuple(x.shape[1:]) != self.input_shape:
+            raise ValueError(f'ActorCritic: observation sequence of shape {tuple(x.shape)}, the network takes '
+                             f'(T, {", ".join(map(str, self.input_shape))})')
+        features = self.convs(x)
+        hs = []
+        for t in range(features.shape[0]):
+            state = self.lstm(features[t:t + 1], state)
+            hs.append(state[0])
+        out = self.fc(torch.cat(hs))
+        return self.actor(out), self.critic(out).squeeze(-1), state
 
 
 def build_network(preset: str, input_shape: Sequence[int], num_actions: int) -> ActorCritic:

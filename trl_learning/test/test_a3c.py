@@ -1,0 +1,161 @@
+"""A3C: the update lowers the loss on a fixed batch, LSTM state resets per episode, checkpoints are exact and
+crash-safe, and a seeded run learns a small maze from its start."""
+import copy
+
+import numpy as np
+import pytest
+import torch
+
+from trl_learning.a3c import A3C, A3CConfig, FixedStartSet, Worker
+from trl_learning.checkpoint import load_checkpoint, save_checkpoint
+from trl_sim.maze import Maze, MazeFactory
+
+SHAPE = (5, 9, 9)
+
+
+def _worker(cfg=None, maze=None, **kw):
+    cfg = cfg or A3CConfig(workers=1, learning_rate=1e-3, **kw)
+    a3c = A3C(cfg, SHAPE, 4)
+    return a3c, Worker(0, cfg, a3c.model, a3c.optimizer, maze or Maze(7, 100, layout_seed=3))
+
+
+def test_update_lowers_the_loss_on_a_fixed_batch():
+    a3c, w = _worker()
+    w.local = a3c.model  # learn straight into the shared model, so the loss is measured on what was updated
+    torch.manual_seed(0)
+    rollout = w.rollout()
+    rewards = w.rewards(rollout)
+    rewards[-1] = 1.0  # a reward to chase, so the critic has something to fit
+    losses = []
+    for _ in range(30):
+        loss = w.loss(rollout, rewards)
+        losses.append(float(loss.detach()))
+        w.apply(loss)
+    assert losses[-1] < 0.5 * losses[0], losses
+
+
+def test_lstm_state_resets_at_episode_start_and_carries_within_it():
+    _, w = _worker(maze=Maze(7, max_steps=25, layout_seed=3), t_max=10)
+    w.run_update()                                    # steps 1-10 of episode 1
+    carried = [s.clone() for s in w.lstm_state]
+    assert any(s.abs().sum() > 0 for s in carried)
+    r = w.rollout()                                   # steps 11-20 start from the carried state
+    assert all(torch.equal(a, b) for a, b in zip(r.initial_state, carried))
+    w.obs = None                                      # as after an episode end
+    r = w.rollout()
+    assert all(s.abs().sum() == 0 for s in r.initial_state)
+
+
+def test_episode_outcome_reports_truncation_as_failure():
+    _, w = _worker(maze=Maze(7, max_steps=5, layout_seed=3), t_max=20)
+    outcome = w.run_update()
+    assert outcome is not None and not outcome.success and outcome.steps == 5 and w.obs is None
+
+
+def test_starts_come_from_the_start_source():
+    maze = Maze(7, 100, layout_seed=3)
+    cfg = A3CConfig(workers=1)
+    a3c = A3C(cfg, SHAPE, 4)
+    start = maze.cell_state(6, 2)
+    w = Worker(0, cfg, a3c.model, a3c.optimizer, maze, start_source=FixedStartSet([start]))
+    w.begin_episode()
+    assert w.start_id == 1 and maze.get_state().extra_values[:2] == [6.0, 2.0]
+
+
+def _train_a_little(a3c, w, n=3):
+    for _ in range(n):
+        w.run_update()
+    a3c.global_steps += w.total_steps
+
+
+def test_checkpoint_round_trip_gives_identical_outputs_and_optimizer_state(tmp_path):
+    a3c, w = _worker()
+    _train_a_little(a3c, w)
+    path = save_checkpoint(tmp_path / 'ckpt.pt', a3c, extra={'phase': 3})
+    other = A3C(A3CConfig(workers=1, seed=99), SHAPE, 4)
+    assert load_checkpoint(path, other) == {'phase': 3}
+    x = torch.rand(2, *SHAPE)
+    for a, b in zip(a3c.model(x)[:2], other.model(x)[:2]):
+        assert torch.equal(a, b)
+    sa, sb = a3c.optimizer.state_dict()['state'], other.optimizer.state_dict()['state']
+    assert sa.keys() == sb.keys()
+    assert all(torch.equal(sa[k][f], sb[k][f]) for k in sa for f in ('step', 'exp_avg', 'exp_avg_sq'))
+    assert other.global_steps == a3c.global_steps > 0
+
+
+def test_resumed_run_continues_its_counters_and_rng(tmp_path):
+    a3c, w = _worker()
+    _train_a_little(a3c, w)
+    save_checkpoint(tmp_path / 'c.pt', a3c)
+    expected = torch.rand(3)
+    resumed = A3C(A3CConfig(workers=1), SHAPE, 4)
+    load_checkpoint(tmp_path / 'c.pt', resumed)
+    assert torch.equal(torch.rand(3), expected)       # torch RNG continues where it was saved
+    steps = resumed.global_steps
+    resumed.train(MazeFactory(7, 20, layout_seed=3), 40)
+    assert resumed.global_steps >= steps + 40
+
+
+def test_corrupt_truncated_and_foreign_checkpoints_name_the_file(tmp_path):
+    a3c, _ = _worker()
+    good = save_checkpoint(tmp_path / 'good.pt', a3c)
+    truncated = tmp_path / 'truncated.pt'
+    truncated.write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    garbage = tmp_path / 'garbage.pt'
+    garbage.write_bytes(b'not a checkpoint at all')
+    for path in (truncated, garbage):
+        with pytest.raises(ValueError, match=f'{path.name}: not a readable checkpoint'):
+            load_checkpoint(path, a3c)
+    other_shape = A3C(A3CConfig(workers=1), (5, 11, 11), 4)
+    with pytest.raises(ValueError, match=r'input shape \[5, 9, 9\].*input shape \[5, 11, 11\]'):
+        load_checkpoint(good, other_shape)
+    with pytest.raises(FileNotFoundError, match='missing.pt: no such checkpoint'):
+        load_checkpoint(tmp_path / 'missing.pt', a3c)
+
+
+def test_a_failed_save_never_overwrites_the_previous_checkpoint(tmp_path, monkeypatch):
+    a3c, w = _worker()
+    path = save_checkpoint(tmp_path / 'c.pt', a3c)
+    before = path.read_bytes()
+    _train_a_little(a3c, w)
+
+    def disk_full(obj, f, *a, **k):
+        f.write(b'half a checkpoint')
+        raise OSError(28, 'No space left on device')
+    monkeypatch.setattr(torch, 'save', disk_full)
+    with pytest.raises(OSError, match='No space left'):
+        save_checkpoint(path, a3c)
+    assert path.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['c.pt']  # no temporary file left behind
+    monkeypatch.undo()
+    load_checkpoint(path, copy.deepcopy(a3c))
+
+
+def test_bad_config_names_the_parameter():
+    with pytest.raises(ValueError, match=r'A3CConfig.gamma = 1.5: must be in \[0, 1\]'):
+        A3CConfig(gamma=1.5).validate()
+    with pytest.raises(ValueError, match='t_max'):
+        A3CConfig(t_max=0).validate()
+
+
+def test_a_worker_error_reaches_the_caller():
+    a3c = A3C(A3CConfig(workers=1), (5, 11, 11), 4)  # the maze gives 9 x 9 views: the network refuses them
+    with pytest.raises(RuntimeError, match=r'worker 0: ValueError: ActorCritic: observation batch of shape'):
+        a3c.train(MazeFactory(7, 20, layout_seed=3), 10)
+
+
+def test_seeded_run_learns_a_small_maze_from_its_start():
+    """7 x 7 maze (layout seed 3: shortest path 12 steps; a uniform random policy succeeds ~17 % of the time
+    within 100 steps). Two Hogwild workers are not bit-for-bit reproducible, so the budget is generous: train in
+    10k-step chunks until the last 50 episodes succeed >= 80 % of the time, at most 60k steps (seen: 20-30k)."""
+    a3c = A3C(A3CConfig(workers=2, learning_rate=1e-3, seed=0), SHAPE, 4)
+    outcomes, rate, length = [], 0.0, float('inf')
+    while a3c.global_steps < 60_000:
+        outcomes += a3c.train(MazeFactory(7, 100, layout_seed=3), 10_000, timeout_s=600)
+        last = outcomes[-50:]
+        rate = np.mean([o.success for o in last])
+        length = np.mean([o.steps for o in last if o.success]) if any(o.success for o in last) else length
+        if rate >= 0.8 and length < 36:  # succeeds, and by a learned way (< 3x the shortest path)
+            break
+    assert rate >= 0.8 and length < 36, \
+        f'last 50 episodes: success {rate:.2f}, mean successful length {length:.1f}, after {a3c.global_steps} steps'

@@ -1,0 +1,74 @@
+"""The App. D networks: layer sizes per preset, output shapes, clear shape errors."""
+import numpy as np
+import pytest
+import torch
+from torch import nn
+
+from trl_learning.networks import PRESETS, build_network, encode_observation
+
+
+def _convs(model):
+    return [(m.out_channels, m.kernel_size[0], m.stride[0]) for m in model.convs if isinstance(m, nn.Conv2d)]
+
+
+@pytest.mark.parametrize('preset,shape,convs,lstm,fc', [
+    ('maze', (5, 9, 9), [(12, 4, 1), (24, 3, 1), (48, 2, 1)], 384, 96),
+    ('mario', (3, 13, 16), [(48, 4, 1), (48, 3, 1), (96, 2, 1)], 960, 240),
+    ('mujoco', (1, 64, 64), [(12, 4, 1), (24, 3, 1), (48, 2, 1), (48, 2, 1)], 1536, 96),
+    ('pick_and_place', (3, 32, 160), [(12, 4, 1), (24, 3, 1), (48, 2, 1), (48, 2, 1), (96, 2, 1)], 480, 96),
+])
+def test_layers_match_appendix_d(preset, shape, convs, lstm, fc):
+    model = build_network(preset, shape, 7)
+    assert _convs(model) == convs
+    assert model.lstm.hidden_size == lstm and model.fc[0].out_features == fc
+    logits, value, (h, c) = model(torch.zeros(2, *shape))
+    assert logits.shape == (2, 7) and value.shape == (2,) and h.shape == (2, lstm)
+
+
+def test_mujoco_presets_pool_to_a_trainable_size():
+    sizes = {}
+    for preset, shape in (('mujoco', (1, 64, 64)), ('pick_and_place', (3, 32, 160))):
+        model = build_network(preset, shape, 8)
+        sizes[preset] = (model.lstm.input_size, sum(p.numel() for p in model.parameters()))
+        assert sum(isinstance(m, nn.MaxPool2d) for m in model.convs) == 3
+    assert sizes['mujoco'][0] == 48 * 6 * 6 and sizes['pick_and_place'][0] == 96 * 1 * 17
+    assert sizes['mujoco'][1] < 25_000_000  # without the pools: ~1e9 weights
+    assert not any(isinstance(m, nn.MaxPool2d) for m in build_network('maze', (5, 9, 9), 4).convs)
+
+
+def test_wrong_observation_shape_names_both_shapes():
+    model = build_network('maze', (5, 9, 9), 4)
+    with pytest.raises(ValueError, match=r'shape \(1, 5, 8, 8\), the network takes \(batch, 5, 9, 9\)'):
+        model(torch.zeros(1, 5, 8, 8))
+
+
+def test_too_small_input_and_unknown_preset():
+    with pytest.raises(ValueError, match='too small'):
+        build_network('mujoco', (1, 5, 5), 4)
+    with pytest.raises(ValueError, match='one of'):
+        build_network('atari', (1, 9, 9), 4)
+
+
+def test_encodings():
+    codes = np.array([[0, 1], [3, 4]], dtype=np.uint8)
+    x = encode_observation(codes, 'maze_codes')
+    assert x.shape == (5, 2, 2) and x[3, 1, 0] == 1.0 and x.sum() == 4
+    rgb = np.full((2, 3, 3), 255, dtype=np.uint8)
+    assert encode_observation(rgb, 'rgb8').shape == (3, 2, 3) and encode_observation(rgb, 'rgb8').max() == 1.0
+    assert encode_observation(np.ones((4, 4), np.float32), 'depth').shape == (1, 4, 4)
+    with pytest.raises(ValueError, match=r'expected \(H, W, 3\)'):
+        encode_observation(np.zeros((4, 4)), 'rgb8')
+    assert set(PRESETS) == {'maze', 'mario', 'mujoco', 'pick_and_place'}
+
+
+def test_sequence_forward_equals_step_by_step():
+    torch.manual_seed(0)
+    model = build_network('maze', (5, 9, 9), 4)
+    x = torch.rand(6, 5, 9, 9)
+    state = (torch.rand(1, 384), torch.rand(1, 384))
+    logits, values, final = model.forward_sequence(x, state)
+    s = state
+    for t in range(6):
+        lt, vt, s = model(x[t:t + 1], s)
+        assert torch.allclose(lt[0], logits[t], atol=1e-6) and torch.allclose(vt[0], values[t], atol=1e-6)
+    assert torch.allclose(s[0], final[0], atol=1e-6)
