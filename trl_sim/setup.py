@@ -25,7 +25,7 @@ setup(
     tests_require=['pytest'],
     entry_points={
         'console_scripts': [
-
+            'sim_node = trl_sim.sim_node:main',
         ],
     },
 )

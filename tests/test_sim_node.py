@@ -1,0 +1,140 @@
+"""sim_node over real ROS from another process: every service, bad input answered while the node stays up,
+images published, two nodes side by side under namespaces, invalid parameters exit at once."""
+import math
+import subprocess
+
+import numpy as np
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from sensor_msgs.msg import Image
+from trl_msgs.msg import Action
+from trl_msgs.srv import GetState, Reset, SetState, Step
+
+from helpers.ros_proc import REPO, call_service, start_process, stop_process
+from trl_sim.ros_convert import image_from_msg
+
+pytestmark = pytest.mark.ros
+SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
+
+
+@pytest.fixture
+def ros(tmp_path):
+    """Two sim nodes (maze7 under /w0, maze40 under /w1) and a client node in this process."""
+    procs = [start_process([SIM, '--ros-args', '-p', f'task:={task}', '-p', 'seed:=3', '-r', f'__ns:=/{ns}'],
+                           tmp_path / f'{ns}.log') for ns, task in (('w0', 'maze7'), ('w1', 'maze40'))]
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    node = rclpy.create_node('sim_test_client', context=context)
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+    clients = {}
+    for ns in ('w0', 'w1'):
+        for name, srv in (('reset', Reset), ('step', Step), ('set_state', SetState), ('get_state', GetState)):
+            client = node.create_client(srv, f'/{ns}/sim_node/{name}')
+            assert client.wait_for_service(timeout_sec=30.0), (tmp_path / f'{ns}.log').read_text()
+            clients[ns, name] = client
+
+    def call(ns, name, request):
+        return call_service(node, executor, clients[ns, name], request)
+    yield call, node, executor, procs
+    rclpy.shutdown(context=context)
+    for p, ns in zip(procs, ('w0', 'w1')):
+        assert stop_process(p) == 0, (tmp_path / f'{ns}.log').read_text()
+
+
+def _step(action):
+    return Step.Request(action=Action(discrete=action))
+
+
+def test_every_service_and_bad_input(ros):
+    call, node, executor, procs = ros
+    reset = call('w0', 'reset', Reset.Request(use_seed=True, seed=1))
+    assert reset.success and reset.observation.image.encoding == 'mono8'
+    assert (reset.observation.image.height, reset.observation.image.width) == (9, 9)
+    assert list(reset.state.extra_names) == ['row', 'col', 'steps']
+
+    moved = call('w0', 'step', _step(2))
+    assert moved.success and not moved.terminated and not moved.truncated
+    assert list(moved.reward.names) == ['task'] and moved.reward.total == 0.0
+
+    state = call('w0', 'get_state', GetState.Request()).state
+    before = image_from_msg(moved.observation.image)
+
+    bad_requests = [
+        ('step', _step(7), 'out of range'),
+        ('step', _step(-1), 'out of range'),
+        ('step', Step.Request(action=Action(continuous=[0.1])), 'discrete actions'),
+    ]
+    for extras, needle in (([math.nan, 3.0], 'not a finite number'), ([0.0], '2 extra names but 1 values'),
+                           ([1.0, 1.0], 'is a wall'), ([99.0, 3.0], 'outside the 7 x 7 maze')):
+        bad = SetState.Request()
+        bad.state.extra_names, bad.state.extra_values = ['row', 'col'], extras
+        bad_requests.append(('set_state', bad, needle))
+    unknown = SetState.Request()
+    unknown.state.joints.name, unknown.state.joints.position = ['shoulder_pan_joint'], [0.0]
+    bad_requests.append(('set_state', unknown, 'no joints or objects'))
+    for name, request, needle in bad_requests:
+        response = call('w0', name, request)
+        assert not response.success and needle in response.message, (name, response.message)
+    assert all(p.poll() is None for p in procs)  # still up
+
+    after = call('w0', 'get_state', GetState.Request()).state
+    assert list(after.extra_values) == list(state.extra_values)  # refused requests changed nothing
+
+    # get_state -> set_state reproduces the observation bit for bit
+    call('w0', 'step', _step(1))
+    restored = call('w0', 'set_state', SetState.Request(state=state))
+    assert restored.success and np.array_equal(image_from_msg(restored.observation.image), before)
+
+
+def test_nodes_side_by_side_are_independent(ros):
+    call, *_ = ros
+    a = call('w0', 'reset', Reset.Request())
+    b = call('w1', 'reset', Reset.Request())
+    assert a.state.extra_values[1] == 3.0 and b.state.extra_values[1] == 20.0  # start [0, N // 2]
+    call('w1', 'step', _step(1))
+    assert list(call('w0', 'get_state', GetState.Request()).state.extra_values) == list(a.state.extra_values)
+
+
+def test_images_are_published(ros):
+    call, node, executor, _ = ros
+    got = []
+    node.create_subscription(Image, '/w0/sim_node/image_raw', got.append, 10)
+    for _ in range(50):
+        call('w0', 'step', _step(2))
+        executor.spin_once(timeout_sec=0.05)
+        if got:
+            break
+    assert got and got[-1].encoding == 'mono8' and got[-1].width == 9
+
+
+@pytest.mark.parametrize('param,needle', [('task:=mazy', "unknown task 'mazy'; known tasks: maze7"),
+                                          ('mode:=fast', "parameter mode = 'fast'"),
+                                          ('rate_hz:=-1.0', 'parameter rate_hz')])
+def test_invalid_parameter_exits_at_once_naming_it(param, needle):
+    out = subprocess.run([SIM, '--ros-args', '-p', param], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and needle in out.stderr
+
+
+def test_free_run_steps_from_the_action_topic(tmp_path):
+    proc = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'mode:=free_run', '-p', 'rate_hz:=50.0',
+                          '-r', '__ns:=/fr'], tmp_path / 'fr.log')
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('free_run_client', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        got = []
+        node.create_subscription(Image, '/fr/sim_node/image_raw', got.append, 10)
+        pub = node.create_publisher(Action, '/fr/sim_node/action', 10)
+        import time
+        deadline = time.monotonic() + 30
+        while len(got) < 5 and time.monotonic() < deadline:
+            pub.publish(Action(discrete=2))
+            executor.spin_once(timeout_sec=0.05)
+        assert len(got) >= 5, (tmp_path / 'fr.log').read_text()
+    finally:
+        rclpy.shutdown(context=context)
+        assert stop_process(proc) == 0

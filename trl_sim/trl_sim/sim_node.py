@@ -1,0 +1,192 @@
+"""sim_node: serves a trl_sim task over ROS 2 the way a robot driver would.
+
+    ros2 run trl_sim sim_node --ros-args -p task:=maze40 -r __ns:=/worker0
+
+Services (all answer bad input with success = false and a message naming the problem; the task state is then
+unchanged and the node stays up):
+  ~/reset      trl_msgs/srv/Reset       new episode at the task start (optionally seeded)
+  ~/step       trl_msgs/srv/Step        lock-step: one action in; observation, reward terms, terminated, truncated out
+  ~/set_state  trl_msgs/srv/SetState    reset to an arbitrary state (paper Assumption 1)
+  ~/get_state  trl_msgs/srv/GetState    the full resettable state
+Topics:
+  ~/image_raw (sensor_msgs/Image), ~/camera_info (sensor_msgs/CameraInfo) after every reset, step or set_state;
+  ~/joint_states (sensor_msgs/JointState) for tasks with joints;
+  ~/action (trl_msgs/Action, subscribed) in free-run mode, where the node steps at `rate_hz` with the latest
+  action, like a driver's control loop, and starts a new episode when one ends.
+The node only translates messages; the task logic is trl_sim's pure core.
+"""
+import dataclasses
+import signal
+import sys
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from trl_msgs.msg import Action
+from trl_msgs.srv import GetState, Reset, SetState, Step
+
+from trl_sim import ros_convert
+from trl_sim.tasks import make_task
+
+
+@dataclasses.dataclass
+class SimNodeConfig:
+    task: str = 'maze40'
+    seed: int = -1
+    max_steps: int = 0
+    mode: str = 'lockstep'
+    rate_hz: float = 20.0
+    frame_id: str = 'camera'
+
+    DESCRIPTIONS = {
+        'task': 'task name: maze7, maze40, maze100, mazeN',
+        'seed': 'layout seed for generated mazes and the reset RNG; -1 = the task default',
+        'max_steps': 'steps before an episode is truncated; 0 = the task default',
+        'mode': "'lockstep' (the step service drives the task) or 'free_run' (step at rate_hz from ~/action)",
+        'rate_hz': 'control rate of free-run mode, Hz (> 0)',
+        'frame_id': 'frame_id of the camera images',
+    }
+
+    def validate(self) -> 'SimNodeConfig':
+        if self.mode not in ('lockstep', 'free_run'):
+            raise ValueError(f"parameter mode = {self.mode!r}: must be 'lockstep' or 'free_run'")
+        if not self.rate_hz > 0:
+            raise ValueError(f'parameter rate_hz = {self.rate_hz}: must be > 0')
+        if self.max_steps < 0:
+            raise ValueError(f'parameter max_steps = {self.max_steps}: must be >= 0')
+        return self
+
+
+class SimNode(Node):
+    def __init__(self):
+        super().__init__('sim_node')
+        defaults = SimNodeConfig()
+        values = {}
+        for field in dataclasses.fields(SimNodeConfig):
+            desc = ParameterDescriptor(description=SimNodeConfig.DESCRIPTIONS[field.name])
+            values[field.name] = self.declare_parameter(field.name, getattr(defaults, field.name), desc).value
+        self.config = SimNodeConfig(**values).validate()
+        cfg = self.config
+        self.task = make_task(cfg.task, seed=None if cfg.seed < 0 else cfg.seed, max_steps=cfg.max_steps or None)
+        self.encoding = self.task.observation_spec.encoding
+        self.task.reset(None if cfg.seed < 0 else cfg.seed)
+        self.image_pub = self.create_publisher(Image, '~/image_raw', 10)
+        self.info_pub = self.create_publisher(CameraInfo, '~/camera_info', 10)
+        self.joint_pub = self.create_publisher(JointState, '~/joint_states', 10)
+        self.create_service(Reset, '~/reset', self._guard(self._reset))
+        self.create_service(Step, '~/step', self._guard(self._step))
+        self.create_service(SetState, '~/set_state', self._guard(self._set_state))
+        self.create_service(GetState, '~/get_state', self._guard(self._get_state))
+        self.latest_action = None
+        if cfg.mode == 'free_run':
+            self.create_subscription(Action, '~/action', self._on_action, 10)
+            self.create_timer(1.0 / cfg.rate_hz, self._free_run_tick)
+        self.get_logger().info(f'{self.task.name} ready ({cfg.mode})')
+
+    # ----------------------------------------------------------------------------- services
+    def _guard(self, handler):
+        """Every request either succeeds or answers success = false with the reason; nothing escapes."""
+        def callback(request, response):
+            try:
+                return handler(request, response)
+            except ValueError as exc:
+                response.success, response.message = False, str(exc)
+            except Exception as exc:  # a bug must not take the driver down: report it
+                self.get_logger().error(f'{handler.__name__}: {type(exc).__name__}: {exc}')
+                response.success, response.message = False, f'internal error: {type(exc).__name__}: {exc}'
+            return response
+        return callback
+
+    def _stamp(self):
+        return self.get_clock().now().to_msg()
+
+    def _observation(self, obs):
+        stamp = self._stamp()
+        msg = ros_convert.observation_msg(obs, self.encoding, stamp, self.config.frame_id)
+        self.image_pub.publish(msg.image)
+        info = CameraInfo()
+        info.header = msg.image.header
+        info.height, info.width = msg.image.height, msg.image.width
+        self.info_pub.publish(info)
+        state = self.task.get_state()
+        if state.joint_names:
+            joints = ros_convert.state_to_msg(state, stamp).joints
+            joints.header.stamp = stamp
+            self.joint_pub.publish(joints)
+        return msg
+
+    def _reset(self, request, response):
+        obs = self.task.reset(int(request.seed) if request.use_seed else None)
+        response.observation = self._observation(obs)
+        response.state = ros_convert.state_to_msg(self.task.get_state(), self._stamp())
+        response.success = True
+        return response
+
+    def _action(self, action: Action) -> int:
+        if action.continuous:
+            raise ValueError(f'{self.task.name} takes discrete actions; got {len(action.continuous)} continuous '
+                             f'values')
+        return self.task.action_spec.check(int(action.discrete))
+
+    def _step(self, request, response):
+        result = self.task.step(self._action(request.action))
+        response.observation = self._observation(result.observation)
+        response.reward = ros_convert.reward_msg(result.reward_terms)
+        response.terminated, response.truncated = bool(result.terminated), bool(result.truncated)
+        response.success = True
+        return response
+
+    def _set_state(self, request, response):
+        obs = self.task.set_state(ros_convert.state_from_msg(request.state))
+        response.observation = self._observation(obs)
+        response.success = True
+        return response
+
+    def _get_state(self, request, response):
+        response.state = ros_convert.state_to_msg(self.task.get_state(), self._stamp())
+        response.success = True
+        return response
+
+    # ----------------------------------------------------------------------------- free run
+    def _on_action(self, msg: Action):
+        try:
+            self.latest_action = self._action(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'ignored action: {exc}')
+
+    def _free_run_tick(self):
+        if self.latest_action is None:
+            return  # a driver holds still until it is told what to do
+        result = self.task.step(self.latest_action)
+        self._observation(result.observation)
+        if result.terminated or result.truncated:
+            self.task.reset()
+
+
+def main(args=None):
+    if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
+        print('usage: sim_node [--ros-args -p task:=maze40 -p mode:=lockstep|free_run -p rate_hz:=20 '
+              '-p seed:=-1 -p max_steps:=0 -p frame_id:=camera]\n' + __doc__.split('\n\n')[1])
+        return 0
+    rclpy.init(args=args)
+    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt))  # SIGTERM = Ctrl-C
+    node = None
+    try:
+        node = SimNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except ValueError as exc:  # an invalid parameter: one line naming it, and a non-zero exit
+        print(f'sim_node: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
