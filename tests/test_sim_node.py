@@ -138,3 +138,13 @@ def test_free_run_steps_from_the_action_topic(tmp_path):
     finally:
         rclpy.shutdown(context=context)
         assert stop_process(proc) == 0
+
+
+def test_sigterm_stops_the_node_cleanly(tmp_path):
+    import signal
+    proc = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/term'], tmp_path / 'term.log')
+    import time
+    time.sleep(3)  # let it come up
+    assert proc.poll() is None
+    proc.send_signal(signal.SIGTERM)
+    assert proc.wait(timeout=10) == 0, (tmp_path / 'term.log').read_text()

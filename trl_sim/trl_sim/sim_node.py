@@ -16,7 +16,6 @@ Topics:
 The node only translates messages; the task logic is trl_sim's pure core.
 """
 import dataclasses
-import signal
 import sys
 
 import rclpy
@@ -28,6 +27,7 @@ from trl_msgs.msg import Action
 from trl_msgs.srv import GetState, Reset, SetState, Step
 
 from trl_sim import ros_convert
+from trl_sim.node_runtime import spin_until_stopped
 from trl_sim.tasks import make_task
 
 
@@ -171,11 +171,10 @@ def main(args=None):
               '-p seed:=-1 -p max_steps:=0 -p frame_id:=camera]\n' + __doc__.split('\n\n')[1])
         return 0
     rclpy.init(args=args)
-    signal.signal(signal.SIGTERM, lambda *_: (_ for _ in ()).throw(KeyboardInterrupt))  # SIGTERM = Ctrl-C
     node = None
     try:
         node = SimNode()
-        rclpy.spin(node)
+        spin_until_stopped(node)  # until Ctrl-C or SIGTERM
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except ValueError as exc:  # an invalid parameter: one line naming it, and a non-zero exit
