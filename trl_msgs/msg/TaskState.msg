@@ -16,6 +16,10 @@ sensor_msgs/JointState joints
 string[] object_names
 geometry_msgs/Pose[] object_poses
 
+# Velocities of the same objects in header.frame_id: linear m/s, angular rad/s. Empty (object at rest, or a
+# driver that cannot measure it) or the same length as `object_poses`.
+geometry_msgs/Twist[] object_twists
+
 # Task-specific values that are neither joints nor poses (Maze agent cell [row, col], the index of the
 # green basket, the magnet on/off, the current step count ...). Same length as `extra_values`.
 # Integers are carried exactly in float64 up to 2^53.

@@ -1,6 +1,6 @@
 """Translation between the pure task API and trl_msgs (message types only; no node, no rclpy executor)."""
 import numpy as np
-from geometry_msgs.msg import Pose
+from geometry_msgs.msg import Pose, Twist
 from sensor_msgs.msg import Image
 from trl_msgs.msg import Observation, RewardTerms
 from trl_msgs.msg import TaskState as TaskStateMsg
@@ -11,8 +11,10 @@ from trl_sim.task_api import TaskState
 def state_from_msg(msg: TaskStateMsg) -> TaskState:
     poses = [[p.position.x, p.position.y, p.position.z, p.orientation.w, p.orientation.x, p.orientation.y,
               p.orientation.z] for p in msg.object_poses]
+    twists = [[t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z]
+              for t in msg.object_twists]
     return TaskState(list(msg.joints.name), list(msg.joints.position), list(msg.joints.velocity),
-                     list(msg.object_names), poses, list(msg.extra_names), list(msg.extra_values))
+                     list(msg.object_names), poses, list(msg.extra_names), list(msg.extra_values), twists)
 
 
 def state_to_msg(state: TaskState, stamp=None, frame_id: str = 'world') -> TaskStateMsg:
@@ -29,6 +31,11 @@ def state_to_msg(state: TaskState, stamp=None, frame_id: str = 'world') -> TaskS
         (pose.position.x, pose.position.y, pose.position.z, pose.orientation.w, pose.orientation.x,
          pose.orientation.y, pose.orientation.z) = [float(v) for v in values]
         msg.object_poses.append(pose)
+    for values in state.object_twists:
+        twist = Twist()
+        (twist.linear.x, twist.linear.y, twist.linear.z, twist.angular.x, twist.angular.y,
+         twist.angular.z) = [float(v) for v in values]
+        msg.object_twists.append(twist)
     msg.extra_names = list(state.extra_names)
     msg.extra_values = [float(v) for v in state.extra_values]
     return msg

@@ -56,11 +56,12 @@ class TaskState:
     object_poses: List[List[float]] = dataclasses.field(default_factory=list)  # [x y z qw qx qy qz] each
     extra_names: List[str] = dataclasses.field(default_factory=list)
     extra_values: List[float] = dataclasses.field(default_factory=list)
+    object_twists: List[List[float]] = dataclasses.field(default_factory=list)  # [vx vy vz wx wy wz] or empty
 
     def vector(self) -> np.ndarray:
         """All values in a fixed order, for the curriculum's kernel and de-duplication."""
         parts = [self.joint_positions, self.joint_velocities, [v for p in self.object_poses for v in p],
-                 self.extra_values]
+                 [v for t in self.object_twists for v in t], self.extra_values]
         return np.array([v for part in parts for v in part], dtype=np.float64)
 
     def check_shape(self) -> None:
@@ -75,6 +76,11 @@ class TaskState:
         for name, pose in zip(self.object_names, self.object_poses):
             if len(pose) != 7:
                 raise ValueError(f'state: pose of {name!r} has {len(pose)} values, needs 7 (x y z qw qx qy qz)')
+        if self.object_twists and len(self.object_twists) != len(self.object_names):
+            raise ValueError(f'state: {len(self.object_names)} object names but {len(self.object_twists)} twists')
+        for name, twist in zip(self.object_names, self.object_twists):
+            if len(twist) != 6 or not all(math.isfinite(v) for v in twist):
+                raise ValueError(f'state: twist of {name!r} must be 6 finite values (vx vy vz wx wy wz)')
         if len(self.extra_values) != len(self.extra_names):
             raise ValueError(f'state: {len(self.extra_names)} extra names but {len(self.extra_values)} values')
         for field in ('joint_positions', 'joint_velocities', 'extra_values'):

@@ -1,0 +1,153 @@
+"""The shared part of the MuJoCo tasks: a scene.xml from models/<task>/, a named camera rendered headless, a
+control period of several physics steps, and the resettable state (named hinge/slide joints, named free bodies,
+task extras) that maps onto trl_msgs/TaskState.
+
+Exactness: the constraint solver's warm start is disabled, so the dynamics depend only on the state (with it, a
+restored state would diverge from the original at the last bit); and after every control step the kinematics are
+recomputed (mj_forward), so the rendered image belongs to the state that get_state reports.
+
+set_state validates everything before it touches MjData, so a refused state leaves the simulation as it was;
+get_state -> set_state reproduces the next observation bit for bit (positions, velocities, actuator targets and
+task extras are all part of the state). Any MuJoCo warning during a step raises: a task that silently goes
+unstable would teach the learner nonsense.
+"""
+import pathlib
+from typing import Dict, List, Optional, Sequence
+
+import mujoco
+import numpy as np
+
+from trl_sim.task_api import ObservationSpec, Task, TaskState, check_seed, require_names
+
+MODELS = pathlib.Path(__file__).resolve().parent / 'models'
+# MuJoCo's joint limits are soft: the simulation itself ends up a little past them, and set_state must accept
+# every state that get_state returned. Positions further than this outside a range are refused.
+RANGE_TOLERANCE = 0.01
+
+
+class MujocoTask(Task):
+    scene: str                   # folder name under models/
+    camera: str                  # camera name in scene.xml
+    joints: Sequence[str]        # joints of the robot, in TaskState order
+    free_bodies: Sequence[str]   # bodies with a free joint, in TaskState order
+    substeps: int                # physics steps per control step
+
+    def __init__(self, image_size: int = 64, max_steps: int = 500, encoding: str = 'rgb8'):
+        self.model = mujoco.MjModel.from_xml_path(str(MODELS / self.scene / 'scene.xml'))
+        self.model.opt.disableflags |= mujoco.mjtDisableBit.mjDSBL_WARMSTART
+        self.data = mujoco.MjData(self.model)
+        self.width, self.height = self._image_size(image_size)
+        self.model.vis.global_.offwidth = max(self.model.vis.global_.offwidth, self.width)
+        self.model.vis.global_.offheight = max(self.model.vis.global_.offheight, self.height)
+        self.renderer = mujoco.Renderer(self.model, height=self.height, width=self.width)
+        if encoding == 'depth':
+            self.renderer.enable_depth_rendering()
+        self.encoding = encoding
+        shape = (self.height, self.width, 3) if encoding == 'rgb8' else (self.height, self.width)
+        self.observation_spec = ObservationSpec(shape, 'uint8' if encoding == 'rgb8' else 'float32',
+                                                'rgb8' if encoding == 'rgb8' else '32FC1')
+        self.max_steps = int(max_steps)
+        self.rng = np.random.default_rng()
+        self._joint_adr = [self.model.jnt_qposadr[self.model.joint(n).id] for n in self.joints]
+        self._joint_dof = [self.model.jnt_dofadr[self.model.joint(n).id] for n in self.joints]
+        self._joint_range = [self.model.jnt_range[self.model.joint(n).id] for n in self.joints]
+        self._free_adr = [self.model.jnt_qposadr[self.model.body(b).jntadr[0]] for b in self.free_bodies]
+        self._free_dof = [self.model.jnt_dofadr[self.model.body(b).jntadr[0]] for b in self.free_bodies]
+        self.steps = 0
+
+    def _image_size(self, size):
+        return (size, size) if isinstance(size, int) else size
+
+    # ------------------------------------------------------------------ task-specific hooks
+    def extras(self) -> Dict[str, float]:
+        """Task extras (targets, flags, counters) in TaskState order."""
+        return {'steps': float(self.steps)}
+
+    def apply_extras(self, values: Dict[str, float]) -> None:
+        self.steps = int(values.get('steps', 0))
+
+    def check_extras(self, values: Dict[str, float]) -> None:
+        steps = values.get('steps', 0)
+        if steps != int(steps) or not 0 <= steps < self.max_steps:
+            raise ValueError(f'state: steps = {steps} must be an integer in [0, {self.max_steps})')
+
+    # ------------------------------------------------------------------ rendering and physics
+    def observe(self) -> np.ndarray:
+        self.renderer.update_scene(self.data, camera=self.camera)
+        img = self.renderer.render()
+        return img.astype(np.float32) if self.encoding == 'depth' else img
+
+    def simulate(self) -> None:
+        before = self.data.warning.number.copy()
+        mujoco.mj_step(self.model, self.data, nstep=self.substeps)
+        mujoco.mj_forward(self.model, self.data)  # mj_step leaves poses one substep behind qpos
+        if (self.data.warning.number > before).any():
+            kinds = [mujoco.mjtWarning(i).name for i in np.flatnonzero(self.data.warning.number > before)]
+            raise RuntimeError(f'{self.name}: MuJoCo warning(s) {kinds} at step {self.steps}')
+
+    # ------------------------------------------------------------------ state
+    def get_state(self) -> TaskState:
+        d = self.data
+        poses = [d.qpos[a:a + 7].tolist() for a in self._free_adr]
+        # a free joint's qvel is [linear (world frame), angular (body frame)]: stored as MuJoCo holds it
+        twists = [d.qvel[v:v + 6].tolist() for v in self._free_dof]
+        extras = self.extras()
+        return TaskState(list(self.joints), [float(d.qpos[a]) for a in self._joint_adr],
+                         [float(d.qvel[a]) for a in self._joint_dof], list(self.free_bodies), poses,
+                         list(extras), list(extras.values()), twists)
+
+    def set_state(self, state: TaskState) -> np.ndarray:
+        state.check_shape()
+        require_names(state.joint_names, self.joints, 'joint')
+        require_names(state.object_names, self.free_bodies, 'object')
+        require_names(state.extra_names, list(self.extras()), 'extra')
+        missing = [n for n in self.joints if n not in state.joint_names]
+        if missing:
+            raise ValueError(f'state: joints {missing} missing; set_state needs every joint of {list(self.joints)}')
+        positions = dict(zip(state.joint_names, state.joint_positions))
+        for name, (lo, hi) in zip(self.joints, self._joint_range):
+            if not lo - RANGE_TOLERANCE <= positions[name] <= hi + RANGE_TOLERANCE:
+                raise ValueError(f'state: joint {name} = {positions[name]:.4f} outside its range [{lo}, {hi}]')
+        for name, pose in zip(state.object_names, state.object_poses):
+            if abs(np.linalg.norm(pose[3:]) - 1.0) > 1e-3:
+                raise ValueError(f'state: orientation of {name!r} is not a unit quaternion')
+        extras = dict(self.extras())
+        extras.update(zip(state.extra_names, state.extra_values))
+        self.check_extras(extras)
+        # validated: now apply, all of it
+        velocities = dict(zip(state.joint_names, state.joint_velocities or [0.0] * len(state.joint_names)))
+        mujoco.mj_resetData(self.model, self.data)
+        for name, a, v in zip(self.joints, self._joint_adr, self._joint_dof):
+            self.data.qpos[a], self.data.qvel[v] = positions[name], velocities[name]
+        poses = dict(zip(state.object_names, state.object_poses))
+        twists = dict(zip(state.object_names, state.object_twists))
+        for body, a, v in zip(self.free_bodies, self._free_adr, self._free_dof):
+            if body in poses:
+                self.data.qpos[a:a + 7] = poses[body]
+            if body in twists:
+                self.data.qvel[v:v + 6] = twists[body]
+        self.apply_extras(extras)
+        mujoco.mj_forward(self.model, self.data)
+        return self.observe()
+
+    def reset(self, seed: Optional[int] = None) -> np.ndarray:
+        seed = check_seed(seed)
+        if seed is not None:
+            self.rng = np.random.default_rng(seed)
+        return self.set_state(self.initial_state(self.rng))
+
+    def initial_state(self, rng: np.random.Generator) -> TaskState:
+        raise NotImplementedError
+
+    def state_with(self, joints: Dict[str, float], objects: Dict[str, List[float]], extras: Dict[str, float]):
+        """A full TaskState from partial values (the rest from the current state), for solvers and keyframes."""
+        current = self.get_state()
+        pos = dict(zip(current.joint_names, current.joint_positions))
+        pos.update(joints)
+        obj = dict(zip(current.object_names, current.object_poses))
+        obj.update(objects)
+        ext = dict(zip(current.extra_names, current.extra_values))
+        ext.update(extras)
+        return TaskState(list(self.joints), [pos[j] for j in self.joints], [0.0] * len(self.joints),
+                         list(self.free_bodies), [obj[b] for b in self.free_bodies], list(ext), list(ext.values()),
+                         [[0.0] * 6 for _ in self.free_bodies])
