@@ -127,3 +127,25 @@ def test_bad_extras_are_refused(task, extra, value, needle):
 def test_bad_action_is_refused(task):
     with pytest.raises(ValueError, match=r'action 8 out of range \[0, 8\)'):
         task.step(8)
+
+
+def test_shipped_keyframes_load_and_are_real_states():
+    from trl_sim.keyframe_files import load_keyframes
+    task = Conveyance()
+    frames = load_keyframes(task)
+    assert [n for n, _ in frames] == ['above the ball', 'fingers around the ball', 'ball lifted',
+                                      'carrying to the green basket', 'over the green basket']
+    task.set_state(frames[-1][1])  # ball held over the green basket: one release away from success
+    results = solve(task, budget=60)
+    assert results[-1].reward == 1.0
+
+
+def test_bad_keyframe_files_name_the_problem(tmp_path):
+    from trl_sim.keyframe_files import load_keyframes
+    task = Conveyance()
+    bad = tmp_path / 'k.yaml'
+    for text, needle in (('[]', 'non-empty list'), ('- {name: a, joints: {crane_x: 9.0}}', r'keyframe 0 \(a\): state: joint crane_x = 9.0000 outside'),
+                         ('- {name: a, wings: 2}', 'must be a mapping'), (': :', 'cannot read')):
+        bad.write_text(text)
+        with pytest.raises(ValueError, match=needle):
+            load_keyframes(task, bad)
