@@ -5,7 +5,9 @@ In-process: Task.step (which builds the observation). Through ROS: trl_msgs/Step
 process, with the fast call_async + spin_once pattern, observation image in every response. Measured one after
 the other in the same run; the ratio is what counts on a shared machine.
 
-Reproduce:  . env.sh && python bench/bench_sim_steps.py [--task maze40] [--seconds 3]
+Reproduce:  . env.sh && python bench/bench_sim_steps.py [--task maze40|conveyance] [--seconds 3]
+Issue goals: >= 2,000 steps/s in-process on one core for every MuJoCo task at 64 x 64 (step + render); through
+ROS >= 0.5 x in-process for the Maze.
 """
 import argparse
 import os
@@ -24,10 +26,11 @@ def in_process(task_name: str, seconds: float) -> float:
     task.reset()
     n, t0 = 0, time.perf_counter()
     while time.perf_counter() - t0 < seconds:
-        for a in rng.integers(4, size=1000):
-            if task.step(int(a)).truncated:
+        for a in rng.integers(task.action_spec.num_actions, size=100):
+            step = task.step(int(a))
+            if step.truncated or step.terminated:
                 task.reset()
-        n += 1000
+        n += 100
     return n / (time.perf_counter() - t0)
 
 
@@ -59,9 +62,11 @@ def through_ros(task_name: str, seconds: float) -> float:
             return f.result()
         call(reset_cli, Reset.Request())
         import numpy as np
+        from trl_sim.tasks import make_task
+        num_actions = make_task(task_name).action_spec.num_actions
         rng, n, t0 = np.random.default_rng(0), 0, time.perf_counter()
         while time.perf_counter() - t0 < seconds:
-            r = call(step_cli, Step.Request(action=Action(discrete=int(rng.integers(4)))))
+            r = call(step_cli, Step.Request(action=Action(discrete=int(rng.integers(num_actions)))))
             if r.truncated or r.terminated:
                 call(reset_cli, Reset.Request())
             n += 1
@@ -69,7 +74,11 @@ def through_ros(task_name: str, seconds: float) -> float:
     finally:
         rclpy.shutdown()
         sim.terminate()
-        sim.wait(10)
+        try:
+            sim.wait(10)
+        except subprocess.TimeoutExpired:  # never leave a node behind
+            sim.kill()
+            sim.wait()
 
 
 def main() -> int:
@@ -83,7 +92,7 @@ def main() -> int:
     print(f'# reproduce: python bench/bench_sim_steps.py --task {args.task} --seconds {args.seconds}')
     print(f'in-process       {local:10.0f} steps/s')
     print(f'through sim_node {ros:10.0f} steps/s')
-    print(f'ratio ROS / in-process: {ros / local:.3f} (issue goal for the Maze: >= 0.5)')
+    print(f'ratio ROS / in-process: {ros / local:.3f}')
     return 0
 
 
