@@ -50,3 +50,14 @@ def test_executable_exists_and_starts(pkg, exe):
     out = subprocess.run([str(path), '--help'], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0, out.stderr
     assert 'usage' in out.stdout.lower()
+
+
+@pytest.mark.parametrize('pkg', PYTHON_PACKAGES)
+def test_colcon_test_runs_pytest(pkg):
+    """colcon runs a package's tests with pytest only when setup.py's 'test' extra names pytest; otherwise it
+    falls back to unittest and finds none of them (seen: 'Ran 0 tests')."""
+    tree = ast.parse((REPO / pkg / 'setup.py').read_text())
+    extras = [kw.value for node in ast.walk(tree) if isinstance(node, ast.Call)
+              for kw in node.keywords if kw.arg == 'extras_require']
+    assert extras and 'pytest' in ast.literal_eval(extras[0]).get('test', [])
+    assert list((REPO / pkg / 'test').glob('test_*.py')), f'{pkg} has no tests for colcon test to run'

@@ -19,7 +19,8 @@ setup(
     maintainer_email='maintainers@trl-ros.org',
     description='Tendency RL: tendency reward, phase administrator, keyframes and the A3C learner, with the policy, tendency and curriculum nodes.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    # colcon test runs pytest when the 'test' extra names it (tests_require is gone from setuptools).
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
 

@@ -22,7 +22,8 @@ setup(
     maintainer_email='maintainers@trl-ros.org',
     description='MuJoCo tasks of the Tendency RL paper (Maze, grasp, conveyance, pick-and-place) with reset-to-arbitrary-state, and the sim node that serves them over ROS 2.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    # colcon test runs pytest when the 'test' extra names it (tests_require is gone from setuptools).
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'sim_node = trl_sim.sim_node:main',

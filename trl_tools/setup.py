@@ -19,7 +19,8 @@ setup(
     maintainer_email='maintainers@trl-ros.org',
     description='The trl command line (health report, training launcher) and rosbag recording for trl-ros.',
     license='Apache-2.0',
-    tests_require=['pytest'],
+    # colcon test runs pytest when the 'test' extra names it (tests_require is gone from setuptools).
+    extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
             'trl = trl_tools.cli:main',
