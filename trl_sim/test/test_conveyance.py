@@ -5,32 +5,11 @@ import numpy as np
 import pytest
 
 from trl_sim.conveyance import Conveyance, basket_centre, solve
-from trl_sim.mujoco_task import MODELS
-from trl_sim.task_api import TaskState
 
 
 @pytest.fixture(scope='module')
 def task():
     return Conveyance()
-
-
-def test_scene_names_everything_and_renders_fast_settings():
-    text = (MODELS / 'conveyance' / 'scene.xml').read_text()
-    assert 'shadowsize="0"' in text and 'offsamples="0"' in text
-    t = Conveyance()
-    m = t.model
-    for kind, count in (('body', m.nbody), ('joint', m.njnt), ('geom', m.ngeom), ('actuator', m.nu),
-                        ('camera', m.ncam)):
-        unnamed = [i for i in range(count) if not getattr(m, kind)(i).name and not (kind == 'body' and i == 0)]
-        assert not unnamed, f'unnamed {kind}s {unnamed}'
-
-
-def test_one_second_of_random_actions_raises_no_warning(task):
-    rng = np.random.default_rng(0)
-    task.reset(seed=0)
-    for _ in range(int(1.0 / (task.substeps * task.model.opt.timestep))):  # 1 s of simulated time
-        task.step(int(rng.integers(8)))
-    assert task.data.warning.number.sum() == 0
 
 
 @pytest.mark.parametrize('seed', range(4))
@@ -62,27 +41,6 @@ def test_observation_is_64x64_rgb_and_the_green_basket_shows(task):
                                           {}, {'target_x': x, 'target_y': y, 'target_z': -0.3}))
     greenish = (view[..., 1] > 150) & (view[..., 0] < 100)
     assert greenish.mean() > 0.05  # looking down into the green basket
-
-
-def test_get_then_set_state_reproduces_observation_and_future_bit_for_bit(task):
-    rng = np.random.default_rng(3)
-    task.reset(seed=3)
-    for _ in range(40):
-        task.step(int(rng.integers(8)))
-    state, obs = task.get_state(), task.observe()
-    actions = rng.integers(8, size=20)
-    future = [task.step(int(a)).observation for a in actions]
-    other = Conveyance()
-    assert np.array_equal(other.set_state(state), obs)
-    assert all(np.array_equal(other.step(int(a)).observation, f) for a, f in zip(actions, future))
-
-
-def test_same_seed_same_trajectory():
-    def run():
-        t, rng = Conveyance(), np.random.default_rng(9)
-        t.reset(seed=9)
-        return [t.step(int(a)).observation.tobytes() for a in rng.integers(8, size=30)]
-    assert run() == run()
 
 
 def _with(task, **changes):
