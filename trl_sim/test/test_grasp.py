@@ -84,3 +84,13 @@ def test_target_outside_the_workspace_is_refused(task):
     s.extra_values[s.extra_names.index('target_z')] = 2.0
     with pytest.raises(ValueError, match='target_z = 2.0 outside'):
         task.set_state(s)
+
+
+def test_shipped_keyframes_load_and_are_real_states():
+    from trl_sim.keyframe_files import load_keyframes
+    task = Grasp()
+    frames = load_keyframes(task)
+    assert [n for n, _ in frames] == ['start above the plane', 'above the cube', 'fingers around the cube',
+                                      'lifting', 'cube lifted']
+    task.set_state(frames[2][1])  # jaws around the cube: grasp and lift from there
+    assert solve(task, budget=60)[-1].reward == 1.0

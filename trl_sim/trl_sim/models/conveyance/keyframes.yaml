@@ -1,5 +1,5 @@
-# Five rough key states of the conveyance task (paper Sec. 5.4 used 5), green basket 0, captured from a
-# run of trl_sim.conveyance.scripted_action and rounded. Loaded and checked by trl_sim.keyframe_files.
+# 5 rough key states of the conveyance task, captured from its scripted solver by
+# `python -m trl_sim.keyframe_capture conveyance` and rounded. Checked by trl_sim.keyframe_files.
 - name: above the ball
   joints:
     crane_x: -0.0015
