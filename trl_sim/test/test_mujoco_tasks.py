@@ -6,7 +6,7 @@ import pytest
 from trl_sim.mujoco_task import MODELS
 from trl_sim.tasks import make_task
 
-TASKS = ['grasp', 'conveyance']
+TASKS = ['grasp', 'conveyance', 'pick_and_place']
 
 
 @pytest.fixture(scope='module', params=TASKS)
@@ -36,7 +36,8 @@ def test_one_second_of_random_actions_raises_no_warning(task):
 
 def test_observation_matches_its_spec(task):
     obs = task.reset(seed=1)
-    assert obs.shape == task.observation_spec.shape == (64, 64, 3) if task.name == 'conveyance' else (64, 64)
+    expected = {'grasp': (64, 64), 'conveyance': (64, 64, 3), 'pick_and_place': (32, 160, 3)}[task.name]
+    assert obs.shape == task.observation_spec.shape == expected
     assert obs.dtype == np.dtype(task.observation_spec.dtype) and np.isfinite(obs).all()
 
 

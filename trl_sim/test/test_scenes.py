@@ -10,7 +10,7 @@ SCENES = sorted(MODELS.glob('*/scene.xml'))
 
 
 def test_there_are_scenes():
-    assert [p.parent.name for p in SCENES] == ['conveyance', 'grasp']
+    assert [p.parent.name for p in SCENES] == ['conveyance', 'grasp', 'pick_and_place']
 
 
 @pytest.mark.parametrize('scene', SCENES, ids=lambda p: p.parent.name)
