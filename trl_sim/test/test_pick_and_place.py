@@ -1,9 +1,9 @@
-"""Pick-and-place mechanics (paper App. C.5): the magnet lifts the top plate under it and drops it, the stack
-oracle, moves along the heading. (The scripted solver and keyframes are not done yet.)"""
+"""Pick-and-place (paper App. C.5): the magnet lifts the top plate under it and drops it, the stack oracle,
+moves along the heading, the scripted solver and the 14 shipped keyframes."""
 import numpy as np
 import pytest
 
-from trl_sim.pick_and_place import CARRY_HEIGHT, PLATE_HALF, PickAndPlace
+from trl_sim.pick_and_place import CARRY_HEIGHT, PLATE_HALF, PickAndPlace, solve
 
 
 @pytest.fixture
@@ -69,3 +69,21 @@ def test_bad_held_index_is_refused(task):
     s.extra_values[s.extra_names.index('held')] = 3.0
     with pytest.raises(ValueError, match='held = 3.0'):
         task.set_state(s)
+
+
+@pytest.mark.parametrize('seed', range(4))
+def test_scripted_solver_stacks_all_plates(seed):
+    task = PickAndPlace()
+    task.reset(seed=seed)
+    results = solve(task)
+    assert results[-1].terminated and results[-1].reward_terms == {'task': 1.0}
+    assert all(r.reward == 0.0 for r in results[:-1])
+
+
+def test_shipped_keyframes_load_and_are_real_states():
+    from trl_sim.keyframe_files import load_keyframes
+    task = PickAndPlace()
+    frames = load_keyframes(task)
+    assert len(frames) == 14  # as many as the paper used
+    task.set_state(frames[-2][1])  # near the end of a solved run: finishing from there is short
+    assert solve(task, budget=300)[-1].reward == 1.0

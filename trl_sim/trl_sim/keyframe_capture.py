@@ -1,5 +1,6 @@
 """Write a task's keyframes.yaml from a run of its scripted solver: the states where the solver's action first
-changes to each of the given actions (None: the first step; 'end': the state the solver finishes in), named. Real states, so every shipped keyframe is physically valid.
+changes to each of the given actions (None: the first step; 'end': the state the solver finishes in), named;
+or, for a plan ('evenly', n), n states evenly spaced over the solver's run. Real states, so every shipped keyframe is physically valid.
 
     python -m trl_sim.keyframe_capture grasp       (rewrites models/grasp/keyframes.yaml)
 """
@@ -16,6 +17,7 @@ PLANS = {
                                               (6, 'over the green basket')]),
     'grasp': (0, {}, [(None, 'start above the plane'), (5, 'above the cube'), (6, 'fingers around the cube'),
                       (4, 'lifting'), ('end', 'cube lifted')]),
+    'pick_and_place': (0, {}, ('evenly', 14)),
 }
 
 
@@ -29,7 +31,7 @@ def capture(task_name: str):
     for name, value in forced.items():
         state.extra_values[state.extra_names.index(name)] = value
     task.set_state(state)
-    wanted, out, prev = list(plan), [], 'none yet'
+    out, prev = [], 'none yet'
 
     def snap(name):
         s = task.get_state()
@@ -37,6 +39,17 @@ def capture(task_name: str):
         out.append({'name': name, 'joints': {n: round(v, 4) for n, v in zip(s.joint_names, s.joint_positions)},
                     'objects': {n: [round(v, 4) for v in p] for n, p in zip(s.object_names, s.object_poses)},
                     'extras': extras})
+    if plan[0] == 'evenly':
+        start = task.get_state()
+        steps = len(module.solve(task))
+        task.set_state(start)
+        marks = {round(i * (steps - 1) / (plan[1] - 1)) for i in range(plan[1])}
+        for i in range(steps):
+            if i in marks:
+                snap(f'step {i} of {steps}')
+            task.step(module.scripted_action(task))
+        return task, out
+    wanted = list(plan)
     for _ in range(task.max_steps):
         action = module.scripted_action(task)
         if wanted and ((wanted[0][0] is None and prev == 'none yet') or

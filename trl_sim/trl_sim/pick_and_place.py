@@ -13,10 +13,11 @@ the bottom plate's and no plate is held (terminated); `max_steps` truncates.
 State: joints agent_x, agent_y (m), agent_yaw (rad); objects plate_0 .. plate_2; extras target_x, target_y,
 target_yaw (the agent's commanded pose), held (index of the plate on the magnet, -1 for none), steps.
 
-Not done yet: a scripted solver (a first one, turn-then-drive with 10-degree turns and 3 cm steps, stacked 4 of
-10 seeds; it has to release only at rest and wait for a dropped plate to land) and the 14 keyframes.
+The scripted solver plans on the commanded pose (planning on the lagging actual pose makes the target dither
+around the goal and the agent never rests), switches the magnet only at rest, and waits for a dropped plate to
+land ("magnet off" with nothing held is a no-op).
 """
-from typing import Dict, Optional
+from typing import Dict, List, Optional
 
 import numpy as np
 
@@ -132,3 +133,43 @@ class PickAndPlace(MujocoTask):
         done = self.stacked()
         truncated = not done and self.steps >= self.max_steps
         return Step(self.observe(), {'task': 1.0 if done else 0.0}, done, truncated)
+
+
+def scripted_action(task: PickAndPlace) -> int:
+    """Carry plate 1, then plate 2, onto plate 0: face the goal, drive until the magnet is over it, switch."""
+    d = task.data
+    base = d.body('plate_0').xpos[:2]
+    falling = any(d.body(p).xpos[2] > 6 * PLATE_HALF + 0.01 for i, p in enumerate(PLATES) if i != task.held)
+    if task.held < 0 and falling:
+        return 5  # magnet off with nothing held: wait for the dropped plate to land
+    if task.held >= 0:
+        goal = base
+    else:
+        loose = [i for i in (1, 2) if np.hypot(*(d.body(PLATES[i]).xpos[:2] - base)) >= task.stack_tolerance]
+        if not loose:
+            return 5
+        goal = d.body(PLATES[loose[0]]).xpos[:2]
+    # plan on the commanded pose (where the magnet will be once the servos settle), not the lagging actual one
+    heading = np.array([np.cos(task.target[2]), np.sin(task.target[2])])
+    magnet = task.target[:2] + 0.15 * heading
+    still = np.abs(d.qvel[task._joint_dof]).max() < 0.05
+    if np.hypot(*(goal - magnet)) < 0.025:
+        if not still:
+            return 5 if task.held < 0 else 4  # a no-op either way: let the servos settle first
+        return 5 if task.held >= 0 else 4
+    to_goal = goal - task.target[:2]
+    distance = np.hypot(*to_goal) - 0.15
+    bearing = np.arctan2(to_goal[1], to_goal[0]) - task.target[2]
+    bearing = (bearing + np.pi) % (2 * np.pi) - np.pi
+    if abs(bearing) > task.turn_step / 2:
+        return 0 if bearing > 0 else 1
+    return 2 if distance > 0 else 3
+
+
+def solve(task: PickAndPlace, budget: int = 1500) -> List[Step]:
+    results = []
+    for _ in range(budget):
+        results.append(task.step(scripted_action(task)))
+        if results[-1].terminated or results[-1].truncated:
+            break
+    return results

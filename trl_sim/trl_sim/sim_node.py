@@ -41,7 +41,7 @@ class SimNodeConfig:
     frame_id: str = 'camera'
 
     DESCRIPTIONS = {
-        'task': 'task name: maze7, maze40, maze100, mazeN',
+        'task': 'task name: maze7, maze40, maze100, mazeN, grasp, conveyance, pick_and_place',
         'seed': 'layout seed for generated mazes and the reset RNG; -1 = the task default',
         'max_steps': 'steps before an episode is truncated; 0 = the task default',
         'mode': "'lockstep' (the step service drives the task) or 'free_run' (step at rate_hz from ~/action)",
