@@ -148,3 +148,46 @@ def test_sigterm_stops_the_node_cleanly(tmp_path):
     assert proc.poll() is None
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=10) == 0, (tmp_path / 'term.log').read_text()
+
+
+@pytest.mark.parametrize('task,encoding,size,joints', [('grasp', '32FC1', (64, 64), 8),
+                                                       ('conveyance', 'rgb8', (64, 64), 6),
+                                                       ('pick_and_place', 'rgb8', (32, 160), 3)])
+def test_mujoco_tasks_through_sim_node(tmp_path, task, encoding, size, joints):
+    from sensor_msgs.msg import JointState
+    proc = start_process([SIM, '--ros-args', '-p', f'task:={task}', '-r', '__ns:=/mj'], tmp_path / 'mj.log')
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node('mj_client', context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        got = []
+        node.create_subscription(JointState, '/mj/sim_node/joint_states', got.append, 10)
+        clients = {name: node.create_client(srv, f'/mj/sim_node/{name}')
+                   for name, srv in (('reset', Reset), ('step', Step), ('set_state', SetState))}
+        assert clients['reset'].wait_for_service(timeout_sec=30.0), (tmp_path / 'mj.log').read_text()
+        reset = call_service(node, executor, clients['reset'], Reset.Request(use_seed=True, seed=0))
+        assert reset.success and reset.observation.image.encoding == encoding
+        assert (reset.observation.image.height, reset.observation.image.width) == size
+        image = image_from_msg(reset.observation.image)
+        assert np.isfinite(image.astype(float)).all()
+        assert len(reset.state.joints.name) == joints and len(reset.state.object_twists) == len(
+            reset.state.object_names)
+        step = call_service(node, executor, clients['step'], _step(0))
+        assert step.success and list(step.reward.names) == ['task']
+        import copy
+        bad = SetState.Request(state=copy.deepcopy(reset.state))
+        bad.state.joints.name = list(bad.state.joints.name[:-1]) + ['no_such_joint']
+        refused = call_service(node, executor, clients['set_state'], bad)
+        assert not refused.success and "unknown joint ['no_such_joint']" in refused.message
+        replay = call_service(node, executor, clients['set_state'], SetState.Request(state=reset.state))
+        assert replay.success and np.array_equal(image_from_msg(replay.observation.image), image)
+        for _ in range(20):
+            executor.spin_once(timeout_sec=0.05)
+            if got:
+                break
+        assert got and len(got[-1].name) == joints
+    finally:
+        rclpy.shutdown(context=context)
+        assert stop_process(proc) == 0, (tmp_path / 'mj.log').read_text()

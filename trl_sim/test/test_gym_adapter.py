@@ -1,13 +1,17 @@
 """The Gymnasium adapter passes Gymnasium's own env checker and keeps terminated apart from truncated."""
 import numpy as np
+import pytest
 from gymnasium.utils.env_checker import check_env
 
 from trl_sim.gym_adapter import TaskGymEnv
 from trl_sim.maze import Maze, solve
 
 
-def test_passes_gymnasiums_env_checker():
-    check_env(TaskGymEnv(Maze(7, 50, layout_seed=3)), skip_render_check=True)
+@pytest.mark.parametrize('name', ['maze7', 'grasp', 'conveyance', 'pick_and_place'])
+def test_passes_gymnasiums_env_checker(name):
+    from trl_sim.tasks import make_task
+    task = Maze(7, 50, layout_seed=3) if name == 'maze7' else make_task(name)
+    check_env(TaskGymEnv(task), skip_render_check=True)
 
 
 def test_reset_to_an_arbitrary_state_and_reach_the_goal():

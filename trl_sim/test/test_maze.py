@@ -143,3 +143,21 @@ def test_random_walk_helper_returns_a_reachable_state():
     for _ in range(50):
         s = maze.random_walk(maze.cell_state(0, 3), 10, rng)
         assert (int(s.extra_values[0]), int(s.extra_values[1])) in free
+
+
+def test_maze100_ships_eight_keyframes_on_free_cells():
+    from trl_sim.maze import load_keyframes
+    maze = Maze(100)
+    frames = load_keyframes(maze)
+    assert len(frames) == 8
+    assert len({tuple(s.extra_values[:2]) for _, s in frames}) == 8
+
+
+def test_bad_maze_keyframes_are_refused(tmp_path):
+    from trl_sim.maze import load_keyframes
+    bad = tmp_path / 'k.yaml'
+    for text, needle in (('[]', 'non-empty list'), ('- {name: a, cell: [1, 1]}', r'keyframe 0 \(a\).*is a wall'),
+                         ('- {name: a}', 'must be')):
+        bad.write_text(text)
+        with pytest.raises(ValueError, match=needle):
+            load_keyframes(Maze(7), bad)

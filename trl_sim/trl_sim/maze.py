@@ -220,3 +220,30 @@ def solve(maze: Maze) -> list:
         cell, a = came[cell]
         actions.append(a)
     return actions[::-1]
+
+
+def keyframes_file(n: int) -> pathlib.Path:
+    return MODELS / f'maze{n}_keyframes.yaml'
+
+
+def load_keyframes(maze: Maze, path=None) -> list:
+    """Keyframes of a maze: a YAML list of {name, cell: [row, col]}, each checked by placing it."""
+    import yaml
+    path = pathlib.Path(path or keyframes_file(maze.n))
+    try:
+        entries = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'{path}: cannot read keyframes: {exc}') from exc
+    if not isinstance(entries, list) or not entries:
+        raise ValueError(f'{path}: a keyframe file is a non-empty list of keyframes')
+    out = []
+    for i, entry in enumerate(entries):
+        if not isinstance(entry, dict) or set(entry) != {'name', 'cell'} or len(entry['cell']) != 2:
+            raise ValueError(f'{path}: keyframe {i} must be {{name: ..., cell: [row, col]}}')
+        state = maze.cell_state(*entry['cell'])
+        try:
+            maze.set_state(state)
+        except ValueError as exc:
+            raise ValueError(f'{path}: keyframe {i} ({entry["name"]}): {exc}') from exc
+        out.append((str(entry['name']), state))
+    return out
