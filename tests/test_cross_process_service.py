@@ -2,12 +2,10 @@
 import math
 
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from trl_msgs.msg import TaskState
 from trl_msgs.srv import GetState, SetState
 
-from helpers.ros_proc import REPO, call_service, python, start_process, stop_process
+from helpers.ros_proc import REPO, call_service, python, ros_client, start_process, stop_process
 
 pytestmark = pytest.mark.ros
 
@@ -20,12 +18,7 @@ def server(tmp_path):
 
 
 def test_set_then_get_state_across_processes(server):
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    try:
-        node = rclpy.create_node('client', context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
+    with ros_client('client') as (node, executor):
         set_client = node.create_client(SetState, '/trl_test/task_state_server/set_state')
         get_client = node.create_client(GetState, '/trl_test/task_state_server/get_state')
         assert set_client.wait_for_service(timeout_sec=20.0), 'server never appeared'
@@ -49,5 +42,3 @@ def test_set_then_get_state_across_processes(server):
         assert list(got.state.joints.position) == [0.25]  # the refused NaN state did not land
         assert list(got.state.extra_values) == [2.0]
         assert server.poll() is None
-    finally:
-        rclpy.shutdown(context=context)

@@ -11,7 +11,9 @@ from sensor_msgs.msg import Image
 from trl_msgs.msg import Action
 from trl_msgs.srv import GetState, Reset, SetState, Step
 
-from helpers.ros_proc import REPO, call_service, start_process, stop_process
+import time
+
+from helpers.ros_proc import REPO, call_service, ros_client, start_process, stop_process
 from trl_sim.ros_convert import image_from_msg
 
 pytestmark = pytest.mark.ros
@@ -120,30 +122,23 @@ def test_invalid_parameter_exits_at_once_naming_it(param, needle):
 def test_free_run_steps_from_the_action_topic(tmp_path):
     proc = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'mode:=free_run', '-p', 'rate_hz:=50.0',
                           '-r', '__ns:=/fr'], tmp_path / 'fr.log')
-    context = rclpy.Context()
-    rclpy.init(context=context)
     try:
-        node = rclpy.create_node('free_run_client', context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        got = []
-        node.create_subscription(Image, '/fr/sim_node/image_raw', got.append, 10)
-        pub = node.create_publisher(Action, '/fr/sim_node/action', 10)
-        import time
-        deadline = time.monotonic() + 30
-        while len(got) < 5 and time.monotonic() < deadline:
-            pub.publish(Action(discrete=2))
-            executor.spin_once(timeout_sec=0.05)
+        with ros_client('free_run_client') as (node, executor):
+            got = []
+            node.create_subscription(Image, '/fr/sim_node/image_raw', got.append, 10)
+            pub = node.create_publisher(Action, '/fr/sim_node/action', 10)
+            deadline = time.monotonic() + 30
+            while len(got) < 5 and time.monotonic() < deadline:
+                pub.publish(Action(discrete=2))
+                executor.spin_once(timeout_sec=0.05)
         assert len(got) >= 5, (tmp_path / 'fr.log').read_text()
     finally:
-        rclpy.shutdown(context=context)
         assert stop_process(proc) == 0
 
 
 def test_sigterm_stops_the_node_cleanly(tmp_path):
     import signal
     proc = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/term'], tmp_path / 'term.log')
-    import time
     time.sleep(3)  # let it come up
     assert proc.poll() is None
     proc.send_signal(signal.SIGTERM)
@@ -156,38 +151,33 @@ def test_sigterm_stops_the_node_cleanly(tmp_path):
 def test_mujoco_tasks_through_sim_node(tmp_path, task, encoding, size, joints):
     from sensor_msgs.msg import JointState
     proc = start_process([SIM, '--ros-args', '-p', f'task:={task}', '-r', '__ns:=/mj'], tmp_path / 'mj.log')
-    context = rclpy.Context()
-    rclpy.init(context=context)
     try:
-        node = rclpy.create_node('mj_client', context=context)
-        executor = SingleThreadedExecutor(context=context)
-        executor.add_node(node)
-        got = []
-        node.create_subscription(JointState, '/mj/sim_node/joint_states', got.append, 10)
-        clients = {name: node.create_client(srv, f'/mj/sim_node/{name}')
-                   for name, srv in (('reset', Reset), ('step', Step), ('set_state', SetState))}
-        assert clients['reset'].wait_for_service(timeout_sec=30.0), (tmp_path / 'mj.log').read_text()
-        reset = call_service(node, executor, clients['reset'], Reset.Request(use_seed=True, seed=0))
-        assert reset.success and reset.observation.image.encoding == encoding
-        assert (reset.observation.image.height, reset.observation.image.width) == size
-        image = image_from_msg(reset.observation.image)
-        assert np.isfinite(image.astype(float)).all()
-        assert len(reset.state.joints.name) == joints and len(reset.state.object_twists) == len(
-            reset.state.object_names)
-        step = call_service(node, executor, clients['step'], _step(0))
-        assert step.success and list(step.reward.names) == ['task']
-        import copy
-        bad = SetState.Request(state=copy.deepcopy(reset.state))
-        bad.state.joints.name = list(bad.state.joints.name[:-1]) + ['no_such_joint']
-        refused = call_service(node, executor, clients['set_state'], bad)
-        assert not refused.success and "unknown joint ['no_such_joint']" in refused.message
-        replay = call_service(node, executor, clients['set_state'], SetState.Request(state=reset.state))
-        assert replay.success and np.array_equal(image_from_msg(replay.observation.image), image)
-        for _ in range(20):
-            executor.spin_once(timeout_sec=0.05)
-            if got:
-                break
-        assert got and len(got[-1].name) == joints
+        with ros_client('mj_client') as (node, executor):
+            got = []
+            node.create_subscription(JointState, '/mj/sim_node/joint_states', got.append, 10)
+            clients = {name: node.create_client(srv, f'/mj/sim_node/{name}')
+                       for name, srv in (('reset', Reset), ('step', Step), ('set_state', SetState))}
+            assert clients['reset'].wait_for_service(timeout_sec=30.0), (tmp_path / 'mj.log').read_text()
+            reset = call_service(node, executor, clients['reset'], Reset.Request(use_seed=True, seed=0))
+            assert reset.success and reset.observation.image.encoding == encoding
+            assert (reset.observation.image.height, reset.observation.image.width) == size
+            image = image_from_msg(reset.observation.image)
+            assert np.isfinite(image.astype(float)).all()
+            assert len(reset.state.joints.name) == joints and len(reset.state.object_twists) == len(
+                reset.state.object_names)
+            step = call_service(node, executor, clients['step'], _step(0))
+            assert step.success and list(step.reward.names) == ['task']
+            import copy
+            bad = SetState.Request(state=copy.deepcopy(reset.state))
+            bad.state.joints.name = list(bad.state.joints.name[:-1]) + ['no_such_joint']
+            refused = call_service(node, executor, clients['set_state'], bad)
+            assert not refused.success and "unknown joint ['no_such_joint']" in refused.message
+            replay = call_service(node, executor, clients['set_state'], SetState.Request(state=reset.state))
+            assert replay.success and np.array_equal(image_from_msg(replay.observation.image), image)
+            for _ in range(20):
+                executor.spin_once(timeout_sec=0.05)
+                if got:
+                    break
+            assert got and len(got[-1].name) == joints
     finally:
-        rclpy.shutdown(context=context)
         assert stop_process(proc) == 0, (tmp_path / 'mj.log').read_text()

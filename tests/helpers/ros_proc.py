@@ -1,4 +1,5 @@
 """Helpers for tests that run ROS 2 nodes in separate OS processes."""
+import contextlib
 import os
 import pathlib
 import signal
@@ -37,6 +38,22 @@ def call_service(node, executor, client, request, timeout=10.0):
             raise TimeoutError(f'no answer from {client.srv_name} within {timeout} s')
         executor.spin_once(timeout_sec=0.05)
     return future.result()
+
+
+@contextlib.contextmanager
+def ros_client(name):
+    """A node and an executor in a context of their own, shut down afterwards (one per test)."""
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    try:
+        node = rclpy.create_node(name, context=context)
+        executor = SingleThreadedExecutor(context=context)
+        executor.add_node(node)
+        yield node, executor
+    finally:
+        rclpy.shutdown(context=context)
 
 
 def python():

@@ -19,7 +19,7 @@ from typing import Dict, List
 import numpy as np
 
 from trl_sim.mujoco_task import MujocoTask
-from trl_sim.task_api import ActionSpec, Step, TaskState
+from trl_sim.task_api import ActionSpec, Step, TaskState, run_policy
 
 ACTIONS = ['+x', '-x', '+y', '-y', 'up', 'down', 'open', 'close']
 CRANE = ('crane_x', 'crane_y', 'crane_z')
@@ -115,14 +115,11 @@ class Conveyance(MujocoTask):
         else:
             self.grip = 1 if a == 7 else 0
         self._set_ctrl()
-        self.simulate()
-        self.steps += 1
-        basket = self.ball_basket()
-        terminated = basket is not None
-        reward = 1.0 if basket == self.green else 0.0
-        truncated = not terminated and self.steps >= self.max_steps
-        return Step(self.observe(), {'task': reward}, terminated, truncated)
 
+        def outcome():  # any basket ends the episode; only the green one pays
+            basket = self.ball_basket()
+            return basket is not None, 1.0 if basket == self.green else 0.0
+        return self.advance(outcome)
 
 def scripted_action(task: Conveyance) -> int:
     """A closed-loop solver over observable state: over the ball, down, close, up, over the green basket, open."""
@@ -161,9 +158,4 @@ def scripted_action(task: Conveyance) -> int:
 
 
 def solve(task: Conveyance, budget: int = 400) -> List[Step]:
-    results = []
-    for _ in range(budget):
-        results.append(task.step(scripted_action(task)))
-        if results[-1].terminated or results[-1].truncated:
-            break
-    return results
+    return run_policy(task, scripted_action, budget)

@@ -19,7 +19,7 @@ import mujoco
 import numpy as np
 
 from trl_sim.mujoco_task import MujocoTask
-from trl_sim.task_api import ActionSpec, Step, TaskState
+from trl_sim.task_api import ActionSpec, Step, TaskState, run_policy
 
 ACTIONS = ['+x', '-x', '+y', '-y', '+z', '-z', 'grasp']
 ARM = ('shoulder_pan_joint', 'shoulder_lift_joint', 'elbow_joint', 'wrist_1_joint', 'wrist_2_joint',
@@ -128,11 +128,7 @@ class Grasp(MujocoTask):
         else:
             self.grip = 1
         self._set_ctrl()
-        self.simulate()
-        self.steps += 1
-        held = self.cube_held()
-        truncated = not held and self.steps >= self.max_steps
-        return Step(self.observe(), {'task': 1.0 if held else 0.0}, held, truncated)
+        return self.advance(lambda: (self.cube_held(), 1.0 if self.cube_held() else 0.0))
 
 
 def scripted_action(task: Grasp) -> int:
@@ -156,9 +152,4 @@ def scripted_action(task: Grasp) -> int:
 
 
 def solve(task: Grasp, budget: int = 300) -> List[Step]:
-    results = []
-    for _ in range(budget):
-        results.append(task.step(scripted_action(task)))
-        if results[-1].terminated or results[-1].truncated:
-            break
-    return results
+    return run_policy(task, scripted_action, budget)

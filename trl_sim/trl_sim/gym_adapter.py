@@ -22,7 +22,8 @@ class TaskGymEnv(gymnasium.Env):
         elif spec.encoding == 'rgb8':
             self.observation_space = spaces.Box(0, 255, spec.shape, dtype=np.uint8)
         else:
-            self.observation_space = spaces.Box(0.0, np.inf, spec.shape, dtype=np.float32)
+            # depth in metres, up to the camera's far plane
+            self.observation_space = spaces.Box(0.0, getattr(task, 'depth_far', np.inf), spec.shape, dtype=np.float32)
         self.action_space = spaces.Discrete(task.action_spec.num_actions)
 
     def reset(self, *, seed=None, options=None):

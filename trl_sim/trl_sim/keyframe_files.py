@@ -7,10 +7,8 @@ matters. Every keyframe is checked by actually placing it (set_state) on a fresh
 import pathlib
 from typing import List, Tuple
 
-import yaml
-
 from trl_sim.mujoco_task import MODELS
-from trl_sim.task_api import TaskState
+from trl_sim.task_api import TaskState, read_entries
 
 
 def keyframes_path(scene: str) -> pathlib.Path:
@@ -19,12 +17,7 @@ def keyframes_path(scene: str) -> pathlib.Path:
 
 def load_keyframes(task, path=None) -> List[Tuple[str, TaskState]]:
     path = pathlib.Path(path or keyframes_path(task.scene))
-    try:
-        entries = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ValueError(f'{path}: cannot read keyframes: {exc}') from exc
-    if not isinstance(entries, list) or not entries:
-        raise ValueError(f'{path}: a keyframe file is a non-empty list of keyframes')
+    entries = read_entries(path, 'keyframes')
     out = []
     for i, entry in enumerate(entries):
         if not isinstance(entry, dict) or not {'name'} <= set(entry) <= {'name', 'joints', 'objects', 'extras'}:

@@ -24,7 +24,8 @@ from typing import Optional
 
 import numpy as np
 
-from trl_sim.task_api import ActionSpec, ObservationSpec, Step, Task, TaskState, check_seed, require_names
+from trl_sim.task_api import (ActionSpec, ObservationSpec, Step, Task, TaskState, check_seed, read_entries,
+                              require_names)
 
 FREE, WALL, EXIT, AGENT, OUTSIDE = 0, 1, 2, 3, 4
 VIEW = 9
@@ -228,14 +229,8 @@ def keyframes_file(n: int) -> pathlib.Path:
 
 def load_keyframes(maze: Maze, path=None) -> list:
     """Keyframes of a maze: a YAML list of {name, cell: [row, col]}, each checked by placing it."""
-    import yaml
     path = pathlib.Path(path or keyframes_file(maze.n))
-    try:
-        entries = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise ValueError(f'{path}: cannot read keyframes: {exc}') from exc
-    if not isinstance(entries, list) or not entries:
-        raise ValueError(f'{path}: a keyframe file is a non-empty list of keyframes')
+    entries = read_entries(path, 'keyframes')
     out = []
     for i, entry in enumerate(entries):
         if not isinstance(entry, dict) or set(entry) != {'name', 'cell'} or len(entry['cell']) != 2:

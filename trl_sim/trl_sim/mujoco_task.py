@@ -17,7 +17,7 @@ from typing import Dict, List, Optional, Sequence
 import mujoco
 import numpy as np
 
-from trl_sim.task_api import ObservationSpec, Task, TaskState, check_seed, require_names
+from trl_sim.task_api import ObservationSpec, Step, Task, TaskState, check_seed, require_names
 
 MODELS = pathlib.Path(__file__).resolve().parent / 'models'
 # MuJoCo's joint limits are soft: the simulation itself ends up a little past them, and set_state must accept
@@ -55,6 +55,11 @@ class MujocoTask(Task):
         self._free_dof = [self.model.jnt_dofadr[self.model.body(b).jntadr[0]] for b in self.free_bodies]
         self.steps = 0
 
+    @property
+    def depth_far(self) -> float:
+        """The depth camera's far plane in metres (MuJoCo's zfar is in units of the model's extent)."""
+        return float(self.model.vis.map.zfar * self.model.stat.extent)
+
     def _image_size(self, size):
         return (size, size) if isinstance(size, int) else size
 
@@ -84,6 +89,15 @@ class MujocoTask(Task):
         if (self.data.warning.number > before).any():
             kinds = [mujoco.mjtWarning(i).name for i in np.flatnonzero(self.data.warning.number > before)]
             raise RuntimeError(f'{self.name}: MuJoCo warning(s) {kinds} at step {self.steps}')
+
+    def advance(self, outcome) -> Step:
+        """The end of every step: simulate one control period, count it, judge it. `outcome()` returns
+        (terminated, task reward) for the new state; the step limit truncates a non-terminal episode."""
+        self.simulate()
+        self.steps += 1
+        terminated, reward = outcome()
+        truncated = not terminated and self.steps >= self.max_steps
+        return Step(self.observe(), {'task': float(reward)}, bool(terminated), truncated)
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> TaskState:

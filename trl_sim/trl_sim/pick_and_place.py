@@ -22,7 +22,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from trl_sim.mujoco_task import MujocoTask
-from trl_sim.task_api import ActionSpec, Step, TaskState  # noqa: F401 (TaskState: initial_state's type)
+from trl_sim.task_api import ActionSpec, Step, TaskState, run_policy  # noqa: F401 (TaskState: initial_state's type)
 
 ACTIONS = ['turn left', 'turn right', 'forward', 'backward', 'magnet on', 'magnet off']
 AGENT = ('agent_x', 'agent_y', 'agent_yaw')
@@ -128,11 +128,7 @@ class PickAndPlace(MujocoTask):
         elif a == 5:
             self._hold(-1)
         self.data.ctrl[:3] = self.target
-        self.simulate()
-        self.steps += 1
-        done = self.stacked()
-        truncated = not done and self.steps >= self.max_steps
-        return Step(self.observe(), {'task': 1.0 if done else 0.0}, done, truncated)
+        return self.advance(lambda: (self.stacked(), 1.0 if self.stacked() else 0.0))
 
 
 def scripted_action(task: PickAndPlace) -> int:
@@ -167,9 +163,4 @@ def scripted_action(task: PickAndPlace) -> int:
 
 
 def solve(task: PickAndPlace, budget: int = 1500) -> List[Step]:
-    results = []
-    for _ in range(budget):
-        results.append(task.step(scripted_action(task)))
-        if results[-1].terminated or results[-1].truncated:
-            break
-    return results
+    return run_policy(task, scripted_action, budget)

@@ -134,6 +134,30 @@ class Task(abc.ABC):
         return [self.random_walk(state, steps, rng) for _ in range(count)]
 
 
+def run_policy(task: Task, policy, budget: int) -> List[Step]:
+    """Step `task` with `policy(task) -> action` until the episode ends or `budget` steps (scripted solvers)."""
+    results = []
+    for _ in range(budget):
+        results.append(task.step(policy(task)))
+        if results[-1].terminated or results[-1].truncated:
+            break
+    return results
+
+
+def read_entries(path, what: str) -> list:
+    """A non-empty YAML list from `path` (keyframe files), or ValueError naming the file."""
+    import pathlib
+    import yaml
+    path = pathlib.Path(path)
+    try:
+        entries = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'{path}: cannot read {what}: {exc}') from exc
+    if not isinstance(entries, list) or not entries:
+        raise ValueError(f'{path}: a {what} file is a non-empty list')
+    return entries
+
+
 def check_seed(seed) -> Optional[int]:
     if seed is None:
         return None
