@@ -18,7 +18,7 @@ from typing import Dict, List
 import mujoco
 import numpy as np
 
-from trl_sim.mujoco_task import MujocoTask
+from trl_sim.mujoco_task import MujocoTask, success_outcome
 from trl_sim.task_api import ActionSpec, Step, TaskState, run_policy
 
 ACTIONS = ['+x', '-x', '+y', '-y', '+z', '-z', 'grasp']
@@ -128,7 +128,7 @@ class Grasp(MujocoTask):
         else:
             self.grip = 1
         self._set_ctrl()
-        return self.advance(lambda: (self.cube_held(), 1.0 if self.cube_held() else 0.0))
+        return self.advance(lambda: success_outcome(self.cube_held()))
 
 
 def scripted_action(task: Grasp) -> int:

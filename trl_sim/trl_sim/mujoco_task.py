@@ -25,6 +25,11 @@ MODELS = pathlib.Path(__file__).resolve().parent / 'models'
 RANGE_TOLERANCE = 0.01
 
 
+def success_outcome(done: bool):
+    """The usual `advance` outcome: the goal reached ends the episode with reward 1."""
+    return done, 1.0 if done else 0.0
+
+
 class MujocoTask(Task):
     scene: str                   # folder name under models/
     camera: str                  # camera name in scene.xml

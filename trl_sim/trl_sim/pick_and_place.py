@@ -21,7 +21,7 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
-from trl_sim.mujoco_task import MujocoTask
+from trl_sim.mujoco_task import MujocoTask, success_outcome
 from trl_sim.task_api import ActionSpec, Step, TaskState, run_policy  # noqa: F401 (TaskState: initial_state's type)
 
 ACTIONS = ['turn left', 'turn right', 'forward', 'backward', 'magnet on', 'magnet off']
@@ -128,7 +128,7 @@ class PickAndPlace(MujocoTask):
         elif a == 5:
             self._hold(-1)
         self.data.ctrl[:3] = self.target
-        return self.advance(lambda: (self.stacked(), 1.0 if self.stacked() else 0.0))
+        return self.advance(lambda: success_outcome(self.stacked()))
 
 
 def scripted_action(task: PickAndPlace) -> int:
