@@ -1,0 +1,75 @@
+"""The recorder, as a real process next to a real sim_node: topics recorded, trl_msgs types included, the bag
+finalised after SIGTERM and readable with rosbags; `trl bag info` reads it; bad parameters exit at once."""
+import signal
+import subprocess
+import time
+
+import pytest
+from trl_msgs.msg import Action, PhaseStatus
+from trl_msgs.srv import Step
+
+from helpers.ros_proc import REPO, call_service, ros_client, start_process, stop_process
+from trl_tools.bags import bag_info, trl_typestore
+
+pytestmark = pytest.mark.ros
+INSTALL = REPO / 'ros2_ws/install'
+SIM = str(INSTALL / 'trl_sim/lib/trl_sim/sim_node')
+RECORDER = str(INSTALL / 'trl_tools/lib/trl_tools/recorder')
+TRL = str(INSTALL / 'trl_tools/lib/trl_tools/trl')
+
+
+def test_records_topics_and_finalises_on_sigterm(tmp_path):
+    bag = tmp_path / 'bag'
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/rec'], tmp_path / 'sim.log')
+    rec = start_process([RECORDER, '--ros-args', '-p', 'topics:=["/rec/sim_node/image_raw", "/rec/status"]',
+                         '-p', f'output:={bag}'], tmp_path / 'rec.log')
+    try:
+        with ros_client('rec_test') as (node, executor):
+            step = node.create_client(Step, '/rec/sim_node/step')
+            pub = node.create_publisher(PhaseStatus, '/rec/status', 10)
+            assert step.wait_for_service(timeout_sec=30)
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline and node.count_subscribers('/rec/status') == 0:
+                pub.publish(PhaseStatus(phase_index=1))
+                executor.spin_once(timeout_sec=0.1)
+            assert node.count_subscribers('/rec/status') == 1, (tmp_path / 'rec.log').read_text()
+            while time.monotonic() < deadline and node.count_subscribers('/rec/sim_node/image_raw') < 1:
+                executor.spin_once(timeout_sec=0.1)
+            for i in range(10):
+                call_service(node, executor, step, Step.Request(action=Action(discrete=i % 4)))
+                pub.publish(PhaseStatus(phase_index=2, k=20, success_rate=0.5, state='training'))
+            time.sleep(1.0)  # let the last messages arrive
+        rec.send_signal(signal.SIGTERM)
+        assert rec.wait(timeout=15) == 0, (tmp_path / 'rec.log').read_text()
+    finally:
+        stop_process(rec)
+        stop_process(sim)
+    info = bag_info(bag)
+    counts = {t.name: (t.msgtype, t.count) for t in info.topics}
+    assert counts['/rec/sim_node/image_raw'][0] == 'sensor_msgs/msg/Image' and counts['/rec/sim_node/image_raw'][1] >= 10
+    assert counts['/rec/status'][0] == 'trl_msgs/msg/PhaseStatus' and counts['/rec/status'][1] >= 10
+
+    from rosbags.rosbag2 import Reader
+    store = trl_typestore()
+    with Reader(bag) as reader:
+        statuses = [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()
+                    if c.topic == '/rec/status']
+    assert statuses[-1].phase_index == 2 and statuses[-1].state == 'training'
+
+    out = subprocess.run([TRL, 'bag', 'info', str(bag)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and 'Type: trl_msgs/msg/PhaseStatus' in out.stdout
+
+
+@pytest.mark.parametrize('params,needle', [([], 'parameter topics: give at least one topic'),
+                                           (['-p', 'topics:=["relative"]', '-p', 'output:=/tmp/x'], 'absolute'),
+                                           (['-p', 'topics:=["/a"]'], 'parameter output'),
+                                           (['-p', 'topics:=["/a"]', '-p', 'output:=/tmp/y', '-p', 'storage:=zip'],
+                                            "storage = 'zip'")])
+def test_bad_parameters_exit_at_once(params, needle):
+    out = subprocess.run([RECORDER, '--ros-args', *params], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and needle in out.stderr
+
+
+def test_bag_info_on_a_missing_bag_says_so(tmp_path):
+    out = subprocess.run([TRL, 'bag', 'info', str(tmp_path)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 1 and 'not a rosbag2 folder' in out.stderr

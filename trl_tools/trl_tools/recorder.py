@@ -1,0 +1,95 @@
+"""recorder: records chosen topics to a rosbag2 folder with rosbags (no rosbag2 install needed).
+
+    ros2 run trl_tools recorder --ros-args -p topics:="['/sim/sim_node/image_raw']" -p output:=runs/bag
+
+Messages are taken raw (CDR bytes, as published) and stamped with the receive time. A topic is subscribed as
+soon as it appears in the ROS graph, with the type the graph names. Ctrl-C or SIGTERM closes the bag, which is
+then finalised (metadata.yaml written) and readable by rosbags and `ros2 bag`.
+"""
+import importlib
+import sys
+
+import rclpy
+from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+
+from trl_sim.node_runtime import spin_until_stopped
+from trl_tools.bags import STORAGES, BagWriter
+
+
+def get_message(ros_type: str):
+    """'sensor_msgs/msg/Image' -> the sensor_msgs.msg.Image class."""
+    pkg, kind, name = ros_type.split('/')
+    return getattr(importlib.import_module(f'{pkg}.{kind}'), name)
+
+
+class Recorder(Node):
+    def __init__(self):
+        super().__init__('recorder')
+        p = self.declare_parameter
+        self.topics = list(p('topics', [''], ParameterDescriptor(description='topics to record (absolute names)')).value)
+        output = p('output', '', ParameterDescriptor(description='bag folder to create (must not exist)')).value
+        storage = p('storage', 'sqlite3', ParameterDescriptor(description=f'one of {sorted(STORAGES)}')).value
+        self.topics = [t for t in self.topics if t]
+        if not self.topics:
+            raise ValueError('parameter topics: give at least one topic to record')
+        bad = [t for t in self.topics if not t.startswith('/')]
+        if bad:
+            raise ValueError(f'parameter topics: names must be absolute, got {bad}')
+        if not output:
+            raise ValueError('parameter output: give the bag folder to create')
+        if storage not in STORAGES:
+            raise ValueError(f'parameter storage = {storage!r}: one of {sorted(STORAGES)}')
+        self.bag = BagWriter(output, storage)
+        self.subscribed = set()
+        self.create_timer(0.2, self._discover)
+        self._discover()
+
+    def _discover(self):
+        graph = dict(self.get_topic_names_and_types())
+        for topic in self.topics:
+            if topic in self.subscribed or topic not in graph:
+                continue
+            ros_type = graph[topic][0]           # 'sensor_msgs/msg/Image'
+            self.bag.add_topic(topic, ros_type)
+            self.create_subscription(get_message(ros_type), topic, self._writer_for(topic), 100, raw=True)
+            self.subscribed.add(topic)
+            self.get_logger().info(f'recording {topic} [{ros_type}]')
+
+    def _writer_for(self, topic):
+        def write(raw: bytes):
+            self.bag.write(topic, self.get_clock().now().nanoseconds, raw)
+        return write
+
+    def close(self):
+        self.bag.close()
+        counts = ', '.join(f'{t}: {n}' for t, n in self.bag.counts.items()) or 'nothing'
+        print(f'recorder: wrote {self.bag.path} ({counts})', file=sys.stderr)
+
+
+def main(args=None):
+    if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
+        print('usage: recorder --ros-args -p topics:="[\'/a\', \'/b\']" -p output:=BAG [-p storage:=sqlite3|mcap]\n'
+              + __doc__.split('\n\n')[1])
+        return 0
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = Recorder()
+        spin_until_stopped(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ValueError, FileExistsError) as exc:
+        print(f'recorder: {exc}', file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.close()  # finalise the bag whatever stopped us
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
