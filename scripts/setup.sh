@@ -83,33 +83,7 @@ PY=$(pick_python) || die "no supported Python found. trl-ros needs Python ${SUPP
 PYVER=$("$PY" -c 'import sys; print("%d.%d.%d" % sys.version_info[:3])')
 
 # ----------------------------------------------------------------------------------- system packages
-# name of a Debian package -> how to tell it is there
-missing_debs=()
-need_cmd() { command -v "$1" >/dev/null 2>&1 || missing_debs+=("$2"); }
-need_lib() { ldconfig -p 2>/dev/null | grep -q "$1" || missing_debs+=("$2"); }
-need_cmd cmake cmake
-need_cmd g++ g++
-need_cmd make make
-need_lib 'libEGL.so.1 ' libegl1              # MuJoCo's headless renderer (MUJOCO_GL=egl)
-need_lib 'libEGL_mesa.so.0 ' libegl-mesa0    # the Mesa EGL vendor: software rendering with no GPU
-need_lib 'libOpenGL.so.0 ' libopengl0
-need_lib 'libgbm.so.1 ' libgbm1
-compgen -G '/usr/lib/*/dri/swrast_dri.so' >/dev/null || missing_debs+=(libgl1-mesa-dri)  # llvmpipe
-"$PY" -c 'import venv, ensurepip' >/dev/null 2>&1 || missing_debs+=("python${PYVER%.*}-venv")
-[[ -f "$("$PY" -c 'import sysconfig; print(sysconfig.get_paths()["include"])')/Python.h" ]] || \
-  missing_debs+=("python${PYVER%.*}-dev")
-if (( ${#missing_debs[@]} )); then
-  line="apt-get install -y --no-install-recommends ${missing_debs[*]}"
-  if [[ $(id -u) == 0 ]] && command -v apt-get >/dev/null 2>&1; then
-    say "installing missing system packages: ${missing_debs[*]}"
-    DEBIAN_FRONTEND=noninteractive apt-get update -qq >/dev/null
-    DEBIAN_FRONTEND=noninteractive $line >/dev/null || die "this failed: $line"
-  else
-    die "missing system packages. Install them with:
-  sudo $line
-then run this again."
-  fi
-fi
+"$ROOT/scripts/system_packages.sh" "$PY" || exit 1
 
 # ---------------------------------------------------------------------------------------------- venv
 if [[ "$MODE" == wheels ]]; then REQS="$ROOT/requirements.lock"; else REQS="$ROOT/requirements-sourced.txt"; fi

@@ -84,3 +84,21 @@ def test_interrupted_build_is_not_trusted_by_the_next_run(repo_copy):
     assert 'building ros2_ws' in again.stderr  # it redid the interrupted part
     assert (repo_copy / 'env.sh').exists()
     assert (repo_copy / 'ros2_ws' / 'install' / '.trl-build-stamp').exists()
+
+
+def test_a_missing_system_package_prints_the_exact_install_line(tmp_path):
+    """cmake hidden from PATH: the check names the Debian package in a ready-to-run apt-get line."""
+    import sys
+    fake = tmp_path / 'bin'
+    fake.mkdir()
+    for tool in ('bash', 'g++', 'make', 'ldconfig', 'grep', 'id', 'env'):
+        found = shutil.which(tool) or shutil.which(tool, path='/usr/sbin:/sbin')
+        if found:
+            (fake / tool).symlink_to(found)
+    out = subprocess.run(['bash', str(REPO / 'scripts' / 'system_packages.sh'), sys.executable, '--check-only'],
+                         capture_output=True, text=True, timeout=60, env={'PATH': str(fake)})
+    assert out.returncode == 1
+    assert 'sudo apt-get install -y --no-install-recommends cmake' in out.stderr
+    everything = subprocess.run(['bash', str(REPO / 'scripts' / 'system_packages.sh'), sys.executable,
+                                 '--check-only'], capture_output=True, text=True, timeout=60)
+    assert everything.returncode == 0 and everything.stderr == ''  # this machine has them all
