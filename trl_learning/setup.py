@@ -23,7 +23,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-
+            'tendency_node = trl_learning.tendency_node:main',
         ],
     },
 )

@@ -14,6 +14,23 @@ import torch
 FORMAT = 'trl-a3c-checkpoint/1'
 
 
+def atomic_torch_save(payload, path) -> None:
+    """torch.save to a temporary file in the same folder, fsync, rename over `path`: readers see the old file or
+    the new one, never half of one, and a failed save leaves the old file as it was."""
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f'.{path.name}.tmp-{os.getpid()}')
+    try:
+        with open(tmp, 'wb') as f:
+            torch.save(payload, f)
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
 def save_checkpoint(path, a3c, extra: dict = None) -> pathlib.Path:
     path = pathlib.Path(path)
     model = a3c.model
@@ -29,17 +46,7 @@ def save_checkpoint(path, a3c, extra: dict = None) -> pathlib.Path:
                 'numpy': np.random.get_state()[1].tolist(), 'numpy_pos': int(np.random.get_state()[2])},
         'extra': extra or {},
     }
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f'.{path.name}.tmp-{os.getpid()}')
-    try:
-        with open(tmp, 'wb') as f:
-            torch.save(payload, f)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)  # atomic on POSIX: readers see the old file or the new one, never half of one
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    atomic_torch_save(payload, path)
     return path
 
 
