@@ -16,10 +16,8 @@ import sys
 from typing import List
 
 import numpy as np
-import rclpy
 import torch
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from trl_msgs.srv import EvaluateTendency, SubmitEpisodes, TrainTendency
 
@@ -27,7 +25,7 @@ from trl_learning.checkpoint import atomic_torch_save
 from trl_learning.networks import MAZE_CODES, encode_observation
 from trl_learning.tendency import TendencyClassifier
 from trl_learning.trl_config import HINT_MAPPINGS
-from trl_sim.node_runtime import spin_until_stopped
+from trl_sim.node_runtime import guarded, run_node
 from trl_sim.ros_convert import image_from_msg
 
 
@@ -97,21 +95,9 @@ class TendencyNode(Node):
                 raise ValueError(f'{self.model_path}: cannot load the tendency model: {exc}') from exc
             self.get_logger().info(f'loaded {self.model_path} ({self.classifier.updates} updates)')
         self.held_phase = None
-        self.create_service(EvaluateTendency, '~/evaluate', self._guard(self._evaluate))
-        self.create_service(SubmitEpisodes, '~/submit', self._guard(self._submit))
-        self.create_service(TrainTendency, '~/train', self._guard(self._train))
-
-    def _guard(self, handler):
-        def callback(request, response):
-            try:
-                return handler(request, response)
-            except ValueError as exc:
-                response.success, response.message = False, str(exc)
-            except Exception as exc:  # report, stay up
-                self.get_logger().error(f'{handler.__name__}: {type(exc).__name__}: {exc}')
-                response.success, response.message = False, f'internal error: {type(exc).__name__}: {exc}'
-            return response
-        return callback
+        self.create_service(EvaluateTendency, '~/evaluate', guarded(self.get_logger(), self._evaluate))
+        self.create_service(SubmitEpisodes, '~/submit', guarded(self.get_logger(), self._submit))
+        self.create_service(TrainTendency, '~/train', guarded(self.get_logger(), self._train))
 
     def _batch(self, observations) -> np.ndarray:
         """Observation messages -> one checked array in the classifier's layout."""
@@ -174,25 +160,9 @@ class TendencyNode(Node):
 
 
 def main(args=None):
-    if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
-        print('usage: tendency_node [--ros-args -p obs_shape:="[9, 9]" -p encoding:=mono8 -p run_dir:=DIR ...]\n'
-              + __doc__.split('\n\n')[1])
-        return 0
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = TendencyNode()
-        spin_until_stopped(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as exc:
-        print(f'tendency_node: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    usage = ('usage: tendency_node [--ros-args -p obs_shape:="[9, 9]" -p encoding:=mono8 -p run_dir:=DIR ...]\n'
+             + __doc__.split('\n\n')[1])
+    return run_node('tendency_node', TendencyNode, usage, args)
 
 
 if __name__ == '__main__':

@@ -18,16 +18,14 @@ The node only translates messages; the task logic is trl_sim's pure core.
 import dataclasses
 import sys
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from trl_msgs.msg import Action
 from trl_msgs.srv import GetState, Reset, SetState, Step
 
 from trl_sim import ros_convert
-from trl_sim.node_runtime import spin_until_stopped
+from trl_sim.node_runtime import guarded, run_node
 from trl_sim.tasks import make_task
 
 
@@ -75,10 +73,10 @@ class SimNode(Node):
         self.image_pub = self.create_publisher(Image, '~/image_raw', 10)
         self.info_pub = self.create_publisher(CameraInfo, '~/camera_info', 10)
         self.joint_pub = self.create_publisher(JointState, '~/joint_states', 10)
-        self.create_service(Reset, '~/reset', self._guard(self._reset))
-        self.create_service(Step, '~/step', self._guard(self._step))
-        self.create_service(SetState, '~/set_state', self._guard(self._set_state))
-        self.create_service(GetState, '~/get_state', self._guard(self._get_state))
+        self.create_service(Reset, '~/reset', guarded(self.get_logger(), self._reset))
+        self.create_service(Step, '~/step', guarded(self.get_logger(), self._step))
+        self.create_service(SetState, '~/set_state', guarded(self.get_logger(), self._set_state))
+        self.create_service(GetState, '~/get_state', guarded(self.get_logger(), self._get_state))
         self.latest_action = None
         if cfg.mode == 'free_run':
             self.create_subscription(Action, '~/action', self._on_action, 10)
@@ -86,19 +84,6 @@ class SimNode(Node):
         self.get_logger().info(f'{self.task.name} ready ({cfg.mode})')
 
     # ----------------------------------------------------------------------------- services
-    def _guard(self, handler):
-        """Every request either succeeds or answers success = false with the reason; nothing escapes."""
-        def callback(request, response):
-            try:
-                return handler(request, response)
-            except ValueError as exc:
-                response.success, response.message = False, str(exc)
-            except Exception as exc:  # a bug must not take the driver down: report it
-                self.get_logger().error(f'{handler.__name__}: {type(exc).__name__}: {exc}')
-                response.success, response.message = False, f'internal error: {type(exc).__name__}: {exc}'
-            return response
-        return callback
-
     def _stamp(self):
         return self.get_clock().now().to_msg()
 
@@ -166,25 +151,9 @@ class SimNode(Node):
 
 
 def main(args=None):
-    if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
-        print('usage: sim_node [--ros-args -p task:=maze40 -p mode:=lockstep|free_run -p rate_hz:=20 '
-              '-p seed:=-1 -p max_steps:=0 -p frame_id:=camera]\n' + __doc__.split('\n\n')[1])
-        return 0
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = SimNode()
-        spin_until_stopped(node)  # until Ctrl-C or SIGTERM
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except ValueError as exc:  # an invalid parameter: one line naming it, and a non-zero exit
-        print(f'sim_node: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    usage = ('usage: sim_node [--ros-args -p task:=maze40 -p mode:=lockstep|free_run -p rate_hz:=20 '
+             '-p seed:=-1 -p max_steps:=0 -p frame_id:=camera]\n' + __doc__.split('\n\n')[1])
+    return run_node('sim_node', SimNode, usage, args)
 
 
 if __name__ == '__main__':

@@ -9,12 +9,10 @@ then finalised (metadata.yaml written) and readable by rosbags and `ros2 bag`.
 import importlib
 import sys
 
-import rclpy
 from rcl_interfaces.msg import ParameterDescriptor
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from trl_sim.node_runtime import spin_until_stopped
+from trl_sim.node_runtime import run_node
 from trl_tools.bags import STORAGES, BagWriter
 
 
@@ -69,26 +67,9 @@ class Recorder(Node):
 
 
 def main(args=None):
-    if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
-        print('usage: recorder --ros-args -p topics:="[\'/a\', \'/b\']" -p output:=BAG [-p storage:=sqlite3|mcap]\n'
-              + __doc__.split('\n\n')[1])
-        return 0
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = Recorder()
-        spin_until_stopped(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ValueError, FileExistsError) as exc:
-        print(f'recorder: {exc}', file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.close()  # finalise the bag whatever stopped us
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    usage = ('usage: recorder --ros-args -p topics:="[\'/a\', \'/b\']" -p output:=BAG [-p storage:=sqlite3|mcap]\n'
+             + __doc__.split('\n\n')[1])
+    return run_node('recorder', Recorder, usage, args, refusals=(ValueError, FileExistsError), on_close=Recorder.close)
 
 
 if __name__ == '__main__':
