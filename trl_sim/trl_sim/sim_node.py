@@ -69,6 +69,7 @@ class SimNode(Node):
         cfg = self.config
         self.task = make_task(cfg.task, seed=None if cfg.seed < 0 else cfg.seed, max_steps=cfg.max_steps or None)
         self.encoding = self.task.observation_spec.encoding
+        self.has_joints = bool(self.task.get_state().joint_names)
         self.task.reset(None if cfg.seed < 0 else cfg.seed)
         self.image_pub = self.create_publisher(Image, '~/image_raw', 10)
         self.info_pub = self.create_publisher(CameraInfo, '~/camera_info', 10)
@@ -95,9 +96,8 @@ class SimNode(Node):
         info.header = msg.image.header
         info.height, info.width = msg.image.height, msg.image.width
         self.info_pub.publish(info)
-        state = self.task.get_state()
-        if state.joint_names:
-            joints = ros_convert.state_to_msg(state, stamp).joints
+        if self.has_joints:  # known at start-up: no state copy per step for tasks without joints
+            joints = ros_convert.state_to_msg(self.task.get_state(), stamp).joints
             joints.header.stamp = stamp
             self.joint_pub.publish(joints)
         return msg
