@@ -116,3 +116,32 @@ def test_core_imports_without_rclpy():
             'print("ok")')
     out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0 and out.stdout.strip() == 'ok', out.stderr
+
+
+def test_a_resumed_curriculum_continues_from_its_last_phase():
+    cfg = TRLConfig(variant='plain', phase_size=8, max_walk_steps=8, seed=0, max_phases=60)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+    trainer = TabularQTrainer(env, cfg, seed=0, max_episodes_per_phase=500)
+    points = []
+    full = run_curriculum(env, trainer, cfg, keyframes=[9], on_checkpoint=points.append)
+    assert full.status == 'done' and len(points) == len(full.phases)
+    point = points[2]  # after phase 3: resume there with the same (trained) policy
+    starts = []
+    resumed = run_curriculum(env, trainer, cfg, keyframes=[9], resume=point, on_phase_start=starts.append)
+    assert resumed.status == 'done', resumed.message
+    assert resumed.phases[0].index == point.phases_done + 1 == starts[0].index
+    assert resumed.phases[0].source != 'goal'
+    # a keyframe set already jumped to is not offered again
+    used_before = points[2].keyframes_used
+    assert resumed.keyframe_jumps >= len(used_before)
+    if used_before:
+        assert 'keyframe' not in [p.source for p in resumed.phases]
+
+
+def test_resume_refuses_an_unknown_keyframe_set():
+    cfg = TRLConfig(variant='plain', phase_size=8, max_walk_steps=8)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+    from trl_learning.trl_loop import ResumePoint
+    with pytest.raises(ValueError, match='keyframe set 3 does not exist'):
+        run_curriculum(env, TabularQTrainer(env, cfg), cfg, keyframes=[9],
+                       resume=ResumePoint(2, [12], 10.0, [5.0], [3]))

@@ -9,8 +9,9 @@ One torch thread per worker, so workers do not serialise each other on the cores
 What comes in through interfaces, not ROS: the environment (`env_factory(worker_id)` -> an object with
 `reset_to(start) -> obs` and `step(action) -> trl_sim.task_api.Step`), the reward shaper
 (`shaper_factory()` -> a trl_learning.hybrid_reward.HybridReward, or None for the task reward alone), the start
-states (`start_source.sample(rng) -> (start_id, start)`), and the outcome sink (`outcome_sink(EpisodeOutcome)`,
-called in the main process).
+states (`start_source.sample(rng) -> (start_id, start)`), the episode hook (`episode_hook.on_episode(outcome,
+observations)`, called in the worker process when an episode ends: the node suite reports outcomes and labelled
+episodes from there), and the outcome sink (`outcome_sink(EpisodeOutcome)`, called in the main process).
 """
 import dataclasses
 import math
@@ -134,14 +135,25 @@ class Rollout:
     bootstrap: float                     # V of the last next observation (0 when terminated)
 
 
+class EpisodeHook:
+    """Told about every finished episode, in the worker process. `needs_observations`: keep the episode's
+    observations (first = after reset) for it; False spares the memory."""
+    needs_observations = False
+
+    def on_episode(self, outcome: EpisodeOutcome, observations: Optional[List[np.ndarray]]) -> None:
+        pass
+
+
 class Worker:
     """One environment, one local network; `run_update()` = one rollout + one update of the shared model."""
 
     def __init__(self, worker_id: int, config: A3CConfig, shared_model: ActorCritic, optimizer, env,
-                 shaper=None, start_source=None):
+                 shaper=None, start_source=None, episode_hook: Optional[EpisodeHook] = None):
         self.id, self.config, self.shared, self.optimizer = worker_id, config, shared_model, optimizer
         self.env, self.shaper = env, shaper
         self.start_source = start_source or TaskStartSource()
+        self.hook = episode_hook
+        self.episode_observations: Optional[List[np.ndarray]] = None
         self.rng = np.random.default_rng(config.seed + worker_id)
         self.local = build_network(config.network, shared_model.input_shape, shared_model.num_actions)
         self.lstm_state = None
@@ -160,6 +172,7 @@ class Worker:
         self.lstm_state = self.local.initial_state()  # LSTM state reset at every episode start
         self.episode_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
+        self.episode_observations = [self.obs] if self.hook is not None and self.hook.needs_observations else None
         if self.shaper is not None:
             self.shaper.start_episode(self.obs)
 
@@ -180,6 +193,8 @@ class Worker:
                 r.actions.append(action)
                 r.task_rewards.append(float(step.reward_terms.get('task', step.reward)))
                 r.next_observations.append(step.observation)
+                if self.episode_observations is not None:
+                    self.episode_observations.append(step.observation)
                 self.obs = step.observation
                 self.episode_steps += 1
                 self.total_steps += 1
@@ -238,19 +253,23 @@ class Worker:
         if r.terminated or r.truncated:
             outcome = EpisodeOutcome(self.id, self.start_id, bool(r.terminated and self.episode_task_return > 0),
                                      self.episode_steps, self.episode_task_return, self.episode_total_return, 0)
+            if self.hook is not None:
+                self.hook.on_episode(outcome, self.episode_observations)
             self.obs = None  # the next rollout begins a new episode (and resets the LSTM state)
+            self.episode_observations = None
             return outcome
         return None
 
 
 def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper_factory, start_source,
-                 counter, lock, stop_at, outcomes, errors):
+                 hook_factory, counter, lock, stop_at, stop, outcomes, errors):
     torch.set_num_threads(1)
     torch.manual_seed(config.seed + worker_id)
     try:
         worker = Worker(worker_id, config, shared_model, optimizer, env_factory(worker_id),
-                        shaper_factory() if shaper_factory else None, start_source)
-        while counter.value < stop_at:
+                        shaper_factory() if shaper_factory else None, start_source,
+                        hook_factory(worker_id) if hook_factory else None)
+        while counter.value < stop_at and not stop.is_set():
             before = worker.total_steps
             outcome = worker.run_update()
             with lock:
@@ -278,16 +297,18 @@ class A3C:
 
     def train(self, env_factory: Callable[[int], Any], steps: int, shaper_factory: Optional[Callable] = None,
               start_source=None, outcome_sink: Optional[Callable[[EpisodeOutcome], None]] = None,
-              timeout_s: float = 3600.0) -> List[EpisodeOutcome]:
-        """Run the workers until `steps` more env steps are done. Factories and the start source must pickle
+              timeout_s: float = 3600.0, hook_factory: Optional[Callable[[int], EpisodeHook]] = None,
+              should_stop: Optional[Callable[[], bool]] = None) -> List[EpisodeOutcome]:
+        """Run the workers until `steps` more env steps are done, or `should_stop()` (polled every 0.1 s) says
+        so: the workers then finish their current update and exit. Factories and the start source must pickle
         (worker processes are spawned, not forked: safe with threads, rclpy and torch)."""
         ctx = multiprocessing.get_context('spawn')
-        counter, lock = ctx.Value('q', self.global_steps), ctx.Lock()
+        counter, lock, stop = ctx.Value('q', self.global_steps), ctx.Lock(), ctx.Event()
         outcomes, errors = ctx.Queue(), ctx.Queue()
         stop_at = self.global_steps + steps
         procs = [ctx.Process(target=_worker_main, daemon=True,
                              args=(w, self.config, self.model, self.optimizer, env_factory, shaper_factory,
-                                   start_source, counter, lock, stop_at, outcomes, errors))
+                                   start_source, hook_factory, counter, lock, stop_at, stop, outcomes, errors))
                  for w in range(self.config.workers)]
         for p in procs:
             p.start()
@@ -295,6 +316,10 @@ class A3C:
         deadline = time.monotonic() + timeout_s
         try:
             while any(p.is_alive() for p in procs) or not outcomes.empty():
+                if should_stop is not None and not stop.is_set() and should_stop():
+                    stop.set()
+                if not errors.empty():
+                    stop.set()  # one worker failed: stop the others rather than train on without it
                 try:
                     outcome = outcomes.get(timeout=0.1)
                 except queue_module.Empty:
@@ -305,6 +330,7 @@ class A3C:
                 if outcome_sink:
                     outcome_sink(outcome)
         finally:
+            stop.set()
             for p in procs:
                 p.join(timeout=5)
                 if p.is_alive():

@@ -41,6 +41,9 @@ class PhaseTraining:
     iterations: int           # N_i: training iterations spent in the phase (episodes, for our trainers)
     mastered: bool            # the policy succeeded from >= mastery_threshold of the start set
     episodes: List[Episode]   # labelled episodes of the phase, for the tendency classifier
+    # Labelled episodes that went to the tendency trainer another way (the node suite: policy workers submit
+    # them to the tendency node themselves); > 0 still means "update the classifier after this phase".
+    episodes_held_remotely: int = 0
 
 
 class Trainer(Protocol):

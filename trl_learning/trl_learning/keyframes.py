@@ -47,6 +47,7 @@ class KeyframeScheme:
             self.remaining.append(list(nearby))
             self._vectors.append(np.stack([env.state_vector(s) for s in nearby]).astype(np.float64))
         self.jumps = 0
+        self.last_jump_index = -1  # position in `remaining` of the set the last jump() took
 
     def coverages(self, phase: Sequence[State]) -> List[float]:
         p = np.stack([self.env.state_vector(s) for s in phase]).astype(np.float64)
@@ -61,5 +62,6 @@ class KeyframeScheme:
             if value > limit:
                 self._vectors.pop(j)
                 self.jumps += 1
+                self.last_jump_index = j
                 return self.remaining.pop(j)
         return None

@@ -15,6 +15,11 @@ states give k = 1).
 An extension that fails (TRLConfig.candidate_budget) trains on P_i again and retries; the retraining's
 iterations add to N_i, so Eq. 4 then picks a shorter walk. After max_failed_extensions failures in a row, or
 max_phases phases, the loop stops 'failed' with the last extension's numbers in its message.
+
+Resuming (the node suite's `trl train --resume`): after every trained phase `on_checkpoint` gets a ResumePoint
+(the current P_i, N_i, the earlier N's, which keyframe sets were used); `run_curriculum(resume=point)` continues
+from there with the next extension, exactly as the loop would have. Only the last point is needed: TRL keeps no
+history (RCG's replay history is not restored; resuming an 'rcg' run restarts its history).
 """
 import dataclasses
 from typing import Callable, List, Optional, Sequence
@@ -46,6 +51,27 @@ class PhaseRecord:
 
 
 @dataclasses.dataclass
+class PhaseStart:
+    """Announced before a phase trains (the node suite publishes it as PhaseStatus)."""
+    index: int
+    source: str
+    step_size: int
+    size: int
+    keyframe_jumps: int
+    keyframes_left: int
+
+
+@dataclasses.dataclass
+class ResumePoint:
+    phases_done: int          # phases trained so far; the next one is phases_done + 1
+    current: List[State]      # P_i
+    n_i: float                # N_i
+    earlier_n: List[float]    # N_1 .. N_{i-1} (Eq. 4's mean)
+    keyframes_used: List[int] # indices (in the given keyframe order) of the sets already jumped to
+    failures: int = 0         # failed extensions in a row
+
+
+@dataclasses.dataclass
 class CurriculumResult:
     status: str               # 'done' (met P^task) or 'failed'
     message: str
@@ -66,13 +92,27 @@ def _vectors(env: CurriculumEnv, states: Sequence[State]) -> np.ndarray:
 def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tendency: Optional[Tendency] = None,
                    keyframes: Optional[Sequence[State]] = None,
                    on_phase: Optional[Callable[[PhaseRecord], None]] = None,
-                   record_states: bool = False) -> CurriculumResult:
+                   record_states: bool = False,
+                   on_phase_start: Optional[Callable[[PhaseStart], None]] = None,
+                   on_checkpoint: Optional[Callable[[ResumePoint], None]] = None,
+                   resume: Optional[ResumePoint] = None) -> CurriculumResult:
     config.validate()
     if config.uses_tendency and tendency is None:
         raise ValueError("variant 'trl' needs a tendency classifier")
-    rng = np.random.default_rng(config.seed)
+    # a resumed run draws from a different stream than the run it continues (same seed would replay phase 1's)
+    rng = np.random.default_rng([config.seed, resume.phases_done] if resume else config.seed)
     administrator = PhaseAdministrator(config)
     scheme = KeyframeScheme(keyframes, env, config, rng) if keyframes is not None else None
+    keyframe_ids = list(range(len(keyframes))) if keyframes is not None else []  # ids of scheme.remaining
+    if resume is not None and scheme is not None:
+        for j in sorted(resume.keyframes_used, reverse=True):
+            if j not in keyframe_ids:
+                raise ValueError(f'resume: keyframe set {j} does not exist ({len(keyframe_ids)} sets)')
+            pos = keyframe_ids.index(j)
+            scheme.remaining.pop(pos)
+            scheme._vectors.pop(pos)
+            keyframe_ids.pop(pos)
+            scheme.jumps += 1
     task_vectors = _vectors(env, env.task_start_states())
     history: List[State] = []   # RCG's replay of every earlier start state; stays empty for TRL and plain
     earlier_n: List[float] = []
@@ -85,16 +125,20 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
             picks = rng.integers(len(history), size=max(1, n_old))
             starts += [history[int(p)] for p in picks]
         # Phase 1 trains with the environment's reward alone (Alg. 1): the classifier has seen nothing yet.
-        hint_fn = tendency.hints if (config.uses_tendency and phases) else None
+        index = len(phases) + 1 + offset
+        hint_fn = tendency.hints if (config.uses_tendency and index > 1) else None
+        if on_phase_start:
+            on_phase_start(PhaseStart(index, source, x, len(states), scheme.jumps if scheme else 0,
+                                      len(scheme.remaining) if scheme else 0))
         result = trainer.train_phase(starts, hint_fn, config.mastery_threshold)
         if config.uses_tendency:
             for episode in result.episodes:
                 tendency.add_episode(episode.observations, episode.success)
-            if result.episodes:
+            if result.episodes or result.episodes_held_remotely:
                 tendency.update()  # and the phase's data is dropped inside
         if config.keeps_history:
             history.extend(states)
-        record = PhaseRecord(index=len(phases) + 1, source=source, size=len(states), step_size=x,
+        record = PhaseRecord(index=index, source=source, size=len(states), step_size=x,
                              iterations=result.iterations, mastered=result.mastered,
                              training_starts=len(starts), history_size=len(history),
                              tendency_held=tendency.held_observations if tendency is not None else 0,
@@ -106,20 +150,35 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
             on_phase(record)
         return record
 
-    current = env.sample_nearby(env.goal_state(), config.phase_size, rng)
-    record = train(current, 'goal', 0)
-    n_i = float(record.iterations)
-    failures = 0
+    def checkpoint():
+        if on_checkpoint:
+            used = [j for j in range(len(keyframes or [])) if j not in keyframe_ids]
+            on_checkpoint(ResumePoint(len(phases) + offset, list(current), n_i, list(earlier_n), used, failures))
+
+    if resume is None:
+        offset = 0
+        current = env.sample_nearby(env.goal_state(), config.phase_size, rng)
+        record = train(current, 'goal', 0)
+        n_i = float(record.iterations)
+        failures = 0
+    else:
+        if not resume.current:
+            raise ValueError('resume: the saved phase holds no start states')
+        offset, current, n_i = resume.phases_done, list(resume.current), float(resume.n_i)
+        earlier_n, failures = list(resume.earlier_n), resume.failures
+    checkpoint()
     while not meets(_vectors(env, current), task_vectors, config):
-        if len(phases) >= config.max_phases:
+        if len(phases) + offset >= config.max_phases:
             return CurriculumResult('failed', f'max_phases = {config.max_phases} reached before P_task',
                                     phases, scheme.jumps if scheme else 0, list(current))
         jump = scheme.jump(current) if scheme else None
         if jump is not None:
             earlier_n.append(n_i)
             current = jump
+            keyframe_ids.pop(scheme.last_jump_index)
             record = train(current, 'keyframe', 0)
             n_i = float(record.iterations)
+            checkpoint()
             continue
         ext = administrator.extend(current, n_i, earlier_n, env, trainer.success_rate, rng)
         if ext.status == 'failed':
@@ -130,11 +189,13 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
                                         list(current))
             record = train(current, 'retry', ext.step_size, ext)  # same phase again; N_i grows
             n_i += record.iterations
+            checkpoint()
             continue
         failures = 0
         earlier_n.append(n_i)
         current = ext.states
         record = train(current, 'extension', ext.step_size, ext)
         n_i = float(record.iterations)
+        checkpoint()
     return CurriculumResult('done', f'P_{len(phases)} meets P_task', phases, scheme.jumps if scheme else 0,
                             list(current))

@@ -1,0 +1,188 @@
+"""The curriculum service: Alg. 1-3 driven by asynchronous workers' outcomes, as curriculum_node runs it.
+
+The loop runs in a thread over the toy chain; "workers" are threads that sample tickets, run an episode with
+a tabular learner and report. No ROS: the node adds only message translation.
+"""
+import threading
+
+import numpy as np
+import pytest
+
+from trl_learning.curriculum_service import SLOT_BITS, CurriculumClosed, CurriculumService
+from trl_learning.toy_chain import ChainMDP, TabularQTrainer
+from trl_learning.trl_config import TRLConfig
+from trl_learning.trl_loop import run_curriculum
+
+LENGTH = 12
+
+
+class RemoteTendency:
+    """Stands in for the tendency node's train service: counts the updates the loop asks for."""
+    held_observations = 0
+
+    def __init__(self):
+        self.updates = 0
+
+    def add_episode(self, observations, success):
+        raise AssertionError('the service trainer hands over no episodes itself')
+
+    def update(self):
+        self.updates += 1
+
+    def hints(self, observations):
+        return np.zeros(len(observations))
+
+
+def _workers(service, trainer, stop, count=2):
+    lock = threading.Lock()
+    tally = {'reported': 0, 'stale': 0}
+
+    def work():
+        while not stop.is_set():
+            try:
+                ticket = service.sample('w')
+            except ValueError:
+                stop.wait(0.001)
+                continue
+            with lock:  # one tabular learner shared by the "workers"
+                episode = trainer.run_episode(ticket.state)
+            try:
+                service.report(ticket.start_id, ticket.phase_index, episode.success, len(episode.observations))
+                tally['reported'] += 1
+            except ValueError:
+                tally['stale'] += 1
+    threads = [threading.Thread(target=work, daemon=True) for _ in range(count)]
+    for t in threads:
+        t.start()
+    return threads, tally
+
+
+def test_the_loop_reaches_the_task_start_from_worker_outcomes():
+    cfg = TRLConfig(phase_size=6, max_walk_steps=6, seed=1, max_phases=60)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+    trainer = TabularQTrainer(env, cfg, seed=1)
+    statuses = []
+    service = CurriculumService(cfg.mastery_threshold, phase_episode_budget=800, final_window=10,
+                                on_change=statuses.append)
+    tendency = RemoteTendency()
+    stop = threading.Event()
+    threads, tally = _workers(service, trainer, stop)
+    try:
+        result = run_curriculum(env, service, cfg, tendency=tendency,
+                                on_phase_start=lambda s: service.announce(s.step_size, s.keyframe_jumps,
+                                                                          s.keyframes_left))
+        assert result.status == 'done', result.message
+        assert service.train_final(env.task_start_states())
+        service.finish('done', result.message, env.task_start_states())
+        ticket = service.sample()
+        assert ticket.state == 0  # when done the workers keep getting the task start
+    finally:
+        stop.set()
+        for t in threads:
+            t.join(2)
+    assert tendency.updates == len(result.phases)  # the classifier is updated after every phase
+    assert all(p.iterations >= 1 for p in result.phases)
+    indices = [s.phase_index for s in statuses]
+    assert indices == sorted(indices) and indices[-1] == len(result.phases) + 1  # + the final stage
+    assert {s.state for s in statuses} >= {'training', 'extending', 'final', 'done'}
+    assert tally['reported'] > sum(p.iterations for p in result.phases)  # candidates were measured too
+
+
+def test_sample_round_robins_and_ids_name_set_and_slot():
+    service = CurriculumService(0.8)
+    with pytest.raises(ValueError, match='waiting'):
+        service.sample()
+    result = {}
+    t = threading.Thread(target=lambda: result.setdefault('r', service.train_phase(['a', 'b', 'c'])))
+    t.start()
+    service.wait_until(lambda s: s.state == 'training', 5)
+    tickets = [service.sample() for _ in range(4)]
+    assert [x.state for x in tickets] == ['a', 'b', 'c', 'a']
+    assert {x.start_id >> SLOT_BITS for x in tickets} == {1} and tickets[1].start_id & 0xFFFF == 1
+    for x in tickets[:3]:
+        service.report(x.start_id, x.phase_index, True)
+    t.join(5)
+    assert result['r'].mastered and result['r'].iterations == 3
+
+
+def test_mastery_needs_the_latest_outcome_of_most_starts():
+    service = CurriculumService(0.8, phase_episode_budget=50)
+    out = {}
+    t = threading.Thread(target=lambda: out.setdefault('r', service.train_phase(list(range(5)))))
+    t.start()
+    service.wait_until(lambda s: s.state == 'training', 5)
+    ids = [service.sample().start_id for _ in range(5)]
+    for i in ids[:3]:
+        assert not service.report(i, 1, True)    # 3/5: slot 4, untried, counts as a failure
+    assert not service.report(ids[3], 1, False)
+    assert not service.report(ids[0], 1, False)  # slot 0's latest is now a failure: 2/5
+    assert service.status().success_rate == pytest.approx(0.4)
+    assert not service.report(ids[3], 1, True)   # 3/5
+    assert service.report(ids[4], 1, True)       # 4/5 = 0.8: mastered, the phase ends
+    t.join(5)
+    assert out['r'].mastered and out['r'].iterations == 7
+
+
+def test_bad_and_stale_reports_are_refused_and_not_counted():
+    service = CurriculumService(0.8, phase_episode_budget=3)
+    out = {}
+    t = threading.Thread(target=lambda: out.setdefault('r', service.train_phase(['a', 'b'])))
+    t.start()
+    service.wait_until(lambda s: s.state == 'training', 5)
+    ticket = service.sample()
+    with pytest.raises(ValueError, match='never handed out'):
+        service.report((7 << SLOT_BITS), 1, True)
+    with pytest.raises(ValueError, match='phase_index 4'):
+        service.report(ticket.start_id, 4, True)
+    with pytest.raises(ValueError, match='slot 9'):
+        service.report((1 << SLOT_BITS) | 9, 1, True)
+    assert service.status().iterations == 0
+    for _ in range(3):
+        service.report(ticket.start_id, 1, False)
+    t.join(5)
+    assert not out['r'].mastered and out['r'].iterations == 3   # the budget ended the phase
+    with pytest.raises(ValueError, match='stale'):
+        service.report(ticket.start_id, 1, True)
+    idle = service.sample()  # between phases: old starts, tickets of the next phase
+    assert idle.phase_index == 2 and idle.state in ('a', 'b')
+
+
+def test_success_rate_counts_the_first_m_outcomes_of_the_candidate():
+    service = CurriculumService(0.8)
+    out = {}
+    t = threading.Thread(target=lambda: out.setdefault('rate', service.success_rate('cand', 4)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    for success in (True, False, False, True, True):
+        ticket = service.sample()
+        assert ticket.state == 'cand' and ticket.phase_index == 1
+        try:
+            service.report(ticket.start_id, ticket.phase_index, success)
+        except ValueError:
+            pass  # the fifth comes after the measurement ended: stale
+    t.join(5)
+    assert out['rate'] == 0.5
+
+
+def test_close_wakes_a_waiting_loop():
+    service = CurriculumService(0.8)
+    errors = []
+
+    def loop():
+        try:
+            service.train_phase(['a'])
+        except CurriculumClosed as exc:
+            errors.append(exc)
+    t = threading.Thread(target=loop)
+    t.start()
+    service.wait_until(lambda s: s.state == 'training', 5)
+    service.close()
+    t.join(5)
+    assert not t.is_alive() and errors
+
+
+def test_a_failed_curriculum_hands_out_nothing():
+    service = CurriculumService(0.8)
+    service.finish('failed', '5 extensions in a row failed')
+    with pytest.raises(ValueError, match='failed .5 extensions'):
+        service.sample()

@@ -1,0 +1,275 @@
+"""The curriculum as a service: the blocking TRL loop (trl_loop.run_curriculum, in a thread of its own) meets
+asynchronous policy workers that ask for start states and report how their episodes ended. No rclpy here:
+curriculum_node only turns SampleStart / ReportOutcome requests into `sample()` / `report()` calls.
+
+`CurriculumService` is the loop's Trainer (curriculum_api.Trainer):
+- `train_phase(P_i)` publishes P_i and blocks until the MasteryTracker says the workers' latest outcomes from
+  >= mastery_threshold of P_i succeeded, or after `phase_episode_budget` counted episodes. N_i = episodes
+  counted in the phase.
+- `success_rate(s, m)` (Alg. 2) hands the candidate s to the workers as their next start and blocks until m of
+  their episodes from it have been reported: SuccessRate comes from the policy's own rollouts. Our choice: those
+  are ordinary A3C episodes (the policy learns from them too); the paper does not say that measuring must not
+  train, and separate frozen rollouts would cost a second policy copy per worker.
+
+Start ids: (generation << 16) | slot, where every published start set (a phase, a candidate) is a new
+generation; an outcome quoting an older generation is stale and not counted. Phase indices of tickets: P_i's
+own starts carry i; every start handed out between two phases (candidates, idle starts while the curriculum
+walks) carries i + 1, the phase being built, so the episodes they produce count as that phase's tendency data
+(the classifier was already updated on phase i's).
+
+Idle starts (our choice): while the loop is walking or updating the classifier the workers keep training on
+P_i's starts rather than wait; those outcomes are acknowledged but not counted.
+
+After the loop: `train_final(P_task)` trains from the task start until the last `final_window` outcomes from it
+succeed >= mastery_threshold (one start state cannot use the per-start MasteryTracker), then `finish('done')`.
+When done, workers keep getting task starts; when failed, `sample()` refuses with the loop's message.
+"""
+import collections
+import dataclasses
+import threading
+import time
+from typing import Callable, Deque, List, Optional, Sequence
+
+import numpy as np
+
+from trl_learning.curriculum_api import MasteryTracker, PhaseTraining, State
+
+SLOT_BITS = 16
+STATES = ('waiting', 'training', 'extending', 'final', 'done', 'failed')
+
+
+class CurriculumClosed(Exception):
+    """The service was closed (node shutting down) while the loop waited for outcomes."""
+
+
+@dataclasses.dataclass
+class Ticket:
+    start_id: int
+    phase_index: int
+    state: State
+
+
+@dataclasses.dataclass
+class Status:
+    state: str                # one of STATES
+    phase_index: int          # i of the current (or last trained) phase P_i
+    k: int                    # size of the current start set
+    step_size: int            # x_i that made P_i
+    iterations: int           # N_i so far (episodes counted in the phase)
+    success_rate: float       # MasteryTracker success of P_i (or the final window's)
+    keyframe_jumps: int
+    keyframes_left: int
+    message: str
+    episodes_reported: int    # all outcomes acknowledged, counted or not
+
+
+@dataclasses.dataclass
+class _StartSet:
+    generation: int
+    phase_index: int
+    states: List[State]
+    kind: str                 # 'phase', 'candidate', 'final', 'task'
+    tracker: Optional[MasteryTracker] = None
+    outcomes: List[bool] = dataclasses.field(default_factory=list)
+    window: Optional[Deque[bool]] = None
+    next_slot: int = 0
+
+
+class CurriculumService:
+    def __init__(self, mastery_threshold: float, phase_episode_budget: int = 5000, final_window: int = 20,
+                 on_change: Optional[Callable[[Status], None]] = None):
+        if phase_episode_budget < 1:
+            raise ValueError(f'phase_episode_budget = {phase_episode_budget}: must be >= 1')
+        if final_window < 1:
+            raise ValueError(f'final_window = {final_window}: must be >= 1')
+        self.mastery_threshold = mastery_threshold
+        self.phase_episode_budget = phase_episode_budget
+        self.final_window = final_window
+        self.on_change = on_change
+        self._cv = threading.Condition()
+        self._generation = 0
+        self._active: Optional[_StartSet] = None   # what sample() hands out
+        self._counted: Optional[_StartSet] = None  # what report() counts (None while idle)
+        self._state, self._message = 'waiting', 'waiting for the first phase'
+        self._phase_index, self._step_size, self._next_step_size, self._closed = 0, 0, 0, False
+        self._keyframe_jumps = self._keyframes_left = 0
+        self._reported = 0
+
+    # ------------------------------------------------------------------ worker side (service callbacks)
+    def sample(self, worker_id: str = '') -> Ticket:
+        """The next start state, round-robin over the published set (so every start of a phase gets tried).
+        ValueError while there is nothing to hand out (no phase yet, or the curriculum failed)."""
+        with self._cv:
+            s = self._active
+            if s is None:
+                raise ValueError(f'no start state: the curriculum is {self._state} ({self._message})')
+            slot = s.next_slot % len(s.states)
+            s.next_slot += 1
+            return Ticket((s.generation << SLOT_BITS) | slot, s.phase_index, s.states[slot])
+
+    def report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:
+        """Count one outcome. Returns True when it completed what the loop waited for (the phase advanced).
+        ValueError for an unknown or stale start (nothing is counted then)."""
+        generation, slot = start_id >> SLOT_BITS, start_id & ((1 << SLOT_BITS) - 1)
+        with self._cv:
+            if generation < 1 or generation > self._generation:
+                raise ValueError(f'start_id {start_id}: never handed out')
+            self._reported += 1
+            s = self._counted
+            if s is None or generation != s.generation:
+                raise ValueError(f'start_id {start_id}: stale (its start set was replaced); not counted')
+            if phase_index != s.phase_index:
+                raise ValueError(f'start_id {start_id}: phase_index {phase_index}, the start was handed out in '
+                                 f'phase {s.phase_index}')
+            if slot >= len(s.states):
+                raise ValueError(f'start_id {start_id}: slot {slot} not in a set of {len(s.states)}')
+            completed = self._count(s, slot, bool(success))
+            self._cv.notify_all()
+        self._changed()
+        return completed
+
+    def _count(self, s: _StartSet, slot: int, success: bool) -> bool:
+        s.outcomes.append(success)
+        if s.kind == 'phase':
+            s.tracker.report(slot, success)
+            return s.tracker.mastered or len(s.outcomes) >= self.phase_episode_budget
+        if s.kind in ('final', 'task'):
+            s.window.append(success)
+            return s.kind == 'final' and self._window_mastered(s)
+        return False  # candidate: the loop counts its m outcomes
+
+    def _window_mastered(self, s: _StartSet) -> bool:
+        return len(s.window) == self.final_window and float(np.mean(s.window)) >= self.mastery_threshold
+
+    # ------------------------------------------------------------------ loop side (curriculum_api.Trainer)
+    def _publish(self, states: Sequence[State], kind: str, phase_index: int, counted: bool = True) -> _StartSet:
+        if not len(states):
+            raise ValueError('an empty start set')
+        if len(states) >= 1 << SLOT_BITS:
+            raise ValueError(f'{len(states)} start states: at most {(1 << SLOT_BITS) - 1}')
+        self._generation += 1
+        s = _StartSet(self._generation, phase_index, list(states), kind)
+        if kind == 'phase':
+            s.tracker = MasteryTracker(len(states), self.mastery_threshold)
+        if kind in ('final', 'task'):
+            s.window = collections.deque(maxlen=self.final_window)
+        self._active = s
+        self._counted = s if counted else None
+        return s
+
+    def _wait(self, done: Callable[[], bool]) -> None:
+        while not done():
+            if self._closed:
+                raise CurriculumClosed('the curriculum service was closed')
+            self._cv.wait(timeout=0.5)
+
+    def announce(self, step_size: int, keyframe_jumps: int, keyframes_left: int) -> None:
+        """What the next train_phase is made of (run_curriculum's on_phase_start), for the status."""
+        with self._cv:
+            self._next_step_size = step_size
+            self._keyframe_jumps, self._keyframes_left = keyframe_jumps, keyframes_left
+
+    def train_phase(self, start_states: Sequence[State], hint_fn=None,
+                    mastery_threshold: float = None) -> PhaseTraining:
+        """Blocks until P_i is mastered or its episode budget is spent. `hint_fn` is unused: in the node suite
+        the workers fetch hints from the tendency node themselves."""
+        if mastery_threshold is not None and mastery_threshold != self.mastery_threshold:
+            raise ValueError(f'mastery_threshold {mastery_threshold} != the service\'s {self.mastery_threshold}')
+        with self._cv:
+            self._phase_index += 1
+            self._state, self._message, self._step_size = 'training', '', self._next_step_size
+            self._next_step_size = 0
+            s = self._publish(start_states, 'phase', self._phase_index)
+        self._changed()
+        with self._cv:
+            self._wait(lambda: s.tracker.mastered or len(s.outcomes) >= self.phase_episode_budget)
+            mastered = s.tracker.mastered
+            self._to_idle(s)
+        self._changed()
+        return PhaseTraining(iterations=len(s.outcomes), mastered=mastered, episodes=[],
+                             episodes_held_remotely=len(s.outcomes))
+
+    def _to_idle(self, s: _StartSet) -> None:
+        """Between phases: keep the workers busy on the last set (not counted), tickets of the next phase."""
+        self._state = 'extending'
+        idle = _StartSet(s.generation, self._phase_index + 1, s.states, 'idle')
+        idle.next_slot = s.next_slot
+        self._active, self._counted = idle, None
+
+    def success_rate(self, state: State, rollouts: int) -> float:
+        if rollouts < 1:
+            raise ValueError(f'rollouts = {rollouts}: must be >= 1')
+        with self._cv:
+            previous = self._active
+            s = self._publish([state], 'candidate', self._phase_index + 1)
+            self._wait(lambda: len(s.outcomes) >= rollouts)
+            rate = float(np.mean(s.outcomes[:rollouts]))
+            self._active, self._counted = previous, None  # back to idle starts
+        return rate
+
+    def train_final(self, task_states: Sequence[State]) -> bool:
+        """After P_i met P_task: train from the task start until the last final_window outcomes succeed >=
+        mastery_threshold. Returns True when reached (blocks until then)."""
+        with self._cv:
+            self._phase_index += 1
+            self._state, self._message, self._step_size = 'final', 'training from the task start', 0
+            s = self._publish(task_states, 'final', self._phase_index)
+        self._changed()
+        with self._cv:
+            self._wait(lambda: self._window_mastered(s))
+        return True
+
+    def finish(self, status: str, message: str, task_states: Optional[Sequence[State]] = None) -> None:
+        """End of the loop: 'done' keeps handing out the task start (counted in a window, for the status);
+        'failed' stops handing out starts."""
+        if status not in ('done', 'failed'):
+            raise ValueError(f'finish: status {status!r}')
+        with self._cv:
+            self._state, self._message = status, message
+            if status == 'done' and task_states:
+                self._publish(task_states, 'task', self._phase_index)
+            elif status == 'failed':
+                self._active = self._counted = None
+            self._cv.notify_all()
+        self._changed()
+
+    def set_extending(self, message: str = '') -> None:
+        with self._cv:
+            self._message = message
+        self._changed()
+
+    def close(self) -> None:
+        with self._cv:
+            self._closed = True
+            self._cv.notify_all()
+
+    def wait_until(self, predicate: Callable[[Status], bool], timeout_s: float) -> Status:
+        """Test helper and launcher aid: block until predicate(status) holds (TimeoutError after timeout_s)."""
+        deadline = time.monotonic() + timeout_s
+        while True:
+            status = self.status()
+            if predicate(status):
+                return status
+            if time.monotonic() > deadline:
+                raise TimeoutError(f'curriculum status still {status} after {timeout_s} s')
+            with self._cv:
+                self._cv.wait(timeout=0.05)
+
+    # ------------------------------------------------------------------ status
+    def status(self) -> Status:
+        with self._cv:
+            s = self._counted if self._counted is not None else self._active
+            rate, k = 0.0, 0
+            if s is not None:
+                k = len(s.states)
+                if s.tracker is not None:
+                    rate = s.tracker.success_rate
+                elif s.window:
+                    rate = float(np.mean(s.window))
+            iterations = len(s.outcomes) if s is not None and s.kind in ('phase', 'final', 'task') else 0
+            return Status(self._state, self._phase_index, k, self._step_size, iterations, rate,
+                          self._keyframe_jumps, self._keyframes_left, self._message, self._reported)
+
+    def _changed(self) -> None:
+        if self.on_change is not None:
+            self.on_change(self.status())
