@@ -52,7 +52,7 @@ def test_hints_training_persistence_and_bad_input(tmp_path):
                 ('evaluate', EvaluateTendency.Request(observations=[Observation(image=image_msg(
                     np.zeros((9, 9, 3), np.uint8), 'rgb8'))]), "encoding 'rgb8'"),
                 ('evaluate', EvaluateTendency.Request(), 'no observations'),
-                ('train', TrainTendency.Request(phase_index=1), 'nothing to train on'),
+                ('train', TrainTendency.Request(phase_index=0), '1-based'),
                 ('submit', SubmitEpisodes.Request(), 'no episodes'),
                 ('submit', SubmitEpisodes.Request(episodes=[_episode(3, True), _episode(1, False, phase=2)]),
                  'one phase at a time'),
@@ -67,14 +67,21 @@ def test_hints_training_persistence_and_bad_input(tmp_path):
 
             stored = call('submit', SubmitEpisodes.Request(episodes=[_episode(3, True), _episode(1, False)]))
             assert stored.success and stored.stored_observations == 24  # the refused batch stored nothing
-            assert 'phase 1' in call('train', TrainTendency.Request(phase_index=2)).message
             trained = call('train', TrainTendency.Request(phase_index=1))
             assert trained.success and trained.samples == 24 and trained.accuracy == 1.0
             after = call('evaluate', EvaluateTendency.Request(observations=[_obs(3), _obs(1)]))
             assert after.hints[0] > 0 > after.hints[1]
             assert after.probabilities[0] > 0.5 > after.probabilities[1]
+            straggler = call('submit', SubmitEpisodes.Request(episodes=[_episode(3, True, phase=1)]))
+            assert not straggler.success and 'stale' in straggler.message  # phase 1 is trained already
             again = call('submit', SubmitEpisodes.Request(episodes=[_episode(3, True, phase=2)]))
             assert again.stored_observations == 12  # phase 1's data was dropped
+            assert call('train', TrainTendency.Request(phase_index=2)).success
+            empty = call('train', TrainTendency.Request(phase_index=3))
+            assert not empty.success and 'nothing to train on for phase 3' in empty.message
+            late = call('submit', SubmitEpisodes.Request(episodes=[_episode(3, True, phase=3)]))
+            assert not late.success and 'stale' in late.message  # an empty phase 3 still closes phase 3
+            final = call('evaluate', EvaluateTendency.Request(observations=[_obs(3), _obs(1)]))
             assert proc.poll() is None
     finally:
         assert stop_process(proc) == 0, (tmp_path / 'tn.log').read_text()
@@ -85,7 +92,9 @@ def test_hints_training_persistence_and_bad_input(tmp_path):
         with ros_client('tn2_client') as (node, executor):
             call = Client(node, executor, 'tn2')
             reloaded = call('evaluate', EvaluateTendency.Request(observations=[_obs(3), _obs(1)]))
-            assert list(reloaded.hints) == list(after.hints)  # the saved model, not a fresh one
+            assert list(reloaded.hints) == list(final.hints)  # the saved model, not a fresh one
+            resubmit = call('submit', SubmitEpisodes.Request(episodes=[_episode(3, True, phase=3)]))
+            assert 'stale' in resubmit.message  # the trained phase survives the restart too
     finally:
         assert stop_process(restarted) == 0
 

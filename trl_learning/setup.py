@@ -24,6 +24,8 @@ setup(
     entry_points={
         'console_scripts': [
             'tendency_node = trl_learning.tendency_node:main',
+            'policy_node = trl_learning.policy_node:main',
+            'curriculum_node = trl_learning.curriculum_node:main',
         ],
     },
 )

@@ -16,6 +16,7 @@ set(msg_files
   "msg/LabelledEpisode.msg"
   "msg/PhaseStatus.msg"
   "msg/KeyframeSet.msg"
+  "msg/TrainingStats.msg"
 )
 set(srv_files
   "srv/Reset.srv"

@@ -55,3 +55,26 @@ def test_bad_input():
         shaper.shape(_obs(1, 2), [0, 0])
     with pytest.raises(ValueError, match='tendency_scale'):
         HybridReward(TRLConfig(tendency_scale=-1), max_episode_steps=50, hint_fn=lambda o: o)
+
+
+def test_maze_views_are_compared_one_hot_so_moving_is_not_a_revisit():
+    from trl_sim.maze import Maze
+    maze = Maze(7, max_steps=100, layout_seed=3)
+    first = maze.reset()
+    cfg = TRLConfig()
+    for action in range(4):  # the first move that is not blocked by a wall
+        maze.reset()
+        moved = maze.step(action).observation
+        if moved.tolist() != first.tolist():
+            break
+    views = [first, moved]
+    assert views[0].tolist() != views[1].tolist()
+    # as grey levels (codes / 255) two different views look alike: everything would be a revisit
+    grey = HybridReward(cfg, 100, lambda o: np.ones(len(o)))
+    grey.start_episode(views[0])
+    assert grey.shape(views[1:], [0.0]).revisited.all()
+    coded = HybridReward(cfg, 100, lambda o: np.ones(len(o)), observation_encoding='maze_codes')
+    coded.start_episode(views[0])
+    terms = coded.shape([views[1], views[1]], [0.0, 0.0])
+    assert terms.revisited.tolist() == [False, True]  # a new view earns the hint; staying put does not
+    assert terms.tendency.tolist() == [cfg.tendency_scale, 0.0]

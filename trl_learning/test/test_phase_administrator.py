@@ -81,8 +81,21 @@ def test_all_too_easy_doubles_the_walk_up_to_x_max():
     env = ScriptedEnv(range(1, 1000))
     ext = _admin(phase_size=2, candidate_budget=4, max_walk_steps=10).extend(
         [0], 1, [1], env, lambda s, m: 1.0, np.random.default_rng(0))
-    assert env.walks == [5, 5, 10, 10, 10, 10, 10, 10]
-    assert ext.too_easy == 8 and ext.final_step_size == 10
+    # K = 2 too easy in a row at x_max: everything within x_max is mastered, so the extension stops early and
+    # the latest too-easy candidates become the next phase
+    assert env.walks == [5, 5, 10, 10]
+    assert ext.too_easy == 4 and ext.final_step_size == 10
+    assert ext.status == 'easy' and ext.states == [4, 3] and 'all too easy at x_max' in ext.message
+
+
+def test_all_too_easy_fails_when_easy_extensions_are_off_or_some_were_too_hard():
+    off = _admin(phase_size=2, candidate_budget=4, max_walk_steps=10, accept_easy_extension=False).extend(
+        [0], 1, [1], ScriptedEnv(range(1, 1000)), lambda s, m: 1.0, np.random.default_rng(0))
+    assert off.status == 'failed' and off.states == [] and off.candidates == 8  # the whole budget
+    rates = iter([0.0, 1.0] * 100)  # a too-hard candidate in every run of K: not "everything is easy"
+    mixed = _admin(phase_size=2, candidate_budget=4, max_walk_steps=10).extend(
+        [0], 1, [1], ScriptedEnv(range(1, 1000)), lambda s, m: next(rates), np.random.default_rng(0))
+    assert mixed.status == 'failed'
 
 
 def test_a_partly_filled_phase_is_partial():

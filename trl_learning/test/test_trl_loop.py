@@ -73,7 +73,8 @@ def test_same_seed_same_curriculum():
 
 def test_failing_extensions_stop_with_a_clear_status():
     # alpha = 0.98: no candidate's measured success rate (a multiple of 1/10) can lie in (0.98, 1.0)
-    result, _ = _run('plain', success_lower=0.98, success_upper=1.0, max_failed_extensions=2)
+    result, _ = _run('plain', success_lower=0.98, success_upper=1.0, max_failed_extensions=2,
+                     accept_easy_extension=False)
     assert result.status == 'failed' and '2 extensions in a row failed' in result.message
     assert [p.source for p in result.phases] == ['goal', 'retry']
 

@@ -103,6 +103,8 @@ class EpisodeOutcome:
     total_return: float
     global_steps: int
     wall_time: float = 0.0  # time.time() when the worker finished the episode
+    hinted_steps: int = 0   # steps whose reward got a tendency hint (not revisited, variant with hints)
+    phase_index: int = 0    # curriculum phase of the start state (set by the node suite's episode hook)
 
 
 class TaskStartSource:
@@ -162,6 +164,7 @@ class Worker:
         self.episode_steps = 0
         self.total_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
+        self.episode_hinted = 0
 
     def encode(self, obs) -> torch.Tensor:
         return torch.from_numpy(encode_observation(obs, self.config.observation_encoding)).unsqueeze(0)
@@ -172,6 +175,7 @@ class Worker:
         self.lstm_state = self.local.initial_state()  # LSTM state reset at every episode start
         self.episode_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
+        self.episode_hinted = 0
         self.episode_observations = [self.obs] if self.hook is not None and self.hook.needs_observations else None
         if self.shaper is not None:
             self.shaper.start_episode(self.obs)
@@ -210,7 +214,10 @@ class Worker:
         task = np.array(r.task_rewards)
         if self.shaper is None:
             return task
-        return self.shaper.shape(np.stack(r.next_observations), task).total  # one hint batch per rollout
+        terms = self.shaper.shape(np.stack(r.next_observations), task)  # one hint batch per rollout
+        if self.shaper.hint_fn is not None:
+            self.episode_hinted += int((~terms.revisited).sum())
+        return terms.total
 
     def loss(self, r: Rollout, rewards: np.ndarray, model: Optional[ActorCritic] = None) -> torch.Tensor:
         """A3C loss: policy gradient with the n-step (or GAE) advantage, critic MSE, entropy bonus."""
@@ -252,7 +259,8 @@ class Worker:
         self.episode_total_return += float(np.sum(rewards))
         if r.terminated or r.truncated:
             outcome = EpisodeOutcome(self.id, self.start_id, bool(r.terminated and self.episode_task_return > 0),
-                                     self.episode_steps, self.episode_task_return, self.episode_total_return, 0)
+                                     self.episode_steps, self.episode_task_return, self.episode_total_return, 0,
+                                     hinted_steps=self.episode_hinted)
             if self.hook is not None:
                 self.hook.on_episode(outcome, self.episode_observations)
             self.obs = None  # the next rollout begins a new episode (and resets the LSTM state)
@@ -263,13 +271,18 @@ class Worker:
 
 def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper_factory, start_source,
                  hook_factory, counter, lock, stop_at, stop, outcomes, errors):
+    import os
+    import signal
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the parent stops us
     torch.set_num_threads(1)
     torch.manual_seed(config.seed + worker_id)
+    parent = os.getppid()
     try:
         worker = Worker(worker_id, config, shared_model, optimizer, env_factory(worker_id),
                         shaper_factory() if shaper_factory else None, start_source,
                         hook_factory(worker_id) if hook_factory else None)
-        while counter.value < stop_at and not stop.is_set():
+        # a parent that died (SIGKILL) cannot set `stop`: a worker re-parented to init stops by itself
+        while counter.value < stop_at and not stop.is_set() and os.getppid() == parent:
             before = worker.total_steps
             outcome = worker.run_update()
             with lock:
@@ -335,8 +348,8 @@ class A3C:
                 p.join(timeout=5)
                 if p.is_alive():
                     p.terminate()
+            self.global_steps = counter.value  # also when interrupted: a checkpoint then counts what was done
+            self.episodes += len(results)
         if not errors.empty():
             raise RuntimeError(errors.get())
-        self.global_steps = counter.value
-        self.episodes += len(results)
         return results

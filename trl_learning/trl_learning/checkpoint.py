@@ -83,3 +83,22 @@ def load_checkpoint(path, a3c, restore_rng: bool = True) -> dict:
         random.setstate((rng['python_version'], tuple(rng['python']), rng['python_gauss']))
         np.random.set_state(('MT19937', np.array(rng['numpy'], dtype=np.uint32), rng['numpy_pos']))
     return payload['extra']
+
+
+def atomic_json_save(payload, path) -> pathlib.Path:
+    """JSON written the same crash-safe way (temporary file, fsync, rename)."""
+    import json
+    path = pathlib.Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f'.{path.name}.tmp-{os.getpid()}')
+    try:
+        with open(tmp, 'w') as f:
+            json.dump(payload, f, indent=2, sort_keys=True)
+            f.write('\n')
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+    return path

@@ -94,6 +94,7 @@ class CurriculumService:
         self._phase_index, self._step_size, self._next_step_size, self._closed = 0, 0, 0, False
         self._keyframe_jumps = self._keyframes_left = 0
         self._reported = 0
+        self._phase_set: Optional[_StartSet] = None  # the last P_i published (status while extending)
 
     # ------------------------------------------------------------------ worker side (service callbacks)
     def sample(self, worker_id: str = '') -> Ticket:
@@ -163,6 +164,11 @@ class CurriculumService:
                 raise CurriculumClosed('the curriculum service was closed')
             self._cv.wait(timeout=0.5)
 
+    def resume_at(self, phases_done: int) -> None:
+        """A resumed curriculum: the next phase is phases_done + 1."""
+        with self._cv:
+            self._phase_index = int(phases_done)
+
     def announce(self, step_size: int, keyframe_jumps: int, keyframes_left: int) -> None:
         """What the next train_phase is made of (run_curriculum's on_phase_start), for the status."""
         with self._cv:
@@ -180,6 +186,7 @@ class CurriculumService:
             self._state, self._message, self._step_size = 'training', '', self._next_step_size
             self._next_step_size = 0
             s = self._publish(start_states, 'phase', self._phase_index)
+            self._phase_set = s
         self._changed()
         with self._cv:
             self._wait(lambda: s.tracker.mastered or len(s.outcomes) >= self.phase_episode_budget)
@@ -258,7 +265,9 @@ class CurriculumService:
     # ------------------------------------------------------------------ status
     def status(self) -> Status:
         with self._cv:
-            s = self._counted if self._counted is not None else self._active
+            # while a candidate is measured, report the phase it extends, not the candidate's set of one
+            s = self._phase_set if self._state == 'extending' and self._phase_set is not None else (
+                self._counted if self._counted is not None else self._active)
             rate, k = 0.0, 0
             if s is not None:
                 k = len(s.states)
@@ -266,7 +275,7 @@ class CurriculumService:
                     rate = s.tracker.success_rate
                 elif s.window:
                     rate = float(np.mean(s.window))
-            iterations = len(s.outcomes) if s is not None and s.kind in ('phase', 'final', 'task') else 0
+            iterations = len(s.outcomes) if s is not None and s.kind in ('phase', 'final', 'task', 'idle') else 0
             return Status(self._state, self._phase_index, k, self._step_size, iterations, rate,
                           self._keyframe_jumps, self._keyframes_left, self._message, self._reported)
 

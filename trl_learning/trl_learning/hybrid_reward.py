@@ -32,8 +32,13 @@ class RewardTerms:
 class HybridReward:
     """One per environment (worker): it keeps the episode's revisit window."""
 
-    def __init__(self, config: TRLConfig, max_episode_steps: int, hint_fn: Optional[HintFn] = None):
+    def __init__(self, config: TRLConfig, max_episode_steps: int, hint_fn: Optional[HintFn] = None,
+                 observation_encoding: Optional[str] = None):
+        """`observation_encoding` (networks.encode_observation): what the revisit kernel compares. Maze cell
+        codes must be one-hot ('maze_codes'): scaled as grey levels (0..4 / 255) every view would look the same
+        and every step would count as a revisit. None: kernel.normalise (uint8 / 255, floats as they are)."""
         config.validate()
+        self.encoding = observation_encoding
         if config.uses_tendency and hint_fn is None:
             raise ValueError(f'variant {config.variant!r} uses the tendency reward: give a hint_fn')
         self.config = config
@@ -41,11 +46,17 @@ class HybridReward:
         self.detector = RevisitDetector(config.revisit_window(max_episode_steps), config.kernel_sigma,
                                         config.kernel_delta, config.revisit_threshold)
 
+    def _kernel_input(self, obs):
+        if self.encoding is None:
+            return obs
+        from trl_learning.networks import encode_observation
+        return encode_observation(obs, self.encoding)
+
     def start_episode(self, first_observation=None) -> None:
         """Clear the revisit window; the reset observation, if given, is the first frame of it."""
         self.detector.reset()
         if first_observation is not None:
-            self.detector.observe(first_observation)
+            self.detector.observe(self._kernel_input(first_observation))
 
     def shape(self, next_observations, task_rewards) -> RewardTerms:
         """Terms for a rollout segment: next_observations[t] is the state reached by step t."""
@@ -53,7 +64,7 @@ class HybridReward:
         obs = np.asarray(next_observations)
         if len(obs) != len(task):
             raise ValueError(f'hybrid reward: {len(obs)} observations for {len(task)} task rewards')
-        revisited = np.array([self.detector.observe(o) for o in obs], dtype=bool)
+        revisited = np.array([self.detector.observe(self._kernel_input(o)) for o in obs], dtype=bool)
         tendency = np.zeros_like(task)
         if self.hint_fn is not None and len(obs):
             hints = np.asarray(self.hint_fn(obs), dtype=np.float64)

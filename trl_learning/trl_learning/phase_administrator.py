@@ -41,7 +41,8 @@ class Extension:
     too_hard: int             # rejected with SuccessRate <= alpha
     too_easy: int             # rejected with SuccessRate >= beta
     duplicates: int           # rejected as already in P_{i+1}
-    status: str               # 'full' (K states), 'partial' (budget ran out, >= min fraction), 'failed'
+    status: str               # 'full' (K states), 'partial' (budget ran out, >= min fraction), 'easy'
+                              # (TRLConfig.accept_easy_extension), 'failed'
     message: str = ''
 
 
@@ -63,6 +64,7 @@ class PhaseAdministrator:
         k = cfg.phase_size
         x = x_i = self.step_size_for(n_i, earlier_n)
         new_states, new_vectors = [], []
+        easy_states, easy_vectors = [], []  # distinct too-easy candidates, for accept_easy_extension
         candidates = too_hard = too_easy = duplicates = 0
         run_hard = run_easy = 0  # rejections since the last accepted state or adaptation
         while len(new_states) < k and candidates + duplicates < cfg.candidate_budget * k:
@@ -83,15 +85,26 @@ class PhaseAdministrator:
                 too_hard, run_hard = too_hard + 1, run_hard + 1
             else:
                 too_easy, run_easy = too_easy + 1, run_easy + 1
+                if not any(np.array_equal(vec, v) for v in easy_vectors):
+                    easy_states.append(s_new)
+                    easy_vectors.append(vec)
             if run_hard + run_easy >= k:  # K rejections in a row: adapt the walk length
+                if (cfg.accept_easy_extension and run_hard == 0 and x == cfg.max_walk_steps
+                        and len(easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
+                    break  # K too easy in a row at x_max: no longer walk will find a harder start (see below)
                 x = max(1, x // 2) if run_hard >= run_easy else min(cfg.max_walk_steps, 2 * x)
                 run_hard = run_easy = 0
         summary = (f'{len(new_states)}/{k} states from {candidates} candidates (x_i = {x_i}, ended at {x}; '
                    f'{too_hard} too hard, {too_easy} too easy, {duplicates} duplicates)')
+        least = max(1, math.ceil(cfg.min_phase_fraction * k))
         if len(new_states) == k:
             status = 'full'
-        elif len(new_states) >= max(1, math.ceil(cfg.min_phase_fraction * k)):
+        elif len(new_states) >= least:
             status = 'partial'
+        elif (cfg.accept_easy_extension and run_hard == 0 and x == cfg.max_walk_steps
+              and len(easy_states) >= least):
+            status, new_states = 'easy', easy_states[::-1][:k]
+            summary += f'; all too easy at x_max: {len(new_states)} of them form the next phase'
         else:
             status = 'failed'
         return Extension(new_states, x_i, x, candidates, too_hard, too_easy, duplicates, status, summary)

@@ -7,6 +7,9 @@ Services (bad input gets success = false and a message; nothing is stored or cha
   ~/submit    trl_msgs/srv/SubmitEpisodes    labelled episodes of the current phase, held until ~/train
   ~/train     trl_msgs/srv/TrainTendency     update from the previous weights on the held data, then drop it,
                                              then save the model (atomically) to <run_dir>/tendency.pt
+Phases: episodes of a phase already trained are stale and refused (workers finish episodes after the curriculum
+moved on); ~/train of phase i trains whatever is held of phases <= i and marks i trained, also when nothing was
+held (then success = false, "nothing to train on"), so later stragglers of phase i cannot block phase i + 1.
 At start the model is loaded from <run_dir>/tendency.pt when there is one. The node only translates messages;
 the classifier is trl_learning.tendency.TendencyClassifier.
 """
@@ -88,13 +91,16 @@ class TendencyNode(Node):
         self.classifier = TendencyClassifier(self.net_shape, cfg.hint_mapping, cfg.learning_rate, cfg.epochs,
                                              seed=cfg.seed)
         self.model_path = pathlib.Path(cfg.run_dir) / 'tendency.pt' if cfg.run_dir else None
+        self.held_phase, self.trained_phase = None, 0
         if self.model_path is not None and self.model_path.is_file():
             try:
-                self.classifier.load_state_dict(torch.load(self.model_path, weights_only=True))
+                payload = torch.load(self.model_path, weights_only=True)
+                self.classifier.load_state_dict(payload)
+                self.trained_phase = int(payload.get('trained_phase', 0))
             except Exception as exc:
                 raise ValueError(f'{self.model_path}: cannot load the tendency model: {exc}') from exc
-            self.get_logger().info(f'loaded {self.model_path} ({self.classifier.updates} updates)')
-        self.held_phase = None
+            self.get_logger().info(f'loaded {self.model_path} ({self.classifier.updates} updates, trained through '
+                                   f'phase {self.trained_phase})')
         self.create_service(EvaluateTendency, '~/evaluate', guarded(self.get_logger(), self._evaluate))
         self.create_service(SubmitEpisodes, '~/submit', guarded(self.get_logger(), self._submit))
         self.create_service(TrainTendency, '~/train', guarded(self.get_logger(), self._train))
@@ -134,6 +140,9 @@ class TendencyNode(Node):
         if not request.episodes:
             raise ValueError('no episodes in the request')
         phases = {int(e.phase_index) for e in request.episodes}
+        if min(phases) <= self.trained_phase:
+            raise ValueError(f'stale: episodes of phase {min(phases)}, the classifier was already trained on phase '
+                             f'{self.trained_phase}')
         if len(phases) != 1 or (self.held_phase is not None and phases != {self.held_phase}):
             raise ValueError(f'episodes of phase(s) {sorted(phases)}; the held data is of phase {self.held_phase}: '
                              f'train it first (one phase at a time)')
@@ -146,17 +155,29 @@ class TendencyNode(Node):
         return response
 
     def _train(self, request, response):
+        phase = int(request.phase_index)
+        if phase < 1:
+            raise ValueError(f'phase_index {phase}: phases are 1-based')
+        if self.held_phase is not None and phase < self.held_phase:
+            raise ValueError(f'phase_index {phase}: the held data is of the later phase {self.held_phase}')
+        if phase < self.trained_phase:
+            raise ValueError(f'phase_index {phase}: stale, phase {self.trained_phase} was trained already')
+        self.trained_phase = phase  # from now on, episodes of phases <= phase are stale
         if self.held_phase is None:
-            raise ValueError('nothing to train on: submit the phase\'s episodes first')
-        if int(request.phase_index) != self.held_phase:
-            raise ValueError(f'phase_index {request.phase_index}: the held data is of phase {self.held_phase}')
+            self._save()
+            raise ValueError(f'nothing to train on for phase {phase}: no episodes were submitted')
         report = self.classifier.update()  # the phase's data is dropped inside
         self.held_phase = None
-        if self.model_path is not None:
-            atomic_torch_save(self.classifier.state_dict(), self.model_path)
+        self._save()
         response.loss, response.accuracy, response.samples = report.loss, report.accuracy, report.samples
         response.success = True
         return response
+
+
+    def _save(self):
+        if self.model_path is not None:
+            payload = dict(self.classifier.state_dict(), trained_phase=self.trained_phase)
+            atomic_torch_save(payload, self.model_path)
 
 
 def main(args=None):

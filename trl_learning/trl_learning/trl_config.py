@@ -56,6 +56,12 @@ class TRLConfig:
     the extension fails with a clear status otherwise (the curriculum then trains on P_i again and retries)."""
     min_phase_fraction: float = 0.25
     """See candidate_budget."""
+    accept_easy_extension: bool = True
+    """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at
+    x_max (and the extension has too few states in (alpha, beta)), the policy masters everything within x_max
+    steps of P_i and no longer walk can be tried; the extension stops there and the too-easy candidates (at least
+    min_phase_fraction * K distinct ones, the latest first) form P_{i+1} (status 'easy'), so the frontier moves
+    on instead of spending the whole budget and failing. False: such an extension fails like any other."""
 
     # --- keyframes (Sec. 4.3, Eq. 5, Alg. 3)
     keyframe_coverage: float = 0.3

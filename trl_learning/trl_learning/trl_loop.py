@@ -59,6 +59,7 @@ class PhaseStart:
     size: int
     keyframe_jumps: int
     keyframes_left: int
+    states: List[State] = dataclasses.field(default_factory=list, repr=False)  # the set itself, for logs/plots
 
 
 @dataclasses.dataclass
@@ -95,7 +96,8 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
                    record_states: bool = False,
                    on_phase_start: Optional[Callable[[PhaseStart], None]] = None,
                    on_checkpoint: Optional[Callable[[ResumePoint], None]] = None,
-                   resume: Optional[ResumePoint] = None) -> CurriculumResult:
+                   resume: Optional[ResumePoint] = None,
+                   keyframe_updates: Optional[Callable[[], Optional[Sequence[State]]]] = None) -> CurriculumResult:
     config.validate()
     if config.uses_tendency and tendency is None:
         raise ValueError("variant 'trl' needs a tendency classifier")
@@ -129,7 +131,7 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
         hint_fn = tendency.hints if (config.uses_tendency and index > 1) else None
         if on_phase_start:
             on_phase_start(PhaseStart(index, source, x, len(states), scheme.jumps if scheme else 0,
-                                      len(scheme.remaining) if scheme else 0))
+                                      len(scheme.remaining) if scheme else 0, list(states)))
         result = trainer.train_phase(starts, hint_fn, config.mastery_threshold)
         if config.uses_tendency:
             for episode in result.episodes:
@@ -171,6 +173,13 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
         if len(phases) + offset >= config.max_phases:
             return CurriculumResult('failed', f'max_phases = {config.max_phases} reached before P_task',
                                     phases, scheme.jumps if scheme else 0, list(current))
+        new_keyframes = keyframe_updates() if keyframe_updates else None
+        if new_keyframes is not None:  # replaced from outside (curriculum_node's ~/set_keyframes); [] = off
+            jumps = scheme.jumps if scheme else 0
+            scheme = KeyframeScheme(new_keyframes, env, config, rng) if len(new_keyframes) else None
+            if scheme:
+                scheme.jumps = jumps
+            keyframes, keyframe_ids = list(new_keyframes), list(range(len(new_keyframes)))
         jump = scheme.jump(current) if scheme else None
         if jump is not None:
             earlier_n.append(n_i)

@@ -156,8 +156,10 @@ def test_maze100_ships_eight_keyframes_on_free_cells():
 def test_bad_maze_keyframes_are_refused(tmp_path):
     from trl_sim.maze import load_keyframes
     bad = tmp_path / 'k.yaml'
-    for text, needle in (('[]', 'non-empty list'), ('- {name: a, cell: [1, 1]}', r'keyframe 0 \(a\).*is a wall'),
-                         ('- {name: a}', 'must be')):
+    for text, needle in (('[]', 'non-empty list'),
+                         ('- {name: a, extras: {row: 1, col: 1}}', r'keyframe 0 \(a\).*is a wall'),
+                         ('- {name: a, extras: {x: 1}}', r"unknown extra \['x'\]"),
+                         ('- {name: a, cell: [1, 1]}', 'an entry is a mapping')):
         bad.write_text(text)
         with pytest.raises(ValueError, match=needle):
             load_keyframes(Maze(7), bad)

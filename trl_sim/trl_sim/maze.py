@@ -228,17 +228,14 @@ def keyframes_file(n: int) -> pathlib.Path:
 
 
 def load_keyframes(maze: Maze, path=None) -> list:
-    """Keyframes of a maze: a YAML list of {name, cell: [row, col]}, each checked by placing it."""
+    """Keyframes of a maze: a trl_sim.state_files list ({name, extras: {row, col}}), each checked by placing it."""
+    from trl_sim.state_files import load_states
     path = pathlib.Path(path or keyframes_file(maze.n))
-    entries = read_entries(path, 'keyframes')
     out = []
-    for i, entry in enumerate(entries):
-        if not isinstance(entry, dict) or set(entry) != {'name', 'cell'} or len(entry['cell']) != 2:
-            raise ValueError(f'{path}: keyframe {i} must be {{name: ..., cell: [row, col]}}')
-        state = maze.cell_state(*entry['cell'])
+    for i, (name, state) in enumerate(load_states(path, maze.cell_state(*maze.start), 'keyframe')):
         try:
             maze.set_state(state)
         except ValueError as exc:
-            raise ValueError(f'{path}: keyframe {i} ({entry["name"]}): {exc}') from exc
-        out.append((str(entry['name']), state))
+            raise ValueError(f'{path}: keyframe {i} ({name}): {exc}') from exc
+        out.append((name, state))
     return out

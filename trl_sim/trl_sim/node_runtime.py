@@ -54,7 +54,8 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
     node = None
     try:
         node = make_node()
-        spin_until_stopped(node)
+        # a node object may hold its rclpy node as `ros_node` (when a thread of its own needs the object)
+        spin_until_stopped(getattr(node, 'ros_node', node))
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except refusals as exc:
@@ -64,6 +65,75 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
         if node is not None:
             if on_close is not None:
                 on_close(node)
-            node.destroy_node()
+            getattr(node, 'ros_node', node).destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def field_docs(cls) -> dict:
+    """The docstrings under a dataclass's fields (`x: int = 1` then `\"\"\"what x is\"\"\"`), by field name: the typed
+    configs document each value once, and the nodes reuse that text as the ROS parameter description."""
+    import ast
+    import inspect
+    import textwrap
+    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
+    body = tree.body[0].body
+    docs = {}
+    for node, nxt in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(nxt, ast.Expr) \
+                and isinstance(getattr(nxt, 'value', None), ast.Constant) and isinstance(nxt.value.value, str):
+            docs[node.target.id] = ' '.join(nxt.value.value.split())
+    return docs
+
+
+def _coerce(name: str, value, default):
+    """A parameter value in the type of the field's default (ROS YAML gives 1 for 1.0, for instance)."""
+    kind = type(default)
+    try:
+        if isinstance(default, bool):
+            if not isinstance(value, bool):
+                raise TypeError
+            return value
+        if isinstance(default, (int, float)):
+            if isinstance(value, bool) or not isinstance(value, (int, float)):
+                raise TypeError
+            if kind is int and float(value) != int(value):
+                raise TypeError
+            return kind(value)
+        if isinstance(default, str):
+            if not isinstance(value, str):
+                raise TypeError
+            return value
+        if isinstance(default, list):
+            if value is None:
+                return []
+            return list(value)
+    except (TypeError, ValueError, OverflowError):
+        pass
+    else:
+        return value
+    raise ValueError(f'parameter {name} = {value!r}: must be {kind.__name__} (like the default {default!r})')
+
+
+def declare_config(node, cls, prefix: str = '', descriptions: dict = None, skip=()):
+    """Declare every field of the dataclass `cls` as a ROS parameter `<prefix><field>` (described by
+    `descriptions` or the field's docstring), read them back, and return `cls(**values)`. Numbers are typed
+    dynamically and coerced to the field's type, so `rate: 1` works for a float; a wrong type is a ValueError
+    naming the parameter (run_node turns it into a one-line exit)."""
+    import dataclasses
+    from rcl_interfaces.msg import ParameterDescriptor
+    from rclpy.parameter import Parameter
+    docs = dict(field_docs(cls))
+    docs.update(descriptions or getattr(cls, 'DESCRIPTIONS', {}) or {})
+    defaults, values = cls(), {}
+    for field in dataclasses.fields(cls):
+        if field.name in skip:
+            continue
+        name, default = prefix + field.name, getattr(defaults, field.name)
+        desc = ParameterDescriptor(description=docs.get(field.name, ''), dynamic_typing=True)
+        if isinstance(default, list) and not default:
+            declared = node.declare_parameter(name, Parameter.Type.STRING_ARRAY, desc).value
+        else:
+            declared = node.declare_parameter(name, default, desc).value
+        values[field.name] = _coerce(name, declared, default)
+    return dataclasses.replace(defaults, **values)

@@ -91,12 +91,15 @@ class SimNode(Node):
     def _observation(self, obs):
         stamp = self._stamp()
         msg = ros_convert.observation_msg(obs, self.encoding, stamp, self.config.frame_id)
-        self.image_pub.publish(msg.image)
-        info = CameraInfo()
-        info.header = msg.image.header
-        info.height, info.width = msg.image.height, msg.image.width
-        self.info_pub.publish(info)
-        if self.has_joints:  # known at start-up: no state copy per step for tasks without joints
+        # topics cost a serialisation each per step: skipped while nobody listens (lock-step training)
+        if self.image_pub.get_subscription_count():
+            self.image_pub.publish(msg.image)
+        if self.info_pub.get_subscription_count():
+            info = CameraInfo()
+            info.header = msg.image.header
+            info.height, info.width = msg.image.height, msg.image.width
+            self.info_pub.publish(info)
+        if self.has_joints and self.joint_pub.get_subscription_count():  # no state copy when unheard
             joints = ros_convert.state_to_msg(self.task.get_state(), stamp).joints
             joints.header.stamp = stamp
             self.joint_pub.publish(joints)

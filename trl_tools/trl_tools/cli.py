@@ -20,11 +20,42 @@ def _bag_info(args) -> int:
     return 0
 
 
+def _train(args) -> int:
+    from trl_tools import launch_plan, train
+    if not args.resume and not args.task:
+        print(f'trl train: give a task or --resume RUN; known tasks: {", ".join(launch_plan.known_tasks())}',
+              file=sys.stderr)
+        return 2
+    return train.train(args.task, args.workers, args.variant, args.record, args.resume, args.runs,
+                       args.max_minutes, args.eval_episodes, args.dry_run)
+
+
+def _eval(args) -> int:
+    from trl_tools import train
+    return train.evaluate(args.run, args.episodes)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog='trl', description='trl-ros: Tendency RL as a ROS 2 Jazzy node suite.')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     p = sub.add_parser('health', help='print a health report of the stack (ROS, trl packages, MuJoCo, torch)')
     p.set_defaults(func=_health)
+    t = sub.add_parser('train', help='train a TRL agent with the node suite (sim, tendency, curriculum, policy)')
+    t.add_argument('task', nargs='?', help='task config name (trl_tools/config/<task>.yaml), e.g. maze7, maze40')
+    t.add_argument('--workers', type=int, help='A3C workers, each with its own sim node (default: the config)')
+    t.add_argument('--variant', choices=['trl', 'rcg', 'plain'], help='curriculum variant (default: the config)')
+    t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')
+    t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')
+    t.add_argument('--runs', default='runs', help='folder for new run folders (default: runs)')
+    t.add_argument('--max-minutes', type=float, help='time budget (default: the config\'s max_minutes)')
+    t.add_argument('--eval-episodes', type=int, help='episodes of the final evaluation (default: the config)')
+    t.add_argument('--dry-run', action='store_true', help='write the run folder and print the node commands; '
+                   'start nothing (for ros2 launch trl_tools trl_train.launch.py params_file:=<run>/params.yaml)')
+    t.set_defaults(func=_train)
+    e = sub.add_parser('eval', help='run a trained policy from the task start and print its success rate')
+    e.add_argument('run', help='the run folder of trl train')
+    e.add_argument('--episodes', type=int, help='episodes (default: the run config\'s eval_episodes)')
+    e.set_defaults(func=_eval)
     bag = sub.add_parser('bag', help='rosbag2 tools').add_subparsers(dest='bag_command', metavar='BAG_COMMAND',
                                                                      required=True)
     info = bag.add_parser('info', help='print what `ros2 bag info` would: duration, messages, topics')

@@ -1,0 +1,58 @@
+"""The curriculum environment over driver calls: walks, nearby sets, counters, and the whole loop on a maze."""
+import numpy as np
+import pytest
+
+from trl_learning.driver_env import DriverCurriculumEnv, TaskDriver
+from trl_sim.goals import goal_state
+from trl_sim.maze import Maze
+
+
+def _env(**kw):
+    maze = Maze(7, max_steps=100, layout_seed=3)
+    return DriverCurriculumEnv(TaskDriver(maze), goal_state(maze), **kw), maze
+
+
+def test_walks_move_by_at_most_their_length_and_start_fresh_episodes():
+    env, maze = _env()
+    rng = np.random.default_rng(0)
+    goal = env.goal_state()
+    for steps in (1, 3, 6):
+        s = env.random_walk(goal, steps, rng)
+        row, col, counter = s.extra_values
+        assert abs(row - goal.extra_values[0]) + abs(col - goal.extra_values[1]) <= steps
+        assert counter == 0  # the 'steps' counter of the walk is not carried into the start state
+    assert len(env.state_vector(goal)) == 2  # row, col: the counter is not compared by the kernel
+
+
+def test_task_start_and_goal():
+    env, maze = _env()
+    assert env.task_start_states()[0].extra_values[:2] == [0.0, 3.0]
+    assert env.goal_state().extra_values[:2] == [6.0, 3.0]
+
+
+def test_a_goal_the_driver_refuses_is_an_error_at_once():
+    maze = Maze(7, layout_seed=3)
+    with pytest.raises(ValueError, match='is a wall'):
+        DriverCurriculumEnv(TaskDriver(maze), maze.cell_state(1, 1))
+    from trl_sim.task_api import TaskState
+    with pytest.raises(ValueError, match="unknown extra"):
+        DriverCurriculumEnv(TaskDriver(maze), TaskState(extra_names=['x'], extra_values=[1.0]))
+
+
+def test_sample_nearby_makes_count_short_walks():
+    env, _ = _env(nearby_steps=2)
+    near = env.sample_nearby(env.goal_state(), 10, np.random.default_rng(1))
+    goal = env.goal_state().extra_values
+    assert len(near) == 10
+    assert all(abs(s.extra_values[0] - goal[0]) + abs(s.extra_values[1] - goal[1]) <= 2 for s in near)
+
+
+def test_vector_names_match_the_vector():
+    from trl_sim.tasks import make_task
+    for name in ('maze7', 'grasp'):
+        task = make_task(name)
+        env = DriverCurriculumEnv(TaskDriver(task), task.get_state())
+        state = env.task_start_states()[0]
+        assert len(env.vector_names(state)) == len(env.state_vector(state))
+    maze_env, _ = _env()
+    assert maze_env.vector_names(maze_env.goal_state()) == ['row', 'col']

@@ -1,0 +1,109 @@
+"""The curriculum's environment (curriculum_api.CurriculumEnv) over the calls a robot driver offers.
+
+The curriculum needs nothing but set_state / step / get_state / reset (trl_msgs services of sim_node, or of a
+real driver) to make its random walks (paper Alg. 2) and nearby sets (Alg. 1, 3), plus a known goal state
+(Assumption 2, from a YAML file). `TaskDriver` adapts an in-process trl_sim task; curriculum_node adapts the
+ROS services the same way.
+
+Episode counters (our choice, documented in the driver contract): task extras such as 'steps' count time within
+an episode. A start state must begin a fresh episode, so every state the curriculum makes has them set to 0,
+and they are left out of the state vector the kernel compares (two visits of one cell are the same state).
+"""
+from typing import List, Protocol, Sequence
+
+import numpy as np
+
+from trl_sim.task_api import TaskState
+
+
+class StateDriver(Protocol):
+    num_actions: int
+
+    def reset(self) -> TaskState:
+        """A fresh episode at the task start; returns its state."""
+
+    def set_state(self, state: TaskState) -> None:
+        """Place the task in `state` (ValueError when refused)."""
+
+    def step(self, action: int) -> bool:
+        """One action; returns True when the episode ended in a terminal state."""
+
+    def get_state(self) -> TaskState: ...
+
+
+class TaskDriver:
+    """A trl_sim Task as a StateDriver (in-process tests, benchmarks)."""
+
+    def __init__(self, task):
+        self.task = task
+        self.num_actions = task.action_spec.num_actions
+
+    def reset(self) -> TaskState:
+        self.task.reset()
+        return self.task.get_state()
+
+    def set_state(self, state: TaskState) -> None:
+        self.task.set_state(state)
+
+    def step(self, action: int) -> bool:
+        return bool(self.task.step(action).terminated)
+
+    def get_state(self) -> TaskState:
+        return self.task.get_state()
+
+
+class DriverCurriculumEnv:
+    def __init__(self, driver: StateDriver, goal: TaskState, episode_counters: Sequence[str] = ('steps',),
+                 task_start_samples: int = 1, nearby_steps: int = 2):
+        if task_start_samples < 1:
+            raise ValueError(f'task_start_samples = {task_start_samples}: must be >= 1')
+        if nearby_steps < 1:
+            raise ValueError(f'nearby_steps = {nearby_steps}: must be >= 1')
+        self.driver, self.counters = driver, tuple(episode_counters)
+        self.nearby_steps = nearby_steps
+        goal.check_shape()
+        self.goal = self.fresh(goal)
+        self.driver.set_state(self.goal)  # a goal the driver refuses is an error now, not in phase 1
+        # P_task: the task start, sampled `task_start_samples` times (tasks with random starts have many)
+        self.task_starts = [self.fresh(self.driver.reset()) for _ in range(task_start_samples)]
+        if len(self.state_vector(self.goal)) != len(self.state_vector(self.task_starts[0])):
+            raise ValueError(f'goal state has {len(self.state_vector(self.goal))} values, the driver\'s states '
+                             f'{len(self.state_vector(self.task_starts[0]))}: a goal of another task?')
+
+    def fresh(self, state: TaskState) -> TaskState:
+        """The same state at the start of an episode: episode counters set to 0."""
+        values = [0.0 if n in self.counters else float(v) for n, v in zip(state.extra_names, state.extra_values)]
+        return TaskState(list(state.joint_names), list(state.joint_positions), list(state.joint_velocities),
+                         list(state.object_names), [list(p) for p in state.object_poses], list(state.extra_names),
+                         values, [list(t) for t in state.object_twists])
+
+    def goal_state(self) -> TaskState:
+        return self.goal
+
+    def task_start_states(self) -> List[TaskState]:
+        return list(self.task_starts)
+
+    def random_walk(self, state: TaskState, steps: int, rng: np.random.Generator) -> TaskState:
+        self.driver.set_state(state)
+        for _ in range(steps):
+            if self.driver.step(int(rng.integers(self.driver.num_actions))):
+                break
+        return self.fresh(self.driver.get_state())
+
+    def sample_nearby(self, state: TaskState, count: int, rng: np.random.Generator) -> List[TaskState]:
+        return [self.random_walk(state, self.nearby_steps, rng) for _ in range(count)]
+
+    def vector_names(self, state: TaskState) -> List[str]:
+        """A name for every value of state_vector(state), in its order (CSV headers, plot axes)."""
+        names = [f'{j}.position' for j in state.joint_names] + [f'{j}.velocity' for j in state.joint_names
+                                                                if state.joint_velocities]
+        names += [f'{o}.{c}' for o in state.object_names for c in ('x', 'y', 'z', 'qw', 'qx', 'qy', 'qz')]
+        names += [f'{o}.{c}' for o in state.object_names if state.object_twists
+                  for c in ('vx', 'vy', 'vz', 'wx', 'wy', 'wz')]
+        return names + [n for n in state.extra_names if n not in self.counters]
+
+    def state_vector(self, state: TaskState) -> np.ndarray:
+        kept = [(n, v) for n, v in zip(state.extra_names, state.extra_values) if n not in self.counters]
+        return TaskState(state.joint_names, state.joint_positions, state.joint_velocities, state.object_names,
+                         state.object_poses, [n for n, _ in kept], [v for _, v in kept],
+                         state.object_twists).vector()

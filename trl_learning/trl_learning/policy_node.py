@@ -1,0 +1,293 @@
+"""policy_node: A3C (trl_learning.a3c) whose workers act through ROS 2 services only.
+
+    ros2 run trl_learning policy_node --ros-args --params-file config/maze7.yaml -p run_dir:=runs/r1
+
+Worker w steps its own sim node (or robot driver) at `sim_node_format.format(worker=w)` (~/reset, ~/set_state,
+~/step), takes start states from the curriculum node (~/sample_start), reports every episode (~/report_outcome)
+and hands labelled episodes to the tendency node (~/submit), whose hints it fetches once per rollout
+(~/evaluate) for the hybrid reward of Eq. 3. The node itself only spawns the workers, publishes statistics and
+keeps the checkpoint.
+
+Topic: ~/stats (trl_msgs/TrainingStats), once a second.
+Files in run_dir: policy.pt (checkpoint every checkpoint_every_steps and at the end, atomic; a run with one
+resumes from it), metrics.csv (one row per episode), eval.json (mode eval).
+mode eval: load run_dir/policy.pt, run eval_episodes episodes from the task start on worker 0's sim node
+without learning, print and save the success rate, exit.
+Ctrl-C or SIGTERM: the workers finish their update, the checkpoint is saved, exit 0.
+"""
+import dataclasses
+import pathlib
+import signal
+import sys
+import threading
+import time
+
+from trl_learning.a3c import A3C, A3CConfig, Worker
+from trl_learning.checkpoint import atomic_json_save, load_checkpoint, save_checkpoint
+from trl_learning.networks import encode_observation
+from trl_learning.ros_workers import (CurriculumStartSource, Endpoints, HookFactory, ShaperFactory, SimEnvFactory,
+                                      SimServiceEnv, WorkerLink)
+from trl_learning.training_stats import MetricsCsv, StatsWindow
+from trl_learning.trl_config import VARIANTS, TRLConfig
+from trl_sim.node_runtime import declare_config, field_docs
+
+ENCODINGS = {'maze_codes': 'mono8', 'rgb8': 'rgb8', 'depth': '32FC1'}
+
+
+@dataclasses.dataclass
+class PolicyNodeConfig:
+    mode: str = 'train'
+    """'train' (A3C with the curriculum) or 'eval' (run the checkpoint in run_dir from the task start, no
+    learning)."""
+    variant: str = 'trl'
+    """'trl' (hybrid reward with the tendency node's hints, labelled episodes submitted), 'rcg' or 'plain' (task
+    reward only). Must match the curriculum node's variant."""
+    num_actions: int = 4
+    """Size of the driver's discrete action set (Maze 4, grasp 7, conveyance 8, pick_and_place 6)."""
+    max_episode_steps: int = 490
+    """The driver's episode step limit; d of Eq. 2 is revisit_window_fraction of it."""
+    sim_node_format: str = '/trl/worker{worker}/sim_node'
+    """Service prefix of worker w's sim node or robot driver; {worker} is replaced by w."""
+    curriculum: str = '/trl/curriculum_node'
+    """Service prefix of the curriculum node; empty: every episode starts at the task start."""
+    tendency: str = '/trl/tendency_node'
+    """Service prefix of the tendency node (used by variant trl)."""
+    service_timeout_s: float = 30.0
+    """A service call without an answer after this long stops training with an error naming it."""
+    max_env_steps: int = 0
+    """Stop after this many env steps in all (a resumed run counts from its checkpoint); 0: until stopped."""
+    checkpoint_every_steps: int = 20000
+    """Save run_dir/policy.pt every this many env steps (the workers are restarted from it)."""
+    run_dir: str = ''
+    """Folder of policy.pt, metrics.csv and eval.json; empty: nothing is saved (and eval is refused)."""
+    eval_episodes: int = 50
+    """Episodes of mode eval."""
+    stats_window: int = 50
+    """Episodes in the success-rate window of ~/stats."""
+    tendency_scale: float = 1e-3
+    revisit_threshold: float = 0.9
+    revisit_window_fraction: float = 0.2
+    kernel_sigma: float = 1.0
+    kernel_delta: float = 0.0
+
+    def validate(self) -> 'PolicyNodeConfig':
+        if self.mode not in ('train', 'eval'):
+            raise ValueError(f"parameter mode = {self.mode!r}: 'train' or 'eval'")
+        if self.variant not in VARIANTS:
+            raise ValueError(f'parameter variant = {self.variant!r}: one of {VARIANTS}')
+        for name in ('num_actions', 'max_episode_steps', 'checkpoint_every_steps', 'eval_episodes',
+                     'stats_window'):
+            if getattr(self, name) < 1:
+                raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
+        if self.max_env_steps < 0:
+            raise ValueError(f'parameter max_env_steps = {self.max_env_steps}: must be >= 0 (0 = until stopped)')
+        if not self.service_timeout_s > 0:
+            raise ValueError(f'parameter service_timeout_s = {self.service_timeout_s}: must be > 0')
+        if '{worker}' not in self.sim_node_format:
+            raise ValueError(f'parameter sim_node_format = {self.sim_node_format!r}: must contain {{worker}}')
+        if self.mode == 'eval' and not self.run_dir:
+            raise ValueError('parameter run_dir: mode eval needs the run folder holding policy.pt')
+        self.trl_config()  # the reward constants, checked by TRLConfig
+        return self
+
+    def trl_config(self) -> TRLConfig:
+        try:
+            return TRLConfig(variant=self.variant, tendency_scale=self.tendency_scale,
+                             revisit_threshold=self.revisit_threshold,
+                             revisit_window_fraction=self.revisit_window_fraction, kernel_sigma=self.kernel_sigma,
+                             kernel_delta=self.kernel_delta).validate()
+        except ValueError as exc:
+            raise ValueError(str(exc).replace('TRLConfig.', 'parameter ')) from exc
+
+    def endpoints(self) -> Endpoints:
+        uses = self.variant == 'trl'
+        return Endpoints(self.sim_node_format, self.curriculum, self.tendency if uses else '',
+                         submit_episodes=uses, timeout_s=self.service_timeout_s)
+
+
+def _descriptions():
+    docs = field_docs(TRLConfig)
+    docs.update(field_docs(PolicyNodeConfig))
+    return docs
+
+
+class PolicyNode:
+    """Not an rclpy.Node subclass: the node is a member, so the training loop can own the main thread."""
+
+    def __init__(self):
+        import rclpy
+        from trl_msgs.msg import TrainingStats
+        self.node = rclpy.create_node('policy_node')
+        self.config = declare_config(self.node, PolicyNodeConfig, descriptions=_descriptions()).validate()
+        try:
+            self.a3c_config = declare_config(self.node, A3CConfig, prefix='a3c.').validate()
+        except ValueError as exc:
+            raise ValueError(str(exc).replace('A3CConfig.', 'parameter a3c.')) from exc
+        if self.a3c_config.observation_encoding not in ENCODINGS:
+            raise ValueError(f'parameter a3c.observation_encoding = {self.a3c_config.observation_encoding!r}: '
+                             f'one of {sorted(ENCODINGS)}')
+        self.run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None
+        self.stats_pub = self.node.create_publisher(TrainingStats, '~/stats', 10)
+        self.TrainingStats = TrainingStats
+        self.stop = threading.Event()
+        self.stats = None
+        self.last_publish = 0.0
+        self.metrics = None
+
+    @property
+    def encoding(self) -> str:
+        return ENCODINGS[self.a3c_config.observation_encoding]
+
+    # ------------------------------------------------------------------ shared
+    def _make_a3c(self, probe: SimServiceEnv) -> A3C:
+        obs = probe.reset_to(None)
+        shape = encode_observation(obs, self.a3c_config.observation_encoding).shape
+        return A3C(self.a3c_config, shape, self.config.num_actions)
+
+    def _probe(self):
+        return WorkerLink(0, self.config.endpoints())
+
+    def should_stop(self) -> bool:
+        import rclpy
+        return self.stop.is_set() or not rclpy.ok(context=self.node.context)
+
+    def publish(self, force: bool = False) -> None:
+        now = time.monotonic()
+        if self.stats is None or (not force and now - self.last_publish < 1.0):
+            return
+        self.last_publish = now
+        s = self.stats.snapshot(now)
+        msg = self.TrainingStats(env_steps=s.env_steps, episodes=s.episodes, steps_per_second=s.steps_per_second,
+                                 success_rate=s.success_rate, window_episodes=s.window_episodes,
+                                 mean_task_return=s.mean_task_return,
+                                 mean_tendency_return=s.mean_tendency_return, hint_rate=s.hint_rate,
+                                 phase_index=s.phase_index)
+        msg.header.stamp = self.node.get_clock().now().to_msg()
+        self.stats_pub.publish(msg)
+
+    def on_outcome(self, outcome) -> None:
+        self.stats.add(outcome)
+        if self.metrics is not None:
+            self.metrics.append(outcome)
+        self.publish()
+
+    # ------------------------------------------------------------------ train
+    def train(self) -> int:
+        cfg, log = self.config, self.node.get_logger()
+        probe = self._probe()
+        try:
+            a3c = self._make_a3c(SimServiceEnv(probe))
+        finally:
+            probe.close()
+        checkpoint = self.run_dir / 'policy.pt' if self.run_dir else None
+        if checkpoint is not None and checkpoint.exists():
+            load_checkpoint(checkpoint, a3c)  # ValueError names the file when it is corrupt
+            log.info(f'resumed from {checkpoint} at {a3c.global_steps} env steps')
+        if self.run_dir is not None:
+            self.metrics = MetricsCsv(self.run_dir / 'metrics.csv')
+        self.stats = StatsWindow(cfg.stats_window, a3c.global_steps, a3c.episodes)
+        endpoints = cfg.endpoints()
+        log.info(f'training: {self.a3c_config.workers} workers, variant {cfg.variant}, input {a3c.model.input_shape}')
+        try:
+            while not self.should_stop() and (not cfg.max_env_steps or a3c.global_steps < cfg.max_env_steps):
+                chunk = cfg.checkpoint_every_steps
+                if cfg.max_env_steps:
+                    chunk = min(chunk, cfg.max_env_steps - a3c.global_steps)
+                a3c.train(SimEnvFactory(endpoints), chunk,
+                          ShaperFactory(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.encoding,
+                                        self.a3c_config.observation_encoding),
+                          CurriculumStartSource(endpoints), outcome_sink=self.on_outcome,
+                          timeout_s=7 * 24 * 3600.0, hook_factory=HookFactory(endpoints, self.encoding),
+                          should_stop=self.should_stop)
+                if checkpoint is not None:
+                    save_checkpoint(checkpoint, a3c, extra={'variant': cfg.variant})
+        finally:
+            if checkpoint is not None and a3c.global_steps:
+                save_checkpoint(checkpoint, a3c, extra={'variant': cfg.variant})
+            self.publish(force=True)
+            if self.metrics is not None:
+                self.metrics.close()
+        log.info(f'stopped at {a3c.global_steps} env steps, {a3c.episodes} episodes')
+        return 0
+
+    # ------------------------------------------------------------------ eval
+    def evaluate(self) -> int:
+        cfg = self.config
+        checkpoint = self.run_dir / 'policy.pt'
+        if not checkpoint.is_file():
+            raise ValueError(f'{checkpoint}: no policy checkpoint in run_dir')
+        worker_link = self._probe()
+        try:
+            env = SimServiceEnv(worker_link)
+            a3c = self._make_a3c(env)
+            load_checkpoint(checkpoint, a3c, restore_rng=False)
+            worker = Worker(0, self.a3c_config, a3c.model, None, env)
+            worker.local = a3c.model  # act with the checkpoint itself; nothing is updated
+            successes = steps = 0
+            for _ in range(cfg.eval_episodes):
+                if self.should_stop():
+                    break
+                worker.obs, task_return = None, 0.0
+                while True:
+                    r = worker.rollout()
+                    task_return += sum(r.task_rewards)
+                    if r.terminated or r.truncated:
+                        break
+                successes += int(r.terminated and task_return > 0)
+                steps += worker.episode_steps
+        finally:
+            worker_link.close()
+        episodes = max(1, cfg.eval_episodes)
+        result = {'episodes': cfg.eval_episodes, 'successes': successes, 'success_rate': successes / episodes,
+                  'mean_steps': steps / episodes, 'checkpoint': str(checkpoint),
+                  'env_steps_trained': a3c.global_steps}
+        atomic_json_save(result, self.run_dir / 'eval.json')
+        print(f'eval: {successes}/{cfg.eval_episodes} episodes from the task start succeeded '
+              f'({100 * result["success_rate"]:.0f} %), mean {result["mean_steps"]:.1f} steps', flush=True)
+        return 0
+
+
+def main(args=None) -> int:
+    import rclpy
+    from rclpy.signals import SignalHandlerOptions
+    if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
+        print('usage: policy_node [--ros-args --params-file FILE -p run_dir:=DIR -p mode:=train|eval ...]\n'
+              + __doc__.split('\n\n', 1)[1])
+        return 0
+    # Ctrl-C and SIGTERM set a flag: the workers finish their update and the checkpoint is saved
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    holder = None
+    try:
+        holder = PolicyNode()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: holder.stop.set())
+        spinner = threading.Thread(target=_spin, args=(holder,), daemon=True)  # parameter services
+        spinner.start()
+        return holder.evaluate() if holder.config.mode == 'eval' else holder.train()
+    except ValueError as exc:
+        print(f'policy_node: {exc}', file=sys.stderr)
+        return 2
+    except Exception as exc:  # a dead service or worker: one line for the launcher, then non-zero
+        print(f'policy_node: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ""}',
+              file=sys.stderr)
+        return 1
+    finally:
+        if holder is not None:
+            holder.stop.set()
+            holder.node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _spin(holder) -> None:
+    from rclpy.executors import SingleThreadedExecutor
+    executor = SingleThreadedExecutor(context=holder.node.context)
+    executor.add_node(holder.node)
+    try:
+        while not holder.stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+    except Exception:  # the context was shut down under us: nothing left to serve
+        pass
+
+
+if __name__ == '__main__':
+    sys.exit(main())

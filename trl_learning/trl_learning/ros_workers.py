@@ -1,0 +1,223 @@
+"""What an A3C worker process of policy_node uses to reach the other nodes: only trl_msgs services.
+
+Each worker process opens one rclpy context and one node (`WorkerLink`) and, through it:
+- steps its own sim node (or robot driver): `SimServiceEnv` is the `env` of trl_learning.a3c (reset_to / step);
+- asks the curriculum node for start states: `CurriculumStartSource` (SampleStart);
+- fetches tendency hints once per rollout: `ServiceHints` (EvaluateTendency), inside the hybrid reward;
+- reports each episode: `OutcomeHook` (ReportOutcome to the curriculum, SubmitEpisodes to the tendency node).
+All calls use call_async + spin_once (about 0.35 ms a call here; spin_until_future_complete costs 6-19 ms).
+Objects handed to A3C.train are small picklable descriptions; the link is opened in the worker process.
+"""
+import dataclasses
+import time
+from typing import Dict, Optional
+
+import numpy as np
+
+from trl_learning.a3c import EpisodeHook, EpisodeOutcome
+from trl_sim.task_api import Step
+
+
+@dataclasses.dataclass
+class Endpoints:
+    """Where a worker finds the other nodes (fully qualified service prefixes)."""
+    sim_node_format: str = '/trl/worker{worker}/sim_node'
+    curriculum: str = '/trl/curriculum_node'   # '' = no curriculum: every episode starts at the task start
+    tendency: str = '/trl/tendency_node'       # '' = no tendency hints, no submitted episodes
+    submit_episodes: bool = True               # hand labelled episodes to the tendency node (variant trl)
+    timeout_s: float = 30.0                    # a service that does not answer in this time is an error
+    sample_retry_s: float = 0.05               # wait between SampleStart calls while there is no start
+
+
+class ServiceError(RuntimeError):
+    pass
+
+
+class WorkerLink:
+    """One rclpy context + node + executor per worker process, and typed clients on it."""
+
+    def __init__(self, worker_id: int, endpoints: Endpoints, node_name: str = ''):
+        import rclpy
+        from rclpy.executors import SingleThreadedExecutor
+        from rclpy.signals import SignalHandlerOptions
+        self.worker_id, self.endpoints = worker_id, endpoints
+        self.context = rclpy.Context()
+        # the worker ignores Ctrl-C: its parent, the policy node, decides when it stops
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node(node_name or f'policy_worker{worker_id}', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.clients: Dict[str, object] = {}
+        self.phase_of: Dict[int, int] = {}  # start_id -> phase_index of the ticket (for ReportOutcome)
+
+    def client(self, srv_type, name: str):
+        if name not in self.clients:
+            self.clients[name] = self.node.create_client(srv_type, name)
+        return self.clients[name]
+
+    def call(self, srv_type, name: str, request):
+        client = self.client(srv_type, name)
+        deadline = time.monotonic() + self.endpoints.timeout_s
+        while not client.service_is_ready():
+            if time.monotonic() > deadline:
+                raise ServiceError(f'{name}: no such service after {self.endpoints.timeout_s} s (is the node up?)')
+            self.executor.spin_once(timeout_sec=0.05)
+        future = client.call_async(request)
+        while not future.done():
+            if time.monotonic() > deadline:
+                raise ServiceError(f'{name}: no answer within {self.endpoints.timeout_s} s')
+            self.executor.spin_once(timeout_sec=0.05)
+        return future.result()
+
+    def close(self) -> None:
+        import rclpy
+        rclpy.try_shutdown(context=self.context)
+
+
+_LINK: Optional[WorkerLink] = None
+
+
+def link(worker_id: Optional[int] = None, endpoints: Optional[Endpoints] = None) -> WorkerLink:
+    """This process's link (opened by the env factory, the first thing a worker makes)."""
+    global _LINK
+    if _LINK is None:
+        if worker_id is None or endpoints is None:
+            raise RuntimeError('ros_workers: no link yet in this process; the env factory opens it')
+        _LINK = WorkerLink(worker_id, endpoints)
+    return _LINK
+
+
+class SimServiceEnv:
+    """A sim node (or a robot driver) as the A3C worker's environment."""
+
+    def __init__(self, worker_link: WorkerLink):
+        from trl_msgs.srv import Reset, SetState
+        from trl_msgs.srv import Step as StepSrv
+        self.link = worker_link
+        self.prefix = worker_link.endpoints.sim_node_format.format(worker=worker_link.worker_id)
+        self.Reset, self.SetState, self.StepSrv = Reset, SetState, StepSrv
+        self.request = StepSrv.Request()  # reused: the hot path builds no request per step
+
+    def _checked(self, response, what):
+        if not response.success:
+            raise ServiceError(f'{self.prefix}/{what}: {response.message}')
+        return response
+
+    @staticmethod
+    def _image(observation):
+        from trl_sim.ros_convert import image_from_msg
+        return image_from_msg(observation.image)
+
+    def reset_to(self, start) -> np.ndarray:
+        """`start`: None (task start) or a trl_msgs/TaskState from the curriculum."""
+        if start is None:
+            response = self.link.call(self.Reset, f'{self.prefix}/reset', self.Reset.Request())
+        else:
+            response = self.link.call(self.SetState, f'{self.prefix}/set_state', self.SetState.Request(state=start))
+        return self._image(self._checked(response, 'reset' if start is None else 'set_state').observation)
+
+    def step(self, action: int) -> Step:
+        self.request.action.discrete = int(action)
+        r = self._checked(self.link.call(self.StepSrv, f'{self.prefix}/step', self.request), 'step')
+        terms = dict(zip(r.reward.names, r.reward.values)) or {'task': r.reward.total}
+        return Step(self._image(r.observation), terms, bool(r.terminated), bool(r.truncated))
+
+    def observation_shape(self):
+        return self.reset_to(None).shape
+
+
+@dataclasses.dataclass
+class SimEnvFactory:
+    endpoints: Endpoints
+
+    def __call__(self, worker_id: int) -> SimServiceEnv:
+        return SimServiceEnv(link(worker_id, self.endpoints))
+
+
+@dataclasses.dataclass
+class CurriculumStartSource:
+    """Start states from the curriculum node; (0, None) = the task start when there is no curriculum."""
+    endpoints: Endpoints
+
+    def sample(self, rng):
+        if not self.endpoints.curriculum:
+            return 0, None
+        from trl_msgs.srv import SampleStart
+        worker_link = link()
+        request = SampleStart.Request(worker_id=str(worker_link.worker_id))
+        while True:  # no start yet (before phase 1) or the curriculum failed: wait, keep asking
+            r = worker_link.call(SampleStart, f'{self.endpoints.curriculum}/sample_start', request)
+            if r.success:
+                worker_link.phase_of[int(r.start_id)] = int(r.phase_index)
+                return int(r.start_id), r.state
+            time.sleep(self.endpoints.sample_retry_s)
+
+
+class ServiceHints:
+    """hint_fn for trl_learning.hybrid_reward: one EvaluateTendency call for a whole rollout."""
+
+    def __init__(self, endpoints: Endpoints, encoding: str):
+        from trl_msgs.srv import EvaluateTendency
+        self.name, self.encoding, self.srv = f'{endpoints.tendency}/evaluate', encoding, EvaluateTendency
+
+    def __call__(self, observations: np.ndarray) -> np.ndarray:
+        from trl_sim.ros_convert import observation_msg
+        request = self.srv.Request(observations=[observation_msg(o, self.encoding) for o in observations])
+        r = link().call(self.srv, self.name, request)
+        if not r.success:
+            raise ServiceError(f'{self.name}: {r.message}')
+        return np.asarray(r.hints, dtype=np.float64)
+
+
+@dataclasses.dataclass
+class ShaperFactory:
+    """A HybridReward per worker; hints from the tendency node when the variant uses them."""
+    endpoints: Endpoints
+    trl_config: object
+    max_episode_steps: int
+    encoding: str               # the image encoding on the wire (mono8, rgb8, 32FC1)
+    observation_encoding: str   # what the network and the revisit kernel see (networks.encode_observation)
+
+    def __call__(self):
+        from trl_learning.hybrid_reward import HybridReward
+        hints = ServiceHints(self.endpoints, self.encoding) if self.trl_config.uses_tendency else None
+        return HybridReward(self.trl_config, self.max_episode_steps, hints, self.observation_encoding)
+
+
+class OutcomeHook(EpisodeHook):
+    """ReportOutcome for episodes from a curriculum start; SubmitEpisodes (labelled) to the tendency node.
+    Stale answers (the phase moved on while the episode ran) are expected and only counted."""
+
+    def __init__(self, endpoints: Endpoints, encoding: str):
+        self.endpoints, self.encoding = endpoints, encoding
+        self.needs_observations = bool(endpoints.tendency and endpoints.submit_episodes and endpoints.curriculum)
+        self.refused = 0
+
+    def on_episode(self, outcome: EpisodeOutcome, observations) -> None:
+        if not self.endpoints.curriculum or outcome.start_id == 0:
+            return
+        from trl_msgs.msg import LabelledEpisode
+        from trl_msgs.srv import ReportOutcome, SubmitEpisodes
+        from trl_sim.ros_convert import observation_msg
+        worker_link = link()
+        phase = worker_link.phase_of.pop(outcome.start_id, 0)
+        outcome.phase_index = phase  # travels with the outcome to the policy node's statistics
+        r = worker_link.call(ReportOutcome, f'{self.endpoints.curriculum}/report_outcome',
+                             ReportOutcome.Request(start_id=outcome.start_id, phase_index=phase,
+                                                   success=outcome.success, steps=outcome.steps))
+        self.refused += not r.success
+        if self.needs_observations and observations:
+            episode = LabelledEpisode(phase_index=phase, start_id=outcome.start_id, success=outcome.success,
+                                      observations=[observation_msg(o, self.encoding) for o in observations])
+            r = worker_link.call(SubmitEpisodes, f'{self.endpoints.tendency}/submit',
+                                 SubmitEpisodes.Request(episodes=[episode]))
+            self.refused += not r.success
+
+
+@dataclasses.dataclass
+class HookFactory:
+    endpoints: Endpoints
+    encoding: str
+
+    def __call__(self, worker_id: int) -> OutcomeHook:
+        return OutcomeHook(self.endpoints, self.encoding)

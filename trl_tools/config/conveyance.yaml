@@ -1,0 +1,32 @@
+# trl train conveyance: the crane bringing the ball to the green basket from a 64 x 64 RGB gripper camera
+# (App. C), with its 5 keyframes.
+trl_train:
+  task: conveyance
+  workers: 2
+  variant: trl
+  keyframes: shipped
+  record_topics: [/trl/curriculum_node/phase_status, /trl/policy_node/stats, /trl/worker0/sim_node/image_raw]
+  max_minutes: 600.0
+  eval_episodes: 20
+/**/sim_node:
+  ros__parameters:
+    task: conveyance
+    seed: 0
+/**/tendency_node:
+  ros__parameters:
+    obs_shape: [64, 64, 3]
+    encoding: rgb8
+/**/curriculum_node:
+  ros__parameters:
+    num_actions: 8
+    phase_size: 20
+    max_walk_steps: 20
+    success_rollouts: 10
+/**/policy_node:
+  ros__parameters:
+    num_actions: 8
+    max_episode_steps: 400
+    a3c:
+      network: mujoco
+      observation_encoding: rgb8
+      learning_rate: 0.0001

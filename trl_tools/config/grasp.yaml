@@ -1,0 +1,31 @@
+# trl train grasp: the UR5e-like arm grasping a cube from 64 x 64 depth (App. C), with its 5 keyframes.
+trl_train:
+  task: grasp
+  workers: 2
+  variant: trl
+  keyframes: shipped
+  record_topics: [/trl/curriculum_node/phase_status, /trl/policy_node/stats, /trl/worker0/sim_node/image_raw]
+  max_minutes: 600.0
+  eval_episodes: 20
+/**/sim_node:
+  ros__parameters:
+    task: grasp
+    seed: 0
+/**/tendency_node:
+  ros__parameters:
+    obs_shape: [64, 64]
+    encoding: 32FC1
+/**/curriculum_node:
+  ros__parameters:
+    num_actions: 7
+    phase_size: 20
+    max_walk_steps: 20
+    success_rollouts: 10
+/**/policy_node:
+  ros__parameters:
+    num_actions: 7
+    max_episode_steps: 300
+    a3c:
+      network: mujoco
+      observation_encoding: depth
+      learning_rate: 0.0001

@@ -1,0 +1,33 @@
+# trl train maze100: the paper's 100 x 100 maze with its 8 keyframes (Sec. 5.3; shipped
+# trl_sim/models/maze/maze100.txt and maze100_keyframes.yaml). Many hours on 2 cores.
+trl_train:
+  task: maze100
+  workers: 2
+  variant: trl
+  keyframes: shipped
+  record_topics: [/trl/curriculum_node/phase_status, /trl/policy_node/stats]
+  max_minutes: 1440.0
+  eval_episodes: 50
+/**/sim_node:
+  ros__parameters:
+    task: maze100
+    max_steps: 10000
+/**/tendency_node:
+  ros__parameters:
+    obs_shape: [9, 9]
+    encoding: mono8
+    maze_codes: true
+/**/curriculum_node:
+  ros__parameters:
+    num_actions: 4
+    phase_size: 20
+    max_walk_steps: 40
+    success_rollouts: 10
+/**/policy_node:
+  ros__parameters:
+    num_actions: 4
+    max_episode_steps: 10000
+    a3c:
+      network: maze
+      observation_encoding: maze_codes
+      learning_rate: 0.0005

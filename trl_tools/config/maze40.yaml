@@ -1,0 +1,34 @@
+# trl train maze40: the paper's 40 x 40 maze (App. C; shipped layout trl_sim/models/maze/maze40.txt).
+# Hours on 2 cores, not minutes: the paper trained it with 8-12 A3C threads on a GPU.
+trl_train:
+  task: maze40
+  workers: 2
+  variant: trl
+  keyframes: ''
+  record_topics: [/trl/curriculum_node/phase_status, /trl/policy_node/stats]
+  max_minutes: 600.0
+  eval_episodes: 50
+/**/sim_node:
+  ros__parameters:
+    task: maze40
+    max_steps: 1600          # N^2 steps (the paper gives no limit)
+/**/tendency_node:
+  ros__parameters:
+    obs_shape: [9, 9]
+    encoding: mono8
+    maze_codes: true
+/**/curriculum_node:
+  ros__parameters:
+    num_actions: 4
+    phase_size: 20
+    max_walk_steps: 20
+    success_rollouts: 10
+    phase_episode_budget: 5000
+/**/policy_node:
+  ros__parameters:
+    num_actions: 4
+    max_episode_steps: 1600
+    a3c:
+      network: maze
+      observation_encoding: maze_codes
+      learning_rate: 0.0005

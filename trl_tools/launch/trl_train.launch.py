@@ -1,0 +1,38 @@
+"""ros2 launch trl_tools trl_train.launch.py params_file:=<run>/params.yaml workers:=2 variant:=trl
+
+The node suite of `trl train` for a full ROS 2 Jazzy install (launch and launch_ros are not on PyPI, so the
+`trl train` launcher starts the same processes itself there). Make the params file first, e.g. with
+`trl train maze7 --dry-run`, which writes <run>/params.yaml and goal.yaml and starts nothing, or write your own from
+trl_tools/config/<task>.yaml. Every node gets the same params file; namespaces are those of trl_tools.launch_plan.
+"""
+from launch import LaunchDescription
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
+from launch.substitutions import LaunchConfiguration
+from launch_ros.actions import Node
+
+
+def _nodes(context):
+    params = LaunchConfiguration('params_file').perform(context)
+    workers = int(LaunchConfiguration('workers').perform(context))
+    variant = LaunchConfiguration('variant').perform(context)
+    nodes = [Node(package='trl_sim', executable='sim_node', namespace=f'/trl/worker{w}', parameters=[params],
+                  output='log') for w in range(workers)]
+    nodes.append(Node(package='trl_sim', executable='sim_node', namespace='/trl/curriculum', parameters=[params],
+                      output='log'))
+    if variant == 'trl':
+        nodes.append(Node(package='trl_learning', executable='tendency_node', namespace='/trl',
+                          parameters=[params], output='log'))
+    nodes.append(Node(package='trl_learning', executable='curriculum_node', namespace='/trl',
+                      parameters=[params, {'variant': variant}], output='log'))
+    nodes.append(Node(package='trl_learning', executable='policy_node', namespace='/trl',
+                      parameters=[params, {'variant': variant, 'a3c.workers': workers}], output='screen'))
+    return nodes
+
+
+def generate_launch_description():
+    return LaunchDescription([
+        DeclareLaunchArgument('params_file', description='a resolved params file (<run>/params.yaml)'),
+        DeclareLaunchArgument('workers', default_value='2', description='A3C workers, one sim node each'),
+        DeclareLaunchArgument('variant', default_value='trl', description='trl, rcg or plain'),
+        OpaqueFunction(function=_nodes),
+    ])
