@@ -28,7 +28,7 @@ trl_train:
     max_walk_steps: 10       # x_max of Eq. 4
     success_rollouts: 10     # m
     phase_episode_budget: 3000
-    final_window: 20
+    final_window: 50          # the last 50 task-start episodes must succeed >= 80 %
 /**/policy_node:
   ros__parameters:
     num_actions: 4

@@ -41,7 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser('health', help='print a health report of the stack (ROS, trl packages, MuJoCo, torch)')
     p.set_defaults(func=_health)
     t = sub.add_parser('train', help='train a TRL agent with the node suite (sim, tendency, curriculum, policy)')
-    t.add_argument('task', nargs='?', help='task config name (trl_tools/config/<task>.yaml), e.g. maze7, maze40')
+    t.add_argument('task', nargs='?', help='task config name (trl_tools/config/<task>.yaml), e.g. maze7, maze40, '
+                   'or the path of a config file of your own (*.yaml)')
     t.add_argument('--workers', type=int, help='A3C workers, each with its own sim node (default: the config)')
     t.add_argument('--variant', choices=['trl', 'rcg', 'plain'], help='curriculum variant (default: the config)')
     t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')

@@ -75,6 +75,11 @@ def load_task_config(path) -> TaskConfig:
 
 
 def task_config(task: str) -> TaskConfig:
+    """A shipped config by task name, or a config file of your own by path (ending in .yaml)."""
+    if task.endswith(('.yaml', '.yml')):
+        if not pathlib.Path(task).is_file():
+            raise ValueError(f'{task}: no such task config file')
+        return load_task_config(task)
     path = config_dir() / f'{task}.yaml'
     if not path.is_file():
         raise ValueError(f"unknown task '{task}'; known tasks: {', '.join(known_tasks())}")

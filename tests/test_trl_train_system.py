@@ -1,0 +1,164 @@
+"""The whole node suite, as `trl train` starts it: separate processes on a 5 x 5 maze.
+
+Checks that phases advance, hints arrive, outcomes are counted, the bag is written and reads back with rosbags,
+the run folder holds what the README says, `trl eval` works, Ctrl-C leaves no orphan process and `--resume`
+continues the run, and a node that dies stops the launcher with a one-line reason.
+"""
+import csv
+import json
+import os
+import pathlib
+import signal
+import subprocess
+import time
+
+import cv2
+import pytest
+
+from helpers.ros_proc import REPO
+from trl_tools.bags import bag_info
+
+pytestmark = pytest.mark.ros
+CONFIG = REPO / 'tests' / 'data' / 'maze5_system.yaml'
+TRL = str(REPO / 'ros2_ws/install/trl_tools/lib/trl_tools/trl')
+
+
+def _processes_mentioning(text: str):
+    """pids whose command line contains `text` (the run folder is in every node's --params-file)."""
+    found = []
+    for proc in pathlib.Path('/proc').iterdir():
+        if proc.name.isdigit():
+            try:
+                cmdline = (proc / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
+            except OSError:
+                continue
+            if text in cmdline and int(proc.name) != os.getpid():
+                found.append((int(proc.name), cmdline))
+    return found
+
+
+def _no_orphans(run_dir, timeout=10.0):
+    deadline = time.monotonic() + timeout
+    while _processes_mentioning(str(run_dir.resolve())) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    return _processes_mentioning(str(run_dir.resolve()))
+
+
+def _rows(path):
+    with open(path, newline='') as f:
+        return list(csv.DictReader(f))
+
+
+def _only_run(root):
+    runs = list(pathlib.Path(root).iterdir())
+    assert len(runs) == 1, runs
+    return runs[0]
+
+
+def test_the_suite_trains_to_the_task_start_records_a_bag_and_leaves_nothing_behind(tmp_path):
+    out = subprocess.run([TRL, 'train', str(CONFIG), '--record', '--runs', str(tmp_path)], capture_output=True,
+                         text=True, timeout=480)
+    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
+    run = _only_run(tmp_path)
+    assert not _no_orphans(run)
+    assert 'curriculum done' in out.stdout and 'from the task start succeed' in out.stdout
+    assert 'phase 1 ' in out.stdout and 'env steps' in out.stdout and 'hint rate' in out.stdout  # live progress
+
+    phases = _rows(run / 'phases.csv')
+    assert len(phases) >= 2 and phases[0]['source'] == 'goal'             # phases advanced
+    assert [int(p['phase_index']) for p in phases] == list(range(1, len(phases) + 1))
+    assert all(int(p['iterations']) >= 1 for p in phases)                 # outcomes were counted
+    status = json.loads((run / 'status.json').read_text())
+    assert status['state'] == 'done' and status['episodes_reported'] > sum(int(p['iterations']) for p in phases)
+    metrics = _rows(run / 'metrics.csv')
+    assert sum(int(r['hinted_steps']) for r in metrics) > 0                # hints arrived
+    assert any(float(r['tendency_return']) != 0 for r in metrics)         # and shaped the reward
+    assert max(int(r['phase_index']) for r in metrics) == len(phases) + 1  # + the final task-start stage
+    ev = json.loads((run / 'eval.json').read_text())
+    assert ev['episodes'] == 10 and 0 <= ev['success_rate'] <= 1
+    for png in ('learning_curve.png', 'phase_scatter.png'):
+        img = cv2.imread(str(run / png))
+        assert img is not None and img.shape == (500, 800, 3) and img.min() < 100  # drawn, not blank
+    for name in ('params.yaml', 'launcher.yaml', 'goal.yaml', 'policy.pt', 'tendency.pt', 'curriculum.json',
+                 'phase_states.csv', 'summary.json', 'logs/policy_node.log', 'logs/curriculum_node.log'):
+        assert (run / name).is_file(), name
+
+    info = bag_info(run / 'bag')
+    counts = {t.name: t.count for t in info.topics}
+    assert counts.get('/trl/curriculum_node/phase_status', 0) >= 2, counts
+    assert counts.get('/trl/policy_node/stats', 0) >= 5 and counts.get('/trl/worker0/sim_node/image_raw', 0) > 100
+    from rosbags.rosbag2 import Reader
+    from trl_tools.bags import trl_typestore
+    store = trl_typestore()
+    with Reader(run / 'bag') as reader:
+        conns = [c for c in reader.connections if c.topic == '/trl/curriculum_node/phase_status']
+        states = [store.deserialize_cdr(raw, c.msgtype).state for c, _, raw in reader.messages(connections=conns)]
+    assert 'training' in states and states[-1] in ('final', 'done')
+
+    again = subprocess.run([TRL, 'eval', str(run), '--episodes', '5'], capture_output=True, text=True,
+                           timeout=180)
+    assert again.returncode == 0 and 'success rate' in again.stdout and '/5 episodes' in again.stdout, \
+        again.stdout + again.stderr
+    assert not _no_orphans(run)
+
+
+def test_ctrl_c_stops_everything_and_resume_continues_the_run(tmp_path):
+    proc = subprocess.Popen([TRL, 'train', str(CONFIG), '--runs', str(tmp_path)], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 240
+        run = None
+        while time.monotonic() < deadline:
+            runs = list(tmp_path.iterdir())
+            run = runs[0] if runs else None
+            if run and (run / 'phases.csv').exists() and len(_rows(run / 'phases.csv')) >= 2:
+                break
+            time.sleep(0.5)
+        assert run is not None and len(_rows(run / 'phases.csv')) >= 2
+        os.kill(proc.pid, signal.SIGINT)  # what Ctrl-C in the launcher's terminal delivers
+        output, _ = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, output[-2000:]
+    assert f'trl train --resume {run}' in output
+    assert not _no_orphans(run)
+    before = _rows(run / 'phases.csv')
+    steps_before = max(int(r['env_steps']) for r in _rows(run / 'metrics.csv'))
+    assert (run / 'policy.pt').is_file() and (run / 'curriculum.json').is_file()
+
+    resumed = subprocess.run([TRL, 'train', '--resume', str(run)], capture_output=True, text=True, timeout=480)
+    assert resumed.returncode == 0, resumed.stdout[-3000:] + resumed.stderr[-2000:]
+    assert '(resumed)' in resumed.stdout
+    after = _rows(run / 'phases.csv')[len(before):]
+    assert json.loads((run / 'curriculum.json').read_text())['status'] == 'done'
+    if after:  # the curriculum continued after its last saved phase, not from phase 1
+        assert int(after[0]['phase_index']) == int(before[-1]['phase_index']) + 1 and after[0]['source'] != 'goal'
+    policy_log = (run / 'logs' / 'policy_node.log').read_text()
+    assert 'resumed from' in policy_log
+    rows = _rows(run / 'metrics.csv')
+    assert max(int(r['env_steps']) for r in rows) > steps_before  # env steps continue from the checkpoint
+    assert not _no_orphans(run)
+
+
+def test_a_node_that_dies_stops_the_launcher_with_its_reason(tmp_path):
+    proc = subprocess.Popen([TRL, 'train', str(CONFIG), '--runs', str(tmp_path)], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    try:
+        deadline = time.monotonic() + 120
+        victim = []
+        while time.monotonic() < deadline and not victim:
+            runs = list(tmp_path.iterdir())
+            if runs and (runs[0] / 'status.json').exists():
+                victim = [pid for pid, cmd in _processes_mentioning(str(runs[0].resolve()))
+                          if 'tendency_node --ros-args' in cmd]
+            time.sleep(0.3)
+        assert victim, 'the tendency node never started'
+        os.kill(victim[0], signal.SIGKILL)
+        output, _ = proc.communicate(timeout=90)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 1
+    assert 'trl train: tendency_node exited with code -9' in output, output[-2000:]
+    assert not _no_orphans(_only_run(tmp_path))
