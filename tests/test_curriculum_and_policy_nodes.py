@@ -1,0 +1,113 @@
+"""curriculum_node and policy_node as processes: malformed requests get errors while the node stays up, the
+phase status is latched (transient local), and invalid parameters or run files stop a node at once with one
+line naming them."""
+import subprocess
+import time
+
+import pytest
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from trl_msgs.msg import KeyframeSet, PhaseStatus
+from trl_msgs.srv import ReportOutcome, SampleStart, SetKeyframes
+
+from helpers.ros_proc import REPO, call_service, ros_client, start_process, stop_process
+from trl_sim.goals import goal_state
+from trl_sim.ros_convert import state_to_msg
+from trl_sim.state_files import save_states
+from trl_sim.tasks import make_task
+
+pytestmark = pytest.mark.ros
+LIB = REPO / 'ros2_ws/install'
+SIM = str(LIB / 'trl_sim/lib/trl_sim/sim_node')
+CURRICULUM = str(LIB / 'trl_learning/lib/trl_learning/curriculum_node')
+POLICY = str(LIB / 'trl_learning/lib/trl_learning/policy_node')
+
+
+def _goal(tmp_path):
+    return save_states(tmp_path / 'goal.yaml', [('goal', goal_state(make_task('maze7', seed=3)))])
+
+
+def test_curriculum_services_refuse_bad_requests_and_stay_up(tmp_path):
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-r', '__ns:=/cn/curriculum'],
+                        tmp_path / 'sim.log')
+    node = start_process([CURRICULUM, '--ros-args', '-r', '__ns:=/cn', '-p', f'goal_file:={_goal(tmp_path)}',
+                          '-p', 'driver:=/cn/curriculum/sim_node', '-p', 'variant:=plain', '-p', 'phase_size:=4',
+                          '-p', f'run_dir:={tmp_path / "run"}'], tmp_path / 'curriculum.log')
+    try:
+        with ros_client('cn_client') as (client_node, executor):
+            sample = client_node.create_client(SampleStart, '/cn/curriculum_node/sample_start')
+            report = client_node.create_client(ReportOutcome, '/cn/curriculum_node/report_outcome')
+            keys = client_node.create_client(SetKeyframes, '/cn/curriculum_node/set_keyframes')
+            assert all(c.wait_for_service(timeout_sec=30) for c in (sample, report, keys))
+
+            def call(client, request):
+                return call_service(client_node, executor, client, request)
+            deadline = time.monotonic() + 30
+            ticket = call(sample, SampleStart.Request(worker_id='t'))
+            while not ticket.success and time.monotonic() < deadline:  # the loop publishes phase 1 first
+                time.sleep(0.1)
+                ticket = call(sample, SampleStart.Request(worker_id='t'))
+            assert ticket.success and ticket.phase_index == 1 and list(ticket.state.extra_names)[:2] == ['row', 'col']
+
+            bad = [(report, ReportOutcome.Request(start_id=999 << 16, phase_index=1), 'never handed out'),
+                   (report, ReportOutcome.Request(start_id=ticket.start_id, phase_index=7), 'phase_index 7'),
+                   (keys, SetKeyframes.Request(keyframes=KeyframeSet(names=['a', 'b'])), '2 names for 0'),
+                   (keys, SetKeyframes.Request(keyframes=KeyframeSet(keyframes=[state_to_msg(
+                       make_task('grasp').get_state())])), 'keyframe 0: joints')]
+            nan_state = state_to_msg(make_task('maze7', seed=3).get_state())
+            nan_state.extra_values = [float('nan'), 3.0, 0.0]
+            bad.append((keys, SetKeyframes.Request(keyframes=KeyframeSet(keyframes=[nan_state])), 'not a finite'))
+            for client, request, needle in bad:
+                response = call(client, request)
+                assert not response.success and needle in response.message, (needle, response.message)
+            counted = call(report, ReportOutcome.Request(start_id=ticket.start_id, phase_index=1, success=True))
+            assert counted.success
+            good = state_to_msg(make_task('maze7', seed=3).cell_state(6, 1))
+            ok = call(keys, SetKeyframes.Request(keyframes=KeyframeSet(names=['near'], keyframes=[good])))
+            assert ok.success and 'next phase' in ok.message
+
+            # a late subscriber still gets the latest status (transient local)
+            qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+            got = []
+            client_node.create_subscription(PhaseStatus, '/cn/curriculum_node/phase_status', got.append, qos)
+            deadline = time.monotonic() + 20
+            while not got and time.monotonic() < deadline:
+                executor.spin_once(timeout_sec=0.1)
+            assert got and got[-1].state == 'training' and got[-1].phase_index == 1 and got[-1].k == 4
+            assert node.poll() is None
+    finally:
+        assert stop_process(node) == 0, (tmp_path / 'curriculum.log').read_text()[-2000:]
+        stop_process(sim)
+    assert (tmp_path / 'run' / 'status.json').is_file() and (tmp_path / 'run' / 'phase_states.csv').is_file()
+
+
+@pytest.mark.parametrize('exe,params,needle', [
+    (CURRICULUM, [], 'parameter goal_file: required'),
+    (CURRICULUM, ['-p', 'goal_file:=/nonexistent.yaml'], "goal_file = '/nonexistent.yaml': no such file"),
+    (CURRICULUM, ['-p', 'GOAL', '-p', 'success_lower:=0.95'], 'parameter success_lower (alpha = 0.95)'),
+    (CURRICULUM, ['-p', 'GOAL', '-p', 'phase_size:=zero'], 'parameter phase_size'),
+    (POLICY, ['-p', 'mode:=fly'], "parameter mode = 'fly'"),
+    (POLICY, ['-p', 'a3c.t_max:=0'], 'parameter a3c.t_max = 0'),
+    (POLICY, ['-p', 'num_actions:=four'], 'parameter num_actions'),
+    (POLICY, ['-p', 'mode:=eval'], 'parameter run_dir: mode eval needs'),
+    (POLICY, ['-p', 'sim_node_format:=/sim'], 'must contain {worker}'),
+])
+def test_invalid_parameters_exit_at_once_with_one_line(tmp_path, exe, params, needle):
+    params = [f'goal_file:={_goal(tmp_path)}' if p == 'GOAL' else p for p in params]
+    out = subprocess.run([exe, '--ros-args', *params], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2, out.stdout + out.stderr
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert len(lines) == 1 and needle in lines[0], out.stderr
+
+
+def test_a_corrupt_resume_file_is_named(tmp_path):
+    run = tmp_path / 'run'
+    run.mkdir()
+    (run / 'curriculum.json').write_text('{"format": "trl-curriculum-resume/1", "status": ')
+    out = subprocess.run([CURRICULUM, '--ros-args', '-p', f'goal_file:={_goal(tmp_path)}', '-p', f'run_dir:={run}'],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and 'curriculum.json: cannot resume from it' in out.stderr
+    (run / 'policy.pt').write_bytes(b'garbage')
+    out = subprocess.run([POLICY, '--ros-args', '-p', f'run_dir:={run}', '-p', 'mode:=eval',
+                          '-p', 'service_timeout_s:=2'], capture_output=True, text=True, timeout=60)
+    assert out.returncode != 0 and out.stderr.strip()  # no sim node to evaluate on: one line, not a hang
