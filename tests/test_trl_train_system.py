@@ -102,9 +102,13 @@ def test_the_suite_trains_to_the_task_start_records_a_bag_and_leaves_nothing_beh
     assert not _no_orphans(run)
 
 
-def test_ctrl_c_stops_everything_and_resume_continues_the_run(tmp_path):
-    proc = subprocess.Popen([TRL, 'train', str(CONFIG), '--runs', str(tmp_path)], stdout=subprocess.PIPE,
+def _start_train(tmp_path):
+    return subprocess.Popen([TRL, 'train', str(CONFIG), '--runs', str(tmp_path)], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
+
+
+def test_ctrl_c_stops_everything_and_resume_continues_the_run(tmp_path):
+    proc = _start_train(tmp_path)
     try:
         deadline = time.monotonic() + 240
         run = None
@@ -142,8 +146,7 @@ def test_ctrl_c_stops_everything_and_resume_continues_the_run(tmp_path):
 
 
 def test_a_node_that_dies_stops_the_launcher_with_its_reason(tmp_path):
-    proc = subprocess.Popen([TRL, 'train', str(CONFIG), '--runs', str(tmp_path)], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+    proc = _start_train(tmp_path)
     try:
         deadline = time.monotonic() + 120
         victim = []

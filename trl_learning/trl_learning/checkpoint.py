@@ -14,21 +14,27 @@ import torch
 FORMAT = 'trl-a3c-checkpoint/1'
 
 
-def atomic_torch_save(payload, path) -> None:
-    """torch.save to a temporary file in the same folder, fsync, rename over `path`: readers see the old file or
-    the new one, never half of one, and a failed save leaves the old file as it was."""
+def _atomic_write(path, write) -> pathlib.Path:
+    """write(file) to a temporary file in the same folder, fsync, rename over `path`: readers see the old file or
+    the new one, never half of one, and a failed write leaves the old file as it was."""
     path = pathlib.Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f'.{path.name}.tmp-{os.getpid()}')
     try:
         with open(tmp, 'wb') as f:
-            torch.save(payload, f)
+            write(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
     finally:
         if tmp.exists():
             tmp.unlink()
+    return path
+
+
+def atomic_torch_save(payload, path) -> None:
+    """torch.save, crash-safe (see _atomic_write)."""
+    _atomic_write(path, lambda f: torch.save(payload, f))
 
 
 def save_checkpoint(path, a3c, extra: dict = None) -> pathlib.Path:
@@ -86,19 +92,7 @@ def load_checkpoint(path, a3c, restore_rng: bool = True) -> dict:
 
 
 def atomic_json_save(payload, path) -> pathlib.Path:
-    """JSON written the same crash-safe way (temporary file, fsync, rename)."""
+    """JSON, crash-safe (see _atomic_write)."""
     import json
-    path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(f'.{path.name}.tmp-{os.getpid()}')
-    try:
-        with open(tmp, 'w') as f:
-            json.dump(payload, f, indent=2, sort_keys=True)
-            f.write('\n')
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    text = json.dumps(payload, indent=2, sort_keys=True) + '\n'
+    return _atomic_write(path, lambda f: f.write(text.encode()))

@@ -20,13 +20,13 @@ def _bag_info(args) -> int:
     return 0
 
 
+DEFAULT_TASK = 'maze7'  # the embedded default: done in minutes on 2 cores (trl_tools/config/maze7.yaml)
+
+
 def _train(args) -> int:
-    from trl_tools import launch_plan, train
-    if not args.resume and not args.task:
-        print(f'trl train: give a task or --resume RUN; known tasks: {", ".join(launch_plan.known_tasks())}',
-              file=sys.stderr)
-        return 2
-    return train.train(args.task, args.workers, args.variant, args.record, args.resume, args.runs,
+    from trl_tools import train
+    task = args.task or (None if args.resume else DEFAULT_TASK)
+    return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
                        args.max_minutes, args.eval_episodes, args.dry_run)
 
 
@@ -41,8 +41,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser('health', help='print a health report of the stack (ROS, trl packages, MuJoCo, torch)')
     p.set_defaults(func=_health)
     t = sub.add_parser('train', help='train a TRL agent with the node suite (sim, tendency, curriculum, policy)')
-    t.add_argument('task', nargs='?', help='task config name (trl_tools/config/<task>.yaml), e.g. maze7, maze40, '
-                   'or the path of a config file of your own (*.yaml)')
+    t.add_argument('task', nargs='?', help='task config name (trl_tools/config/<task>.yaml), e.g. maze7 (the '
+                   'default), maze40, grasp, or the path of a config file of your own (*.yaml)')
     t.add_argument('--workers', type=int, help='A3C workers, each with its own sim node (default: the config)')
     t.add_argument('--variant', choices=['trl', 'rcg', 'plain'], help='curriculum variant (default: the config)')
     t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')
