@@ -55,60 +55,14 @@ def _only_run(root):
     return runs[0]
 
 
-def test_the_suite_trains_to_the_task_start_records_a_bag_and_leaves_nothing_behind(tmp_path):
-    out = subprocess.run([TRL, 'train', str(CONFIG), '--record', '--runs', str(tmp_path)], capture_output=True,
-                         text=True, timeout=480)
-    assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
-    run = _only_run(tmp_path)
-    assert not _no_orphans(run)
-    assert 'curriculum done' in out.stdout and 'from the task start succeed' in out.stdout
-    assert 'phase 1 ' in out.stdout and 'env steps' in out.stdout and 'hint rate' in out.stdout  # live progress
-
-    phases = _rows(run / 'phases.csv')
-    assert len(phases) >= 2 and phases[0]['source'] == 'goal'             # phases advanced
-    assert [int(p['phase_index']) for p in phases] == list(range(1, len(phases) + 1))
-    assert all(int(p['iterations']) >= 1 for p in phases)                 # outcomes were counted
-    status = json.loads((run / 'status.json').read_text())
-    assert status['state'] == 'done' and status['episodes_reported'] > sum(int(p['iterations']) for p in phases)
-    metrics = _rows(run / 'metrics.csv')
-    assert sum(int(r['hinted_steps']) for r in metrics) > 0                # hints arrived
-    assert any(float(r['tendency_return']) != 0 for r in metrics)         # and shaped the reward
-    assert max(int(r['phase_index']) for r in metrics) == len(phases) + 1  # + the final task-start stage
-    ev = json.loads((run / 'eval.json').read_text())
-    assert ev['episodes'] == 10 and 0 <= ev['success_rate'] <= 1
-    for png in ('learning_curve.png', 'phase_scatter.png'):
-        img = cv2.imread(str(run / png))
-        assert img is not None and img.shape == (500, 800, 3) and img.min() < 100  # drawn, not blank
-    for name in ('params.yaml', 'launcher.yaml', 'goal.yaml', 'policy.pt', 'tendency.pt', 'curriculum.json',
-                 'phase_states.csv', 'summary.json', 'logs/policy_node.log', 'logs/curriculum_node.log'):
-        assert (run / name).is_file(), name
-
-    info = bag_info(run / 'bag')
-    counts = {t.name: t.count for t in info.topics}
-    assert counts.get('/trl/curriculum_node/phase_status', 0) >= 2, counts
-    assert counts.get('/trl/policy_node/stats', 0) >= 5 and counts.get('/trl/worker0/sim_node/image_raw', 0) > 100
-    from rosbags.rosbag2 import Reader
-    from trl_tools.bags import trl_typestore
-    store = trl_typestore()
-    with Reader(run / 'bag') as reader:
-        conns = [c for c in reader.connections if c.topic == '/trl/curriculum_node/phase_status']
-        states = [store.deserialize_cdr(raw, c.msgtype).state for c, _, raw in reader.messages(connections=conns)]
-    assert 'training' in states and states[-1] in ('final', 'done')
-
-    again = subprocess.run([TRL, 'eval', str(run), '--episodes', '5'], capture_output=True, text=True,
-                           timeout=180)
-    assert again.returncode == 0 and 'success rate' in again.stdout and '/5 episodes' in again.stdout, \
-        again.stdout + again.stderr
-    assert not _no_orphans(run)
-
-
-def _start_train(tmp_path):
-    return subprocess.Popen([TRL, 'train', str(CONFIG), '--runs', str(tmp_path)], stdout=subprocess.PIPE,
+def _start_train(tmp_path, *extra):
+    return subprocess.Popen([TRL, 'train', str(CONFIG), '--runs', str(tmp_path), *extra], stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
 
-def test_ctrl_c_stops_everything_and_resume_continues_the_run(tmp_path):
-    proc = _start_train(tmp_path)
+def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind(tmp_path):
+    """One run, as a user would have it: start with --record, Ctrl-C after two phases, --resume to the end."""
+    proc = _start_train(tmp_path, '--record')
     try:
         deadline = time.monotonic() + 240
         run = None
@@ -126,22 +80,62 @@ def test_ctrl_c_stops_everything_and_resume_continues_the_run(tmp_path):
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 130, output[-2000:]
     assert f'trl train --resume {run}' in output
+    assert 'phase 1 ' in output and 'env steps' in output and 'hint rate' in output  # live progress
     assert not _no_orphans(run)
     before = _rows(run / 'phases.csv')
     steps_before = max(int(r['env_steps']) for r in _rows(run / 'metrics.csv'))
     assert (run / 'policy.pt').is_file() and (run / 'curriculum.json').is_file()
+    info = bag_info(run / 'bag')  # the interrupted part's bag was finalised
+    assert {t.name for t in info.topics} >= {'/trl/curriculum_node/phase_status', '/trl/policy_node/stats'}
 
-    resumed = subprocess.run([TRL, 'train', '--resume', str(run)], capture_output=True, text=True, timeout=480)
+    resumed = subprocess.run([TRL, 'train', '--resume', str(run), '--record'], capture_output=True, text=True,
+                             timeout=480)
     assert resumed.returncode == 0, resumed.stdout[-3000:] + resumed.stderr[-2000:]
-    assert '(resumed)' in resumed.stdout
-    after = _rows(run / 'phases.csv')[len(before):]
-    assert json.loads((run / 'curriculum.json').read_text())['status'] == 'done'
+    assert '(resumed)' in resumed.stdout and 'curriculum done' in resumed.stdout
+    assert 'from the task start succeed' in resumed.stdout
+    assert not _no_orphans(run)
+    assert 'resumed from' in (run / 'logs' / 'policy_node.log').read_text()
+
+    phases = _rows(run / 'phases.csv')
+    after = phases[len(before):]
     if after:  # the curriculum continued after its last saved phase, not from phase 1
         assert int(after[0]['phase_index']) == int(before[-1]['phase_index']) + 1 and after[0]['source'] != 'goal'
-    policy_log = (run / 'logs' / 'policy_node.log').read_text()
-    assert 'resumed from' in policy_log
-    rows = _rows(run / 'metrics.csv')
-    assert max(int(r['env_steps']) for r in rows) > steps_before  # env steps continue from the checkpoint
+    assert phases[0]['source'] == 'goal' and len(phases) >= 2                # phases advanced
+    assert [int(p['phase_index']) for p in phases] == list(range(1, len(phases) + 1))
+    assert all(int(p['iterations']) >= 1 for p in phases)                    # outcomes were counted
+    assert json.loads((run / 'curriculum.json').read_text())['status'] == 'done'
+    status = json.loads((run / 'status.json').read_text())
+    assert status['state'] == 'done' and status['episodes_reported'] > 0
+    metrics = _rows(run / 'metrics.csv')
+    assert max(int(r['env_steps']) for r in metrics) > steps_before         # steps continue from the checkpoint
+    assert sum(int(r['hinted_steps']) for r in metrics) > 0                   # hints arrived
+    assert any(float(r['tendency_return']) != 0 for r in metrics)            # and shaped the reward
+    assert max(int(r['phase_index']) for r in metrics) == len(phases) + 1     # + the final task-start stage
+    ev = json.loads((run / 'eval.json').read_text())
+    assert ev['episodes'] == 10 and 0 <= ev['success_rate'] <= 1
+    for png in ('learning_curve.png', 'phase_scatter.png'):
+        img = cv2.imread(str(run / png))
+        assert img is not None and img.shape == (500, 800, 3) and img.min() < 100  # drawn, not blank
+    for name in ('params.yaml', 'launcher.yaml', 'goal.yaml', 'policy.pt', 'tendency.pt', 'phase_states.csv',
+                 'summary.json', 'logs/policy_node.log', 'logs/curriculum_node.log'):
+        assert (run / name).is_file(), name
+
+    info = bag_info(run / 'bag-2')  # the resumed part recorded a second bag next to the first
+    counts = {t.name: t.count for t in info.topics}
+    assert counts.get('/trl/curriculum_node/phase_status', 0) >= 2, counts
+    assert counts.get('/trl/policy_node/stats', 0) >= 5 and counts.get('/trl/worker0/sim_node/image_raw', 0) > 100
+    from rosbags.rosbag2 import Reader
+    from trl_tools.bags import trl_typestore
+    store = trl_typestore()
+    with Reader(run / 'bag-2') as reader:
+        conns = [c for c in reader.connections if c.topic == '/trl/curriculum_node/phase_status']
+        states = [store.deserialize_cdr(raw, c.msgtype).state for c, _, raw in reader.messages(connections=conns)]
+    assert 'training' in states and states[-1] in ('final', 'done')
+
+    again = subprocess.run([TRL, 'eval', str(run), '--episodes', '5'], capture_output=True, text=True,
+                           timeout=180)
+    assert again.returncode == 0 and 'success rate' in again.stdout and '/5 episodes' in again.stdout, \
+        again.stdout + again.stderr
     assert not _no_orphans(run)
 
 

@@ -56,3 +56,13 @@ def test_vector_names_match_the_vector():
         assert len(env.vector_names(state)) == len(env.state_vector(state))
     maze_env, _ = _env()
     assert maze_env.vector_names(maze_env.goal_state()) == ['row', 'col']
+
+
+def test_progress_towards_the_task_start():
+    pytest.importorskip('rclpy')
+    from trl_learning.curriculum_node import progress_towards_start
+    env, maze = _env()
+    assert progress_towards_start(env, [env.goal_state()]) == 0.0
+    assert progress_towards_start(env, env.task_start_states()) == 1.0
+    halfway = maze.cell_state(3, 3)
+    assert progress_towards_start(env, [env.goal_state(), halfway]) == pytest.approx(0.5)

@@ -146,3 +146,34 @@ def test_resume_refuses_an_unknown_keyframe_set():
     with pytest.raises(ValueError, match='keyframe set 3 does not exist'):
         run_curriculum(env, TabularQTrainer(env, cfg), cfg, keyframes=[9],
                        resume=ResumePoint(2, [12], 10.0, [5.0], [3]))
+
+
+class _MasterOfAll:
+    """A trainer whose policy succeeds from everywhere: every candidate is too easy."""
+
+    def __init__(self):
+        self.rates_asked = []
+
+    def train_phase(self, starts, hint_fn, threshold):
+        from trl_learning.curriculum_api import PhaseTraining
+        return PhaseTraining(iterations=len(starts), mastered=True, episodes=[])
+
+    def success_rate(self, state, rollouts):
+        self.rates_asked.append(state)
+        return 1.0
+
+
+@pytest.mark.parametrize('probe', [True, False])
+def test_when_everything_is_easy_the_task_start_is_probed(probe):
+    cfg = TRLConfig(variant='plain', phase_size=4, max_walk_steps=4, max_phases=40, seed=0,
+                    probe_task_start_when_easy=probe)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+    trainer = _MasterOfAll()
+    result = run_curriculum(env, trainer, cfg, record_states=True)
+    assert result.status == 'done'
+    sources = [p.source for p in result.phases]
+    assert result.phases[1].extension.status == 'easy'
+    if probe:  # the first easy extension asks the task start, which is mastered: P_task is the next phase
+        assert sources == ['goal', 'task'] and result.phases[-1].states == [0] and 0 in trainer.rates_asked
+    else:      # easy phases move outward (farthest from P_i first) until one holds the start
+        assert 'task' not in sources and len(sources) > 2 and 0 in result.phases[-1].states

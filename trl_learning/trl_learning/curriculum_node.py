@@ -81,6 +81,20 @@ class CurriculumNodeConfig:
         return self
 
 
+def progress_towards_start(env, states) -> float:
+    """1 - (distance from P_i's closest state to the task start) / (distance from the goal to it), in state-vector
+    space, clipped to [0, 1]: a rough gauge for the launcher's ETA (the curriculum cannot know how many phases
+    are left), not part of the algorithm."""
+    import numpy as np
+    starts = np.stack([env.state_vector(s) for s in env.task_start_states()])
+    def closest(vectors):
+        return float(min(np.linalg.norm(starts - v, axis=1).min() for v in vectors))
+    full = closest([env.state_vector(env.goal_state())])
+    if full <= 0:
+        return 1.0
+    return float(np.clip(1.0 - closest([env.state_vector(s) for s in states]) / full, 0.0, 1.0))
+
+
 class RemoteTendency:
     """The loop's classifier is the tendency node: the workers submit episodes, the loop asks for the update."""
     held_observations = 0
@@ -127,6 +141,7 @@ class CurriculumNode:
         self._status_lock = threading.Lock()
         self._last_file_write = 0.0
         self._last_state = None
+        self._progress = 0.0  # how far the phases have come from the goal towards the task start, 0..1
         self.service = CurriculumService(self.trl.mastery_threshold, self.config.phase_episode_budget,
                                          self.config.final_window, on_change=self._publish)
         self.template = None            # the driver's reset state: what a keyframe must look like
@@ -199,7 +214,7 @@ class CurriculumNode:
             changed = (status.state, status.phase_index) != self._last_state
             if self.run_dir is not None and (changed or now - self._last_file_write > 1.0):
                 self._last_file_write, self._last_state = now, (status.state, status.phase_index)
-                atomic_json_save(dict(dataclasses.asdict(status), wall_time=time.time()),
+                atomic_json_save(dict(dataclasses.asdict(status), wall_time=time.time(), progress=self._progress),
                                  self.run_dir / 'status.json')
 
     def _append_csv(self, name: str, header: List[str], rows) -> None:
@@ -214,6 +229,7 @@ class CurriculumNode:
             writer.writerows(rows)
 
     def _on_phase_start(self, start) -> None:
+        self._progress = progress_towards_start(self.env, start.states)
         self.service.announce(start.step_size, start.keyframe_jumps, start.keyframes_left)
         names = self.env.vector_names(start.states[0])
         self._append_csv('phase_states.csv', ['phase_index', 'source', 'slot'] + names,

@@ -103,7 +103,12 @@ class PhaseAdministrator:
             status = 'partial'
         elif (cfg.accept_easy_extension and run_hard == 0 and x == cfg.max_walk_steps
               and len(easy_states) >= least):
-            status, new_states = 'easy', easy_states[::-1][:k]
+            # the frontier moves outward: the too-easy candidates farthest from P_i first (a reverse curriculum
+            # grows away from where it is; without the (alpha, beta) filter nothing else gives it a direction)
+            phase_vectors = np.stack([np.asarray(env.state_vector(s), dtype=np.float64) for s in phase])
+            novelty = [float(np.linalg.norm(phase_vectors - v, axis=1).min()) for v in easy_vectors]
+            order = sorted(range(len(easy_states)), key=lambda j: (-novelty[j], -j))
+            status, new_states = 'easy', [easy_states[j] for j in order[:k]]
             summary += f'; all too easy at x_max: {len(new_states)} of them form the next phase'
         else:
             status = 'failed'

@@ -60,8 +60,13 @@ class TRLConfig:
     """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at
     x_max (and the extension has too few states in (alpha, beta)), the policy masters everything within x_max
     steps of P_i and no longer walk can be tried; the extension stops there and the too-easy candidates (at least
-    min_phase_fraction * K distinct ones, the latest first) form P_{i+1} (status 'easy'), so the frontier moves
-    on instead of spending the whole budget and failing. False: such an extension fails like any other."""
+    min_phase_fraction * K distinct ones, those farthest from P_i first) form P_{i+1} (status 'easy'), so the
+    frontier moves outward instead of spending the whole budget and failing. False: such an extension fails like
+    any other."""
+    probe_task_start_when_easy: bool = True
+    """Our choice: after an 'easy' extension, measure SuccessRate at P_task (m rollouts each); when it is >= beta
+    the policy already masters the task start and the next phase is P_task itself (source 'task'), which ends
+    the loop. Without it a policy that generalises well wanders 'easy' phases until a walk lands on the start."""
 
     # --- keyframes (Sec. 4.3, Eq. 5, Alg. 3)
     keyframe_coverage: float = 0.3

@@ -36,7 +36,7 @@ from trl_learning.trl_config import TRLConfig
 @dataclasses.dataclass
 class PhaseRecord:
     index: int
-    source: str               # 'goal', 'extension', 'keyframe', 'retry'
+    source: str               # 'goal', 'extension', 'keyframe', 'retry', 'task' (see probe_task_start_when_easy)
     size: int
     step_size: int            # x used to make this phase (0 for goal / keyframe phases)
     iterations: int           # N_i
@@ -202,8 +202,17 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
             continue
         failures = 0
         earlier_n.append(n_i)
-        current = ext.states
-        record = train(current, 'extension', ext.step_size, ext)
+        source = 'extension'
+        if ext.status == 'easy' and config.probe_task_start_when_easy:
+            starts = list(env.task_start_states())
+            rate = float(np.mean([trainer.success_rate(s, config.success_rollouts) for s in starts]))
+            if rate >= config.success_upper:  # the task start is mastered already: train on P_task and end
+                current, source = starts, 'task'
+            else:
+                current = ext.states
+        else:
+            current = ext.states
+        record = train(current, source, ext.step_size, ext)
         n_i = float(record.iterations)
         checkpoint()
     return CurriculumResult('done', f'P_{len(phases)} meets P_task', phases, scheme.jumps if scheme else 0,

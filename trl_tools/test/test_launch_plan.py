@@ -84,10 +84,25 @@ def test_cli_exit_codes_for_bad_input(tmp_path, capsys):
 
 def test_progress_line_reads_status_and_metrics(tmp_path):
     (tmp_path / 'status.json').write_text(json.dumps({'state': 'training', 'phase_index': 3, 'k': 10,
-                                                      'step_size': 4, 'success_rate': 0.5}))
+                                                      'step_size': 4, 'success_rate': 0.5,
+                                                      'progress': 0.25}))
     (tmp_path / 'metrics.csv').write_text('wall_time,env_steps,worker,phase_index,start_id,success,steps,'
                                           'task_return,tendency_return,hinted_steps\n'
                                           '1.0,100,0,3,65536,1,10,1,0.01,5\n1.5,120,1,3,65537,0,20,0,0,5\n1.6,1')
     line = train.progress_line(tmp_path, 10.0, 60.0)
     assert 'phase 3 training' in line and 'start-set success 50 %' in line and 'env steps 120' in line
     assert 'last 2 episodes 50 %' in line and 'hint rate 0.33' in line  # the torn last row is skipped
+    assert 'ETA ~0.5 min (25 % of the way)' in line  # 10 s for a quarter: 30 s to go
+
+
+def test_the_launch_file_for_full_installs_is_installed_and_starts_the_same_nodes():
+    import ast
+    path = launch_plan.config_dir().parent / 'launch' / 'trl_train.launch.py'
+    assert path.is_file(), path  # installed next to the configs (share/trl_tools/launch)
+    source = path.read_text()
+    tree = ast.parse(source)
+    assert 'generate_launch_description' in {n.name for n in tree.body if isinstance(n, ast.FunctionDef)}
+    for executable in ('sim_node', 'tendency_node', 'curriculum_node', 'policy_node'):
+        assert f"executable='{executable}'" in source
+    for namespace in ("f'/trl/worker{w}'", "'/trl/curriculum'", "'/trl'"):
+        assert namespace in source

@@ -140,8 +140,13 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float) -> str
             f'x {status.get("step_size", 0)}): start-set success {100 * status.get("success_rate", 0):.0f} % | '
             f'env steps {steps:,} ({rate:.0f}/s) | last {len(rows)} episodes {100 * success:.0f} % | '
             f'hint rate {hint_rate:.2f}')
-    if state == 'final' and status.get('iterations'):
-        line += ' | ETA: when the last 20 task-start episodes reach the mastery threshold'
+    progress = float(status.get('progress') or 0.0)
+    if state in ('final', 'done'):
+        line += ' | ETA: final stage (task-start episodes until the mastery threshold)'
+    elif progress >= 0.05:  # rough: the distance the phases have covered from the goal to the task start
+        line += f' | ETA ~{elapsed * (1 - progress) / progress / 60:.1f} min ({100 * progress:.0f} % of the way)'
+    else:
+        line += ' | ETA: unknown yet'
     return line + f' | budget left {max(0.0, budget_s - elapsed) / 60:.1f} min'
 
 
