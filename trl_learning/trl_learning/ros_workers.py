@@ -49,11 +49,45 @@ class WorkerLink:
         self.executor.add_node(self.node)
         self.clients: Dict[str, object] = {}
         self.phase_of: Dict[int, int] = {}  # start_id -> phase_index of the ticket (for ReportOutcome)
+        self.pending = []   # (name, future) of calls sent without waiting (see send)
+        self.refused = 0    # answers with success = false to those calls (stale outcomes, mostly)
 
     def client(self, srv_type, name: str):
         if name not in self.clients:
             self.clients[name] = self.node.create_client(srv_type, name)
         return self.clients[name]
+
+    def send(self, srv_type, name: str, request) -> None:
+        """Call without waiting for the answer (reports whose answer the worker does not need): the answer is
+        taken in by the spinning of later calls. Saves a round trip per episode and call."""
+        client = self.client(srv_type, name)
+        if not client.service_is_ready():
+            self.call(srv_type, name, request)  # first use: wait for the service, then the normal path
+            return
+        self.pending.append((name, client.call_async(request)))
+        self._collect()
+        self._throttle()
+
+    def _collect(self) -> None:
+        still = []
+        for name, future in self.pending:
+            if future.done():
+                result = future.result()
+                self.refused += result is not None and not result.success
+            else:
+                still.append((name, future))
+        self.pending = still
+
+    def _throttle(self, most: int = 50) -> None:
+        """Back-pressure: with `most` answers outstanding (a peer busy training), wait for them to come down;
+        a peer that stops answering altogether is an error after timeout_s, as for call()."""
+        deadline = time.monotonic() + self.endpoints.timeout_s
+        while len(self.pending) >= most:
+            if time.monotonic() > deadline:
+                raise ServiceError(f'{self.pending[0][0]}: {len(self.pending)} calls without an answer for '
+                                   f'{self.endpoints.timeout_s} s')
+            self.executor.spin_once(timeout_sec=0.05)
+            self._collect()
 
     def call(self, srv_type, name: str, request):
         client = self.client(srv_type, name)
@@ -67,6 +101,8 @@ class WorkerLink:
             if time.monotonic() > deadline:
                 raise ServiceError(f'{name}: no answer within {self.endpoints.timeout_s} s')
             self.executor.spin_once(timeout_sec=0.05)
+        if self.pending:
+            self._collect()
         return future.result()
 
     def close(self) -> None:
@@ -186,12 +222,11 @@ class ShaperFactory:
 
 class OutcomeHook(EpisodeHook):
     """ReportOutcome for episodes from a curriculum start; SubmitEpisodes (labelled) to the tendency node.
-    Stale answers (the phase moved on while the episode ran) are expected and only counted."""
+    Stale answers (the phase moved on while the episode ran) are expected and only counted (link.refused)."""
 
     def __init__(self, endpoints: Endpoints, encoding: str):
         self.endpoints, self.encoding = endpoints, encoding
         self.needs_observations = bool(endpoints.tendency and endpoints.submit_episodes and endpoints.curriculum)
-        self.refused = 0
 
     def on_episode(self, outcome: EpisodeOutcome, observations) -> None:
         if not self.endpoints.curriculum or outcome.start_id == 0:
@@ -202,16 +237,15 @@ class OutcomeHook(EpisodeHook):
         worker_link = link()
         phase = worker_link.phase_of.pop(outcome.start_id, 0)
         outcome.phase_index = phase  # travels with the outcome to the policy node's statistics
-        r = worker_link.call(ReportOutcome, f'{self.endpoints.curriculum}/report_outcome',
-                             ReportOutcome.Request(start_id=outcome.start_id, phase_index=phase,
-                                                   success=outcome.success, steps=outcome.steps))
-        self.refused += not r.success
+        # neither answer changes what the worker does next: send both without waiting
+        worker_link.send(ReportOutcome, f'{self.endpoints.curriculum}/report_outcome',
+                         ReportOutcome.Request(start_id=outcome.start_id, phase_index=phase,
+                                               success=outcome.success, steps=outcome.steps))
         if self.needs_observations and observations:
             episode = LabelledEpisode(phase_index=phase, start_id=outcome.start_id, success=outcome.success,
                                       observations=[observation_msg(o, self.encoding) for o in observations])
-            r = worker_link.call(SubmitEpisodes, f'{self.endpoints.tendency}/submit',
-                                 SubmitEpisodes.Request(episodes=[episode]))
-            self.refused += not r.success
+            worker_link.send(SubmitEpisodes, f'{self.endpoints.tendency}/submit',
+                             SubmitEpisodes.Request(episodes=[episode]))
 
 
 @dataclasses.dataclass
