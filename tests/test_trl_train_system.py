@@ -159,3 +159,22 @@ def test_a_node_that_dies_stops_the_launcher_with_its_reason(tmp_path):
     assert proc.returncode == 1
     assert 'trl train: tendency_node exited with code -9' in output, output[-2000:]
     assert not _no_orphans(_only_run(tmp_path))
+
+
+def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path):
+    proc = _start_train(tmp_path)
+    try:
+        deadline = time.monotonic() + 120
+        while time.monotonic() < deadline:
+            runs = list(tmp_path.iterdir())
+            if runs and (runs[0] / 'status.json').exists() and (runs[0] / 'metrics.csv').exists():
+                break
+            time.sleep(0.3)
+        run = _only_run(tmp_path)
+        assert len(_processes_mentioning(str(run.resolve()))) >= 6  # the nodes are up
+        os.kill(proc.pid, signal.SIGKILL)  # no chance to clean up: the kernel tells the nodes (PDEATHSIG)
+        proc.communicate(timeout=30)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert not _no_orphans(run, timeout=30)

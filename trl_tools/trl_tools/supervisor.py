@@ -2,7 +2,9 @@
 
 Each node runs in a session (process group) of its own with its output in <run>/logs/<name>.log. Stopping
 sends SIGINT (what Ctrl-C sends; every trl-ros node shuts down cleanly on it), waits, then kills the whole
-group, so the policy node's worker processes go with it: no process outlives the launcher.
+group, so the policy node's worker processes go with it: no process outlives the launcher. Should the launcher
+itself be killed (SIGKILL, a crash), Linux sends every node SIGTERM (PR_SET_PDEATHSIG), which they also handle
+cleanly; the policy node's workers notice that their parent is gone and stop.
 """
 import dataclasses
 import os
@@ -31,6 +33,16 @@ def last_line(path: pathlib.Path) -> str:
     return lines[-1] if lines else ''
 
 
+def _die_with_parent() -> None:
+    """In the child before exec: SIGTERM when the launcher dies (Linux prctl; elsewhere a no-op)."""
+    try:
+        import ctypes
+        libc = ctypes.CDLL(None, use_errno=True)
+        libc.prctl(1, signal.SIGTERM, 0, 0, 0)  # PR_SET_PDEATHSIG = 1
+    except (OSError, AttributeError):
+        pass
+
+
 class Supervisor:
     def __init__(self, run_dir: pathlib.Path, params_file: pathlib.Path, env: Optional[Dict[str, str]] = None):
         self.logs = run_dir / 'logs'
@@ -45,7 +57,7 @@ class Supervisor:
         out = open(log, 'a')
         try:
             proc = subprocess.Popen(spec.command(self.params_file), stdout=out, stderr=subprocess.STDOUT,
-                                    env=self.env, start_new_session=True)
+                                    env=self.env, start_new_session=True, preexec_fn=_die_with_parent)
         finally:
             out.close()  # the child holds its own copy
         running = Running(spec, proc, log)
