@@ -27,7 +27,8 @@ uint32 keyframe_jumps
 # Remaining keyframe sets not yet jumped to.
 uint32 keyframes_left
 
-# One of: "training", "extending", "done" (P_i met the task start), "failed" (a budget ran out;
-# `message` says which).
+# One of: "waiting" (no phase yet), "training" (P_i is trained), "extending" (P_{i+1} is being made),
+# "final" (P_i met the task start: training from the task start until it is mastered), "done", "failed"
+# (a budget ran out or a driver refused; `message` says which).
 string state
 string message
