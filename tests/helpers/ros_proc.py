@@ -47,12 +47,19 @@ def ros_client(name):
     from rclpy.executors import SingleThreadedExecutor
     context = rclpy.Context()
     rclpy.init(context=context)
+    node = executor = None
     try:
         node = rclpy.create_node(name, context=context)
         executor = SingleThreadedExecutor(context=context)
         executor.add_node(node)
         yield node, executor
     finally:
+        # Entities are destroyed while the context is alive: left to the garbage collector after shutdown, a
+        # Fast DDS reader's timers can deadlock in ~TimedEvent (seen once, hanging a later test's process).
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
         rclpy.shutdown(context=context)
 
 

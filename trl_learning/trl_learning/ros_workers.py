@@ -106,7 +106,11 @@ class WorkerLink:
         return future.result()
 
     def close(self) -> None:
+        """Destroy the node before the context: DDS entities left to the garbage collector after shutdown can
+        deadlock in Fast DDS's timer teardown."""
         import rclpy
+        self.executor.shutdown()
+        self.node.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
 
