@@ -101,8 +101,8 @@ class RemoteTendency:
 
     def __init__(self, link: WorkerLink, prefix: str, service: CurriculumService, logger):
         from trl_msgs.srv import TrainTendency
-        self.link, self.name, self.service, self.log, self.srv = link, f'{prefix}/train', service, logger, \
-            TrainTendency
+        self.link, self.name, self.srv = link, f'{prefix}/train', TrainTendency
+        self.service, self.log = service, logger
 
     def add_episode(self, observations, success):  # never called: PhaseTraining.episodes is empty here
         raise RuntimeError('curriculum_node: episodes go to the tendency node directly')

@@ -240,11 +240,6 @@ class CurriculumService:
             self._cv.notify_all()
         self._changed()
 
-    def set_extending(self, message: str = '') -> None:
-        with self._cv:
-            self._message = message
-        self._changed()
-
     def close(self) -> None:
         with self._cv:
             self._closed = True
@@ -275,7 +270,7 @@ class CurriculumService:
                     rate = s.tracker.success_rate
                 elif s.window:
                     rate = float(np.mean(s.window))
-            iterations = len(s.outcomes) if s is not None and s.kind in ('phase', 'final', 'task', 'idle') else 0
+            iterations = len(s.outcomes) if s is not None and s.kind in ('phase', 'final', 'task') else 0
             return Status(self._state, self._phase_index, k, self._step_size, iterations, rate,
                           self._keyframe_jumps, self._keyframes_left, self._message, self._reported)
 

@@ -1,6 +1,6 @@
 """The calls a robot driver offers (trl_msgs Reset / SetState / Step / GetState), as the curriculum's StateDriver
 (trl_learning.driver_env). sim_node serves them; so must any driver that replaces it."""
-from trl_learning.ros_workers import ServiceError, WorkerLink
+from trl_learning.ros_workers import WorkerLink
 from trl_sim import ros_convert
 from trl_sim.task_api import TaskState
 
@@ -32,5 +32,3 @@ class RosStateDriver:
     def get_state(self) -> TaskState:
         return ros_convert.state_from_msg(self._call(self.GetState, 'get_state', self.GetState.Request()).state)
 
-
-__all__ = ['RosStateDriver', 'ServiceError']

@@ -48,6 +48,7 @@ class WorkerLink:
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self.clients: Dict[str, object] = {}
+        self.ready = set()  # services seen ready once
         self.phase_of: Dict[int, int] = {}  # start_id -> phase_index of the ticket (for ReportOutcome)
         self.pending = []   # (name, future) of calls sent without waiting (see send)
         self.refused = 0    # answers with success = false to those calls (stale outcomes, mostly)
@@ -61,7 +62,7 @@ class WorkerLink:
         """Call without waiting for the answer (reports whose answer the worker does not need): the answer is
         taken in by the spinning of later calls. Saves a round trip per episode and call."""
         client = self.client(srv_type, name)
-        if not client.service_is_ready():
+        if name not in self.ready:
             self.call(srv_type, name, request)  # first use: wait for the service, then the normal path
             return
         self.pending.append((name, client.call_async(request)))
@@ -92,10 +93,12 @@ class WorkerLink:
     def call(self, srv_type, name: str, request):
         client = self.client(srv_type, name)
         deadline = time.monotonic() + self.endpoints.timeout_s
-        while not client.service_is_ready():
+        # the graph is asked once per client, not on every step: a server that goes away later shows as a timeout
+        while name not in self.ready and not client.service_is_ready():
             if time.monotonic() > deadline:
                 raise ServiceError(f'{name}: no such service after {self.endpoints.timeout_s} s (is the node up?)')
             self.executor.spin_once(timeout_sec=0.05)
+        self.ready.add(name)
         future = client.call_async(request)
         while not future.done():
             if time.monotonic() > deadline:
@@ -161,9 +164,6 @@ class SimServiceEnv:
         r = self._checked(self.link.call(self.StepSrv, f'{self.prefix}/step', self.request), 'step')
         terms = dict(zip(r.reward.names, r.reward.values)) or {'task': r.reward.total}
         return Step(self._image(r.observation), terms, bool(r.terminated), bool(r.truncated))
-
-    def observation_shape(self):
-        return self.reset_to(None).shape
 
 
 @dataclasses.dataclass
