@@ -1,10 +1,14 @@
 """The recorder, as a real process next to a real sim_node: topics recorded, trl_msgs types included, the bag
-finalised after SIGTERM and readable with rosbags; `trl bag info` reads it; bad parameters exit at once."""
+finalised after SIGTERM and readable with rosbags; `trl bag info` reads it; bad parameters exit at once. Killed
+with SIGKILL, it leaves what it flushed, and `trl bag reindex` rebuilds metadata.yaml."""
+import os
 import signal
 import subprocess
 import time
 
 import pytest
+from ruamel.yaml import YAML
+from std_msgs.msg import String
 from trl_msgs.msg import Action, PhaseStatus
 from trl_msgs.srv import Step
 
@@ -73,3 +77,57 @@ def test_bad_parameters_exit_at_once(params, needle):
 def test_bag_info_on_a_missing_bag_says_so(tmp_path):
     out = subprocess.run([TRL, 'bag', 'info', str(tmp_path)], capture_output=True, text=True, timeout=60)
     assert out.returncode == 1 and 'not a rosbag2 folder' in out.stderr
+
+
+def wait_for(condition, what, timeout=30.0):
+    deadline = time.monotonic() + timeout
+    while not condition():
+        assert time.monotonic() < deadline, f'timed out waiting for {what}'
+        time.sleep(0.05)
+
+
+def listed_count(bag):
+    """message_count of metadata.yaml, or None before it is there."""
+    try:
+        return YAML(typ='safe').load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information'][
+            'message_count']
+    except FileNotFoundError:
+        return None
+
+
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_sigkill_leaves_the_flushed_messages_and_reindex_rebuilds_metadata(tmp_path, storage):
+    bag = tmp_path / 'bag'
+    rec = start_process([RECORDER, '--ros-args', '-p', 'topics:=["/kill/chatter"]', '-p', f'output:={bag}',
+                         '-p', f'storage:={storage}'], tmp_path / 'rec.log')
+    try:
+        wait_for(lambda: listed_count(bag) == 0, 'metadata.yaml written at the start')
+        with ros_client('kill_test') as (node, executor):
+            pub = node.create_publisher(String, '/kill/chatter', 10)
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline and node.count_subscribers('/kill/chatter') == 0:
+                executor.spin_once(timeout_sec=0.1)
+            assert node.count_subscribers('/kill/chatter') == 1, (tmp_path / 'rec.log').read_text()
+            for i in range(20):
+                pub.publish(String(data=f'hello {i}'))
+                executor.spin_once(timeout_sec=0.01)
+            wait_for(lambda: listed_count(bag) == 20, 'a flush of all 20 messages')
+        os.killpg(rec.pid, signal.SIGKILL)
+        assert rec.wait(timeout=15) == -signal.SIGKILL
+    finally:
+        stop_process(rec)
+
+    out = subprocess.run([TRL, 'bag', 'info', str(bag)], capture_output=True, text=True, timeout=60)
+    if storage == 'sqlite3':  # reads as the kill left it
+        assert out.returncode == 0 and 'Topic: /kill/chatter | Type: std_msgs/msg/String | Count: 20' in out.stdout
+    else:  # the footer is written on close only
+        assert out.returncode == 1 and f'run `trl bag reindex {bag}`' in out.stderr
+    out = subprocess.run([TRL, 'bag', 'reindex', str(bag)], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and '(messages: 20, topics: 1)' in out.stdout, out.stderr
+
+    from rosbags.rosbag2 import Reader
+    store = trl_typestore()
+    with Reader(bag) as reader:
+        assert reader.message_count == 20 and [c.msgcount for c in reader.connections] == [20]
+        texts = [store.deserialize_cdr(raw, c.msgtype).data for c, _, raw in reader.messages()]
+    assert texts == [f'hello {i}' for i in range(20)]

@@ -1,9 +1,19 @@
-"""Bags written with raw CDR read back with rosbags and decode, trl_msgs types included; info like ros2 bag."""
+"""Bags written with raw CDR read back with rosbags and decode, trl_msgs types included; info like ros2 bag.
+A writer killed with SIGKILL leaves what it flushed; `trl bag reindex` rebuilds metadata.yaml from the storage."""
+import signal
+import struct
+import subprocess
+import sys
+
 import pytest
 from rclpy.serialization import serialize_message
+from rosbags.rosbag2 import Reader
 from sensor_msgs.msg import Image
+from std_msgs.msg import String
 from trl_msgs.msg import PhaseStatus
 
+from trl_tools import cli
+from trl_tools.bag_reindex import reindex
 from trl_tools.bags import BagWriter, bag_info, trl_typestore
 
 
@@ -24,7 +34,6 @@ def test_raw_cdr_round_trips_with_trl_types(tmp_path, storage):
         ('/curriculum/phase_status', 'trl_msgs/msg/PhaseStatus', 5), ('/sim/image_raw', 'sensor_msgs/msg/Image', 1)]
     assert 'Topic: /sim/image_raw | Type: sensor_msgs/msg/Image | Count: 1' in info.format()
 
-    from rosbags.rosbag2 import Reader
     store = trl_typestore()
     with Reader(path) as reader:
         decoded = [store.deserialize_cdr(raw, c.msgtype) for c, _, raw in reader.messages()]
@@ -43,3 +52,105 @@ def test_bad_input(tmp_path):
             bag.add_topic('/x', 'no_pkg/msg/Nothing')
     with pytest.raises(ValueError, match='not a rosbag2 folder'):
         bag_info(tmp_path / 'taken')
+
+
+# A writer process that flushes 5 messages, writes more, and SIGKILLs itself: what a killed recorder leaves.
+# Mode spill lets sqlite write uncommitted pages to the file, the state a kill in the middle of a commit leaves;
+# mode wal keeps commits in a write-ahead log, as other writers' sqlite3 bags may.
+KILLED_WRITER = '''
+import os, signal, sys
+from rclpy.serialization import serialize_message
+from std_msgs.msg import String
+from trl_tools.bags import BagWriter
+path, storage, size, mode = sys.argv[1], sys.argv[2], int(sys.argv[3]), sys.argv[4]
+bag = BagWriter(path, storage)
+if mode == 'spill':
+    bag._writer.storage.conn.execute('PRAGMA cache_spill = ON')
+if mode == 'wal':
+    bag._writer.storage.conn.execute('PRAGMA journal_mode = WAL')
+bag.add_topic('/a', 'std_msgs/msg/String')
+for i in range(5):
+    bag.write('/a', 1_000 + i, serialize_message(String(data=f'm{i}')))
+bag.flush()
+for i in range(3):
+    bag.write('/a', 2_000 + i, serialize_message(String(data='x' * size)))
+os.kill(os.getpid(), signal.SIGKILL)
+'''
+
+
+def killed_bag(path, storage, unflushed_bytes, mode='plain'):
+    out = subprocess.run([sys.executable, '-c', KILLED_WRITER, str(path), storage, str(unflushed_bytes), mode],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == -signal.SIGKILL, out.stderr
+    return path
+
+
+def read_strings(path):
+    store = trl_typestore()
+    with Reader(path) as reader:
+        return [store.deserialize_cdr(raw, c.msgtype).data for c, _, raw in reader.messages()]
+
+
+# unflushed: 3 MB for sqlite3 (more than its 2 MB page cache, so pages would spill without cache_spill = OFF),
+# 300 kB for mcap (under rosbags' 1 MiB chunk, so nothing past the flush reaches the file)
+@pytest.mark.parametrize('storage,unflushed', [('sqlite3', 1_000_000), ('mcap', 100_000)])
+def test_a_killed_writer_leaves_what_it_flushed(tmp_path, storage, unflushed):
+    bag = killed_bag(tmp_path / 'bag', storage, unflushed)
+    if storage == 'sqlite3':  # readable as it is, with rosbags' own Reader too
+        assert bag_info(bag).messages == 5
+        assert read_strings(bag) == [f'm{i}' for i in range(5)]
+    else:  # no footer until close: reindex repairs it, here with part of a record after the last whole one
+        with pytest.raises(ValueError, match='no footer.*run `trl bag reindex'):
+            bag_info(bag)
+        with (bag / 'bag.mcap').open('ab') as f:
+            f.write(struct.pack('<BQ', 0x06, 1000) + b'partial')
+    note = reindex(bag)
+    assert '(messages: 5, topics: 1)' in note and (storage == 'sqlite3' or 'cut 16' in note)
+    info = bag_info(bag)
+    assert info.storage == storage and [(t.name, t.count) for t in info.topics] == [('/a', 5)]
+    assert info.start_ns == 1_000 and info.end_ns == 1_005
+    assert read_strings(bag) == [f'm{i}' for i in range(5)]
+
+
+@pytest.mark.parametrize('mode,problem,done', [
+    ('spill', 'bag.db3 holds a commit that a kill cut short', 'rolled back a commit cut short in bag.db3'),
+    ('wal', 'bag.db3-wal holds commits not yet in bag.db3', 'checkpointed bag.db3-wal into bag.db3')],
+    ids=['spill', 'wal'])
+def test_sqlite_journals_are_replayed_before_reading(tmp_path, mode, problem, done):
+    bag = killed_bag(tmp_path / 'bag', 'sqlite3', 1_000_000, mode)
+    if mode == 'spill':
+        assert (bag / 'bag.db3').stat().st_size > 1_000_000  # uncommitted pages reached the file (flushed: 28 kB)
+    with pytest.raises(ValueError, match=f'{problem}: run `trl bag reindex'):
+        bag_info(bag)
+    assert done in reindex(bag)
+    assert sorted(p.name for p in bag.iterdir()) == ['bag.db3', 'metadata.yaml']
+    assert bag_info(bag).messages == 5 and read_strings(bag) == [f'm{i}' for i in range(5)]
+
+
+def test_stale_or_missing_metadata_says_to_reindex(tmp_path, capsys):
+    path = tmp_path / 'bag'
+    with BagWriter(path) as bag:
+        assert bag_info(path).messages == 0  # metadata.yaml from the start
+        bag.add_topic('/a', 'std_msgs/msg/String')
+        bag.write('/a', 1, serialize_message(String(data='one')))
+        bag.flush()
+        early = (path / 'metadata.yaml').read_text()
+        bag.write('/a', 2, serialize_message(String(data='two')))
+    (path / 'metadata.yaml').write_text(early)
+    with pytest.raises(ValueError, match='stale: it lists 1 messages on 1 topics, bag.db3 holds 2.*trl bag reindex'):
+        bag_info(path)
+    (path / 'metadata.yaml').unlink()
+    assert cli.main(['bag', 'info', str(path)]) == 1
+    assert f'no metadata.yaml (was the recorder killed?): run `trl bag reindex {path}`' in capsys.readouterr().err
+    assert cli.main(['bag', 'reindex', str(path)]) == 0
+    assert bag_info(path).messages == 2 and read_strings(path) == ['one', 'two']
+
+
+def test_reindex_bad_input(tmp_path, capsys):
+    assert cli.main(['bag', 'reindex', str(tmp_path / 'none')]) == 1
+    assert capsys.readouterr().err == f'trl bag reindex: {tmp_path / "none"}: no such folder\n'
+    assert cli.main(['bag', 'reindex', str(tmp_path)]) == 1
+    assert capsys.readouterr().err == f'trl bag reindex: {tmp_path}: no storage file (*.db3 or *.mcap) to reindex\n'
+    (tmp_path / 'x.mcap').write_bytes(b'\x89MCAP0\r\n\x01\x40')
+    assert cli.main(['bag', 'reindex', str(tmp_path)]) == 1
+    assert 'cut off inside its header record' in capsys.readouterr().err

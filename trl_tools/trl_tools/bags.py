@@ -1,6 +1,10 @@
 """rosbag2 files with the `rosbags` library (no rosbag2 install needed): a writer that takes raw CDR bytes, as
 rclpy delivers them with raw=True, so recording never re-serialises; and a reader summary like `ros2 bag info`.
 
+rosbags writes metadata.yaml and commits its sqlite3 transaction only on close(), so a killed recorder would
+leave nothing readable. `BagWriter.flush()` commits (sqlite3) or writes out the open chunk (mcap) and rewrites
+metadata.yaml; what was flushed survives a kill (mcap then needs `trl bag reindex`, see bag_reindex).
+
 trl_msgs types are registered from the .msg files of the installed trl_msgs package, so bags carry their
 definitions and any rosbags or ROS 2 reader can decode them.
 """
@@ -9,7 +13,10 @@ import pathlib
 from typing import Dict, List, Optional
 
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
+from rosbags.rosbag2.errors import ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+
+from trl_tools.bag_metadata import storage_files, write_metadata
 
 STORAGES = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}
 
@@ -28,7 +35,8 @@ def trl_typestore(msg_dir: Optional[pathlib.Path] = None):
 
 
 class BagWriter:
-    """Write raw CDR messages to a new bag; `close()` (or leaving a `with` block) finalises it."""
+    """Write raw CDR messages to a new bag; `flush()` makes what was written survive a kill, `close()` (or leaving
+    a `with` block) finalises it."""
 
     def __init__(self, path, storage: str = 'sqlite3', typestore=None):
         if storage not in STORAGES:
@@ -39,8 +47,15 @@ class BagWriter:
         self.typestore = typestore or trl_typestore()
         self._writer = Writer(self.path, version=9, storage_plugin=STORAGES[storage])
         self._writer.open()
+        self.storage_id = storage
+        if storage == 'sqlite3':
+            # Without spilling, uncommitted pages never reach the file: between commits it stays consistent,
+            # so a killed recorder's bag reads without a rollback (costs memory for one flush interval).
+            self._writer.storage.conn.execute('PRAGMA cache_spill = OFF')
         self._connections: Dict[str, object] = {}
         self.counts: Dict[str, int] = {}
+        self._dirty = True
+        self.flush()  # metadata.yaml from the start: the folder is a bag even if the recorder dies at once
 
     def add_topic(self, topic: str, msgtype: str) -> None:
         """msgtype as ROS names it, 'sensor_msgs/msg/Image'."""
@@ -50,10 +65,28 @@ class BagWriter:
             raise ValueError(f'{topic}: type {msgtype} is unknown to the bag typestore')
         self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=self.typestore)
         self.counts[topic] = 0
+        self._dirty = True
 
     def write(self, topic: str, timestamp_ns: int, cdr: bytes) -> None:
         self._writer.write(self._connections[topic], timestamp_ns, cdr)
         self.counts[topic] += 1
+        self._dirty = True
+
+    def flush(self) -> None:
+        """Storage first, then metadata.yaml: the metadata never counts a message the storage may lack."""
+        if self._writer is None or not self._dirty:
+            return
+        storage = self._writer.storage  # rosbags' storage writer: no public flush, so its own handles
+        if self.storage_id == 'sqlite3':
+            storage.conn.commit()
+        else:
+            if storage.chunk.bio.tell():
+                storage.close_chunk()  # a whole chunk record, with its schemas and channels
+            storage.bio.flush()
+        w = self._writer
+        write_metadata(self.path, storage.path.name, [(c, w.counts[c.id]) for c in w.connections],
+                       w.min_timestamp, max(0, w.max_timestamp - w.min_timestamp))
+        self._dirty = False
 
     def close(self) -> None:
         if self._writer is not None:
@@ -95,11 +128,22 @@ class BagInfo:
 
 
 def bag_info(path) -> BagInfo:
+    """What `ros2 bag info` prints; a ValueError naming `trl bag reindex` where metadata.yaml is missing or does
+    not match the storage (a killed recorder)."""
+    from trl_tools.bag_reindex import stale_reason
     path = pathlib.Path(path)
+    files = storage_files(path) if path.is_dir() else []
     if not (path / 'metadata.yaml').is_file():
-        raise ValueError(f'{path}: not a rosbag2 folder (no metadata.yaml; was the recording finalised?)')
-    with Reader(path) as reader:
-        topics = [TopicInfo(c.topic, c.msgtype, c.msgcount) for c in reader.connections]
-        storage = 'mcap' if any(p.suffix == '.mcap' for p in path.iterdir()) else 'sqlite3'
-        return BagInfo(path, storage, reader.duration / 1e9, reader.start_time, reader.end_time,
-                       reader.message_count, sorted(topics, key=lambda t: t.name))
+        if not files:
+            raise ValueError(f'{path}: not a rosbag2 folder (no metadata.yaml, no *.db3 or *.mcap file)')
+        raise ValueError(f'{path}: no metadata.yaml (was the recorder killed?): run `trl bag reindex {path}`')
+    if len(files) == 1 and (reason := stale_reason(path, files[0])):
+        raise ValueError(f'{path}: {reason}: run `trl bag reindex {path}`')
+    try:
+        with Reader(path) as reader:
+            topics = [TopicInfo(c.topic, c.msgtype, c.msgcount) for c in reader.connections]
+            storage = 'mcap' if any(p.suffix == '.mcap' for p in files) else 'sqlite3'
+            return BagInfo(path, storage, reader.duration / 1e9, reader.start_time, reader.end_time,
+                           reader.message_count, sorted(topics, key=lambda t: t.name))
+    except ReaderError as exc:
+        raise ValueError(f'{path}: {exc}') from None

@@ -20,6 +20,16 @@ def _bag_info(args) -> int:
     return 0
 
 
+def _bag_reindex(args) -> int:
+    from trl_tools.bag_reindex import reindex
+    try:
+        print(reindex(args.bag))
+    except ValueError as exc:
+        print(f'trl bag reindex: {exc}', file=sys.stderr)
+        return 1
+    return 0
+
+
 DEFAULT_TASK = 'maze7'  # the embedded default: done in minutes on 2 cores (trl_tools/config/maze7.yaml)
 
 
@@ -62,6 +72,10 @@ def build_parser() -> argparse.ArgumentParser:
     info = bag.add_parser('info', help='print what `ros2 bag info` would: duration, messages, topics')
     info.add_argument('bag', help='the bag folder')
     info.set_defaults(func=_bag_info)
+    reindex = bag.add_parser('reindex', help='rebuild metadata.yaml from the storage file (as `ros2 bag reindex`), '
+                             'e.g. after the recorder was killed')
+    reindex.add_argument('bag', help='the bag folder')
+    reindex.set_defaults(func=_bag_reindex)
     return parser
 
 

@@ -4,7 +4,9 @@
 
 Messages are taken raw (CDR bytes, as published) and stamped with the receive time. A topic is subscribed as
 soon as it appears in the ROS graph, with the type the graph names. Ctrl-C or SIGTERM closes the bag, which is
-then finalised (metadata.yaml written) and readable by rosbags and `ros2 bag`.
+then finalised and readable by rosbags and `ros2 bag`. Every FLUSH_S the bag is flushed (storage committed,
+metadata.yaml rewritten), so a recorder killed with SIGKILL loses at most the last FLUSH_S of messages: a sqlite3
+bag reads as it is, an mcap one after `trl bag reindex BAG`.
 """
 import importlib
 import sys
@@ -14,6 +16,8 @@ from rclpy.node import Node
 
 from trl_sim.node_runtime import run_node
 from trl_tools.bags import STORAGES, BagWriter
+
+FLUSH_S = 1.0  # what a kill may lose; a flush costs a commit (with fsync) and a metadata.yaml rewrite
 
 
 def get_message(ros_type: str):
@@ -42,6 +46,7 @@ class Recorder(Node):
         self.bag = BagWriter(output, storage)
         self.subscribed = set()
         self.create_timer(0.2, self._discover)
+        self.create_timer(FLUSH_S, self.bag.flush)
         self._discover()
 
     def _discover(self):
