@@ -181,3 +181,45 @@ def test_mujoco_tasks_through_sim_node(tmp_path, task, encoding, size, joints):
             assert got and len(got[-1].name) == joints
     finally:
         assert stop_process(proc) == 0, (tmp_path / 'mj.log').read_text()
+
+
+def test_mujoco_set_state_refuses_what_the_physics_cannot_take(tmp_path):
+    """~/set_state of a MuJoCo task (trl_sim.state_checks): each refusal names the field, the state is unchanged,
+    and the next valid set_state is taken."""
+    import copy
+    from trl_sim.ros_convert import state_from_msg
+    proc = start_process([SIM, '--ros-args', '-p', 'task:=conveyance', '-r', '__ns:=/mjset'], tmp_path / 'mjset.log')
+    try:
+        with ros_client('mjset_client') as (node, executor):
+            clients = {name: node.create_client(srv, f'/mjset/sim_node/{name}') for name, srv in (
+                ('reset', Reset), ('step', Step), ('set_state', SetState), ('get_state', GetState))}
+            assert clients['reset'].wait_for_service(timeout_sec=30.0), (tmp_path / 'mjset.log').read_text()
+
+            def call(name, request):
+                return call_service(node, executor, clients[name], request)
+            assert call('reset', Reset.Request(use_seed=True, seed=0)).success and call('step', _step(0)).success
+            state = call('get_state', GetState.Request()).state
+
+            def twice(s):
+                s.object_names.append(s.object_names[0])
+                s.object_poses.append(copy.deepcopy(s.object_poses[0]))
+                s.object_twists.append(copy.deepcopy(s.object_twists[0]))
+
+            def without_steps(s):
+                s.extra_names, s.extra_values = list(s.extra_names[:-1]), list(s.extra_values[:-1])
+            cases = [(twice, "object_names: object ['ball'] given more than once"),
+                     (lambda s: setattr(s.object_poses[0].position, 'z', -0.3), "'ball' reaches 0.3400 m into the"),
+                     (lambda s: setattr(s.object_twists[0].linear, 'x', 50.0), "'ball' moves at 50 m/s (object_tw"),
+                     (lambda s: setattr(s.object_poses[0].orientation, 'w', 0.5), 'not a unit quaternion'),
+                     (without_steps, "extras ['steps'] missing from extra_names"),
+                     (lambda s: s.joints.velocity.__setitem__(0, math.nan), 'joint_velocities[0] = nan')]
+            for change, needle in cases:
+                bad = SetState.Request(state=copy.deepcopy(state))
+                change(bad.state)
+                response = call('set_state', bad)
+                assert not response.success and needle in response.message, (needle, response.message)
+            assert state_from_msg(call('get_state', GetState.Request()).state) == state_from_msg(state)
+            assert call('set_state', SetState.Request(state=state)).success
+            assert call('step', _step(1)).success
+    finally:
+        assert stop_process(proc) == 0, (tmp_path / 'mjset.log').read_text()

@@ -24,7 +24,7 @@ from typing import Optional
 
 import numpy as np
 
-from trl_sim.task_api import (ActionSpec, ObservationSpec, Step, Task, TaskState, check_seed, read_entries,
+from trl_sim.task_api import (ActionSpec, ObservationSpec, Step, Task, TaskState, check_seed, quote, read_entries,
                               require_names)
 
 FREE, WALL, EXIT, AGENT, OUTSIDE = 0, 1, 2, 3, 4
@@ -168,9 +168,9 @@ class Maze(Task):
     def set_state(self, state: TaskState) -> np.ndarray:
         state.check_shape()
         if state.joint_names or state.object_names:
-            raise ValueError(f'state: the maze has no joints or objects; got joints {state.joint_names}, '
-                             f'objects {state.object_names}')
-        require_names(state.extra_names, STATE_NAMES, 'extra')
+            raise ValueError(f'state: the maze has no joints or objects; got joints {quote(state.joint_names)}, '
+                             f'objects {quote(state.object_names)}')
+        require_names(state.extra_names, STATE_NAMES, 'extra')  # strings, none twice, none unknown
         values = dict(zip(state.extra_names, state.extra_values))
         if 'row' not in values or 'col' not in values:
             raise ValueError("state: the maze needs extras 'row' and 'col'")
@@ -179,11 +179,11 @@ class Maze(Task):
                 raise ValueError(f'state: {key} = {v} is not an integer')
         r, c, steps = int(values['row']), int(values['col']), int(values.get('steps', 0))
         if not (0 <= r < self.n and 0 <= c < self.n):
-            raise ValueError(f'state: cell [{r}, {c}] is outside the {self.n} x {self.n} maze')
+            raise ValueError(f'state: cell [{quote(r, 60)}, {quote(c, 60)}] is outside the {self.n} x {self.n} maze')
         if self.grid[r, c] != FREE:
             raise ValueError(f'state: cell [{r}, {c}] is a wall')
         if not 0 <= steps < self.max_steps:
-            raise ValueError(f'state: steps = {steps} outside [0, {self.max_steps})')
+            raise ValueError(f'state: steps = {quote(steps, 60)} outside [0, {self.max_steps})')
         self.pos, self.steps = (r, c), steps  # validated whole before anything changes
         return self.observe()
 

@@ -6,10 +6,11 @@ Exactness: the constraint solver's warm start is disabled, so the dynamics depen
 restored state would diverge from the original at the last bit); and after every control step the kinematics are
 recomputed (mj_forward), so the rendered image belongs to the state that get_state reports.
 
-set_state validates everything before it touches MjData, so a refused state leaves the simulation as it was;
-get_state -> set_state reproduces the next observation bit for bit (positions, velocities, actuator targets and
-task extras are all part of the state). Any MuJoCo warning during a step raises: a task that silently goes
-unstable would teach the learner nonsense.
+set_state validates everything before it touches MjData (trl_sim.state_checks: non-finite values, names given
+twice, unknown or missing, joints outside their ranges, speeds above the limits, non-unit quaternions, objects in
+the floor), so a refused state leaves the simulation as it was; get_state -> set_state reproduces the next
+observation bit for bit (positions, velocities, actuator targets and task extras are all part of the state).
+Any MuJoCo warning during a step raises: a task that silently goes unstable would teach the learner nonsense.
 """
 import pathlib
 from typing import Dict, List, Optional, Sequence
@@ -17,12 +18,11 @@ from typing import Dict, List, Optional, Sequence
 import mujoco
 import numpy as np
 
+from trl_sim import state_checks
+from trl_sim.state_checks import RANGE_TOLERANCE  # noqa: F401 (where it was defined before state_checks)
 from trl_sim.task_api import ObservationSpec, Step, Task, TaskState, check_seed, require_names
 
 MODELS = pathlib.Path(__file__).resolve().parent / 'models'
-# MuJoCo's joint limits are soft: the simulation itself ends up a little past them, and set_state must accept
-# every state that get_state returned. Positions further than this outside a range are refused.
-RANGE_TOLERANCE = 0.01
 
 
 def success_outcome(done: bool):
@@ -36,6 +36,11 @@ class MujocoTask(Task):
     joints: Sequence[str]        # joints of the robot, in TaskState order
     free_bodies: Sequence[str]   # bodies with a free joint, in TaskState order
     substeps: int                # physics steps per control step
+    # what set_state refuses (trl_sim.state_checks explains each default); a task may set its own
+    range_tolerance: float = state_checks.RANGE_TOLERANCE      # rad or m past a limited joint's range
+    max_linear_speed: float = state_checks.MAX_LINEAR_SPEED    # m/s, slide joints and objects
+    max_angular_speed: float = state_checks.MAX_ANGULAR_SPEED  # rad/s, hinge joints and objects
+    floor_tolerance: float = state_checks.FLOOR_TOLERANCE      # m an object's geoms may reach into the floor
 
     def __init__(self, image_size: int = 64, max_steps: int = 500, encoding: str = 'rgb8'):
         self.model = mujoco.MjModel.from_xml_path(str(MODELS / self.scene / 'scene.xml'))
@@ -55,9 +60,10 @@ class MujocoTask(Task):
         self.rng = np.random.default_rng()
         self._joint_adr = [self.model.jnt_qposadr[self.model.joint(n).id] for n in self.joints]
         self._joint_dof = [self.model.jnt_dofadr[self.model.joint(n).id] for n in self.joints]
-        self._joint_range = [self.model.jnt_range[self.model.joint(n).id] for n in self.joints]
         self._free_adr = [self.model.jnt_qposadr[self.model.body(b).jntadr[0]] for b in self.free_bodies]
         self._free_dof = [self.model.jnt_dofadr[self.model.body(b).jntadr[0]] for b in self.free_bodies]
+        self.checks = state_checks.StateChecks(self.model, self.joints, self.free_bodies, self.range_tolerance,
+                                               self.max_linear_speed, self.max_angular_speed, self.floor_tolerance)
         self.steps = 0
 
     @property
@@ -116,35 +122,14 @@ class MujocoTask(Task):
                          list(extras), list(extras.values()), twists)
 
     def set_state(self, state: TaskState) -> np.ndarray:
-        state.check_shape()
-        require_names(state.joint_names, self.joints, 'joint')
-        require_names(state.object_names, self.free_bodies, 'object')
+        qpos, qvel = self.checks.check(state)  # ValueError naming the field; MjData untouched
         require_names(state.extra_names, list(self.extras()), 'extra')
-        missing = [n for n in self.joints if n not in state.joint_names]
-        if missing:
-            raise ValueError(f'state: joints {missing} missing; set_state needs every joint of {list(self.joints)}')
-        positions = dict(zip(state.joint_names, state.joint_positions))
-        for name, (lo, hi) in zip(self.joints, self._joint_range):
-            if not lo - RANGE_TOLERANCE <= positions[name] <= hi + RANGE_TOLERANCE:
-                raise ValueError(f'state: joint {name} = {positions[name]:.4f} outside its range [{lo}, {hi}]')
-        for name, pose in zip(state.object_names, state.object_poses):
-            if abs(np.linalg.norm(pose[3:]) - 1.0) > 1e-3:
-                raise ValueError(f'state: orientation of {name!r} is not a unit quaternion')
-        extras = dict(self.extras())
-        extras.update(zip(state.extra_names, state.extra_values))
+        state_checks.require_all(state.extra_names, list(self.extras()), 'extra')
+        extras = dict(zip(state.extra_names, state.extra_values))
         self.check_extras(extras)
         # validated: now apply, all of it
-        velocities = dict(zip(state.joint_names, state.joint_velocities or [0.0] * len(state.joint_names)))
         mujoco.mj_resetData(self.model, self.data)
-        for name, a, v in zip(self.joints, self._joint_adr, self._joint_dof):
-            self.data.qpos[a], self.data.qvel[v] = positions[name], velocities[name]
-        poses = dict(zip(state.object_names, state.object_poses))
-        twists = dict(zip(state.object_names, state.object_twists))
-        for body, a, v in zip(self.free_bodies, self._free_adr, self._free_dof):
-            if body in poses:
-                self.data.qpos[a:a + 7] = poses[body]
-            if body in twists:
-                self.data.qvel[v:v + 6] = twists[body]
+        self.data.qpos[:], self.data.qvel[:] = qpos, qvel
         self.apply_extras(extras)
         mujoco.mj_forward(self.model, self.data)
         return self.observe()

@@ -40,6 +40,12 @@ class PickAndPlace(MujocoTask):
     joints = AGENT
     free_bodies = PLATES
     substeps = 10
+    # A dropped plate sinks up to 5.5 cm into the floor for a moment (4.3 cm seen at control steps, over 30 seeded
+    # drops) before the floor throws it back: MuJoCo 4.0.1's plane-cylinder collision misjudges about one level
+    # plate pose in five (axis off vertical by rounding only: false contacts 2 cm above the floor, none 1 cm into
+    # it). set_state must take such states back (the curriculum's random walks reach them), so the floor check
+    # here only catches plates placed far too low.
+    floor_tolerance = 0.08
 
     def __init__(self, image_size=(160, 32), max_steps: int = 1500, move_step: float = 0.03,
                  turn_step: float = np.pi / 18, magnet_reach: float = 0.05, stack_tolerance: float = 0.04):

@@ -65,7 +65,8 @@ class TaskState:
         return np.array([v for part in parts for v in part], dtype=np.float64)
 
     def check_shape(self) -> None:
-        """Lengths agree and every value is finite, or ValueError naming the field."""
+        """Lengths agree and every value is a finite number, or ValueError naming the field (quoting at most
+        ECHO_LIMIT characters of the input)."""
         if len(self.joint_positions) != len(self.joint_names):
             raise ValueError(f'state: {len(self.joint_names)} joint names but {len(self.joint_positions)} positions')
         if self.joint_velocities and len(self.joint_velocities) != len(self.joint_names):
@@ -75,21 +76,22 @@ class TaskState:
             raise ValueError(f'state: {len(self.object_names)} object names but {len(self.object_poses)} poses')
         for name, pose in zip(self.object_names, self.object_poses):
             if len(pose) != 7:
-                raise ValueError(f'state: pose of {name!r} has {len(pose)} values, needs 7 (x y z qw qx qy qz)')
+                raise ValueError(f'state: pose of {quote(name)} has {len(pose)} values, needs 7 (x y z qw qx qy qz)')
         if self.object_twists and len(self.object_twists) != len(self.object_names):
             raise ValueError(f'state: {len(self.object_names)} object names but {len(self.object_twists)} twists')
         for name, twist in zip(self.object_names, self.object_twists):
-            if len(twist) != 6 or not all(math.isfinite(v) for v in twist):
-                raise ValueError(f'state: twist of {name!r} must be 6 finite values (vx vy vz wx wy wz)')
+            if len(twist) != 6 or not all(_finite(v) for v in twist):
+                raise ValueError(f'state: object_twists: twist of {quote(name)} must be 6 finite values '
+                                 f'(vx vy vz wx wy wz)')
         if len(self.extra_values) != len(self.extra_names):
             raise ValueError(f'state: {len(self.extra_names)} extra names but {len(self.extra_values)} values')
         for field in ('joint_positions', 'joint_velocities', 'extra_values'):
             for i, v in enumerate(getattr(self, field)):
-                if not isinstance(v, (int, float, np.floating, np.integer)) or not math.isfinite(v):
-                    raise ValueError(f'state: {field}[{i}] = {v!r} is not a finite number')
+                if not _finite(v):
+                    raise ValueError(f'state: {field}[{i}] = {quote(v)} is not a finite number')
         for name, pose in zip(self.object_names, self.object_poses):
-            if not all(math.isfinite(v) for v in pose):
-                raise ValueError(f'state: pose of {name!r} holds NaN or inf')
+            if not all(_finite(v) for v in pose):
+                raise ValueError(f'state: object_poses: pose of {quote(name)} holds NaN or inf (or a non-number)')
 
 
 class Task(abc.ABC):
@@ -167,6 +169,33 @@ def check_seed(seed) -> Optional[int]:
 
 
 def require_names(given: Sequence[str], known: Sequence[str], what: str) -> None:
+    """Every name in `given` (a state's `<what>_names`) a string, none twice, none unknown; or ValueError."""
+    field = f'{what}_names'
+    odd = [n for n in given if not isinstance(n, str)]
+    if odd:
+        raise ValueError(f'state: {field} holds non-strings {quote(odd)}')
+    seen, twice = set(), {}
+    for n in given:
+        if n in seen:
+            twice[n] = True
+        seen.add(n)
+    if twice:
+        raise ValueError(f'state: {field}: {what} {quote(list(twice))} given more than once')
     unknown = [n for n in given if n not in known]
     if unknown:
-        raise ValueError(f'state: unknown {what} {unknown}; this task has {list(known)}')
+        raise ValueError(f'state: unknown {what} {quote(unknown)} in {field}; this task has {list(known)}')
+
+
+# Refusals quote the caller's input (names, values) up to this many characters: a megabyte-long name sent to a
+# service must not come back in its reply and the log.
+ECHO_LIMIT = 200
+
+
+def quote(value, limit: int = ECHO_LIMIT) -> str:
+    """repr(value), cut to `limit` characters (ending in '...' when cut)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + '...'
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v)
