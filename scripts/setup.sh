@@ -130,8 +130,14 @@ mkdir -p "$WS/src"
 for p in "${PACKAGES[@]}"; do
   [[ -e "$WS/src/$p" ]] || ln -s "../../$p" "$WS/src/$p"
 done
-WS_KEY="$VENV_KEY-$(cd "$ROOT" && find "${PACKAGES[@]}" -type f ! -name '*.pyc' ! -path '*/__pycache__/*' \
-  ! -path '*/.pytest_cache/*' -print0 | sort -z | xargs -0 sha256sum | sha256sum | cut -c1-16)"
+# The build's inputs: every file's path (a new module, config or launch file needs new install symlinks), and the
+# content of everything but Python sources. With --symlink-install an edited .py (setup.py aside) is live at
+# once, so editing code never costs a rebuild.
+WS_KEY="$VENV_KEY-$(cd "$ROOT" && {
+  find "${PACKAGES[@]}" -type f ! -name '*.pyc' ! -path '*/__pycache__/*' ! -path '*/.pytest_cache/*' | sort
+  find "${PACKAGES[@]}" -type f \( ! -name '*.py' -o -name setup.py \) ! -name '*.pyc' ! -path '*/__pycache__/*' \
+    ! -path '*/.pytest_cache/*' -print0 | sort -z | xargs -0 sha256sum
+} | sha256sum | cut -c1-16)"
 STAMP="$WS/install/.trl-build-stamp"
 if (( FORCE )) || [[ ! -f "$STAMP" ]] || [[ "$(cat "$STAMP")" != "$WS_KEY" ]]; then
   say "building ros2_ws with colcon"

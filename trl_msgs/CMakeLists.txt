@@ -6,6 +6,7 @@ find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(sensor_msgs REQUIRED)
 find_package(geometry_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 # One list, so the generator, the docs and the tests agree on what the package offers.
 set(msg_files
@@ -25,16 +26,19 @@ set(srv_files
   "srv/GetState.srv"
   "srv/EvaluateTendency.srv"
   "srv/SubmitEpisodes.srv"
-  "srv/TrainTendency.srv"
   "srv/SampleStart.srv"
   "srv/ReportOutcome.srv"
   "srv/SetKeyframes.srv"
+)
+set(action_files
+  "action/TrainTendency.action"
 )
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   ${msg_files}
   ${srv_files}
-  DEPENDENCIES std_msgs sensor_msgs geometry_msgs
+  ${action_files}
+  DEPENDENCIES std_msgs sensor_msgs geometry_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -8,7 +8,7 @@ import threading
 import numpy as np
 import pytest
 
-from trl_learning.curriculum_service import SLOT_BITS, CurriculumClosed, CurriculumService
+from trl_learning.curriculum_service import SERIAL_BITS, CurriculumClosed, CurriculumService
 from trl_learning.toy_chain import ChainMDP, TabularQTrainer
 from trl_learning.trl_config import TRLConfig
 from trl_learning.trl_loop import run_curriculum
@@ -88,7 +88,7 @@ def test_the_loop_reaches_the_task_start_from_worker_outcomes():
     assert tally['reported'] > sum(p.iterations for p in result.phases)  # candidates were measured too
 
 
-def test_sample_round_robins_and_ids_name_set_and_slot():
+def test_sample_round_robins_and_every_ticket_has_an_id_of_its_own():
     service = CurriculumService(0.8)
     with pytest.raises(ValueError, match='waiting'):
         service.sample()
@@ -98,7 +98,8 @@ def test_sample_round_robins_and_ids_name_set_and_slot():
     service.wait_until(lambda s: s.state == 'training', 5)
     tickets = [service.sample() for _ in range(4)]
     assert [x.state for x in tickets] == ['a', 'b', 'c', 'a']
-    assert {x.start_id >> SLOT_BITS for x in tickets} == {1} and tickets[1].start_id & 0xFFFF == 1
+    assert len({x.start_id >> SERIAL_BITS for x in tickets}) == 1  # one start set: one generation
+    assert len({x.start_id for x in tickets}) == 4  # but 'a' handed out twice gets two ids
     for x in tickets[:3]:
         service.report(x.start_id, x.phase_index, True)
     t.join(5)
@@ -111,38 +112,48 @@ def test_mastery_needs_the_latest_outcome_of_most_starts():
     t = threading.Thread(target=lambda: out.setdefault('r', service.train_phase(list(range(5)))))
     t.start()
     service.wait_until(lambda s: s.state == 'training', 5)
-    ids = [service.sample().start_id for _ in range(5)]
+    ids = [service.sample().start_id for _ in range(5)]    # slots 0..4
+    again = [service.sample().start_id for _ in range(5)]  # slots 0..4 once more, new ids
     for i in ids[:3]:
         assert not service.report(i, 1, True)    # 3/5: slot 4, untried, counts as a failure
     assert not service.report(ids[3], 1, False)
-    assert not service.report(ids[0], 1, False)  # slot 0's latest is now a failure: 2/5
+    assert not service.report(again[0], 1, False)  # slot 0's latest is now a failure: 2/5
     assert service.status().success_rate == pytest.approx(0.4)
-    assert not service.report(ids[3], 1, True)   # 3/5
-    assert service.report(ids[4], 1, True)       # 4/5 = 0.8: mastered, the phase ends
+    assert not service.report(again[3], 1, True)   # 3/5
+    assert service.report(ids[4], 1, True)         # 4/5 = 0.8: mastered, the phase ends
     t.join(5)
     assert out['r'].mastered and out['r'].iterations == 7
 
 
 def test_bad_and_stale_reports_are_refused_and_not_counted():
-    service = CurriculumService(0.8, phase_episode_budget=3)
+    service = CurriculumService(0.8, phase_episode_budget=3, first_generation=1)
     out = {}
     t = threading.Thread(target=lambda: out.setdefault('r', service.train_phase(['a', 'b'])))
     t.start()
     service.wait_until(lambda s: s.state == 'training', 5)
     ticket = service.sample()
-    with pytest.raises(ValueError, match='never handed out'):
-        service.report((7 << SLOT_BITS), 1, True)
+    assert ticket.start_id == 1 << SERIAL_BITS  # generation 1, serial 0
+    made_up = [7 << SERIAL_BITS, (1 << SERIAL_BITS) | 1, (1 << SERIAL_BITS) | 9, 0, 2 ** 64 - 1]
+    for start_id in made_up:  # never handed out: other generations, serials not yet issued
+        with pytest.raises(ValueError, match='never handed out'):
+            service.report(start_id, 1, True)
     with pytest.raises(ValueError, match='phase_index 4'):
         service.report(ticket.start_id, 4, True)
-    with pytest.raises(ValueError, match='slot 9'):
-        service.report((1 << SLOT_BITS) | 9, 1, True)
-    assert service.status().iterations == 0
-    for _ in range(3):
-        service.report(ticket.start_id, 1, False)
+    assert service.status().iterations == 0 and service.status().refused_outcomes == 6
+    service.report(ticket.start_id, 1, True)
+    for _ in range(3):  # a replayed report counts once: it cannot fake mastery
+        with pytest.raises(ValueError, match='reported already'):
+            service.report(ticket.start_id, 1, True)
+    status = service.status()
+    assert status.iterations == 1 and status.success_rate == 0.5 and status.refused_outcomes == 9  # 1 of 2 slots
+    for _ in range(2):
+        x = service.sample()
+        service.report(x.start_id, 1, False)
     t.join(5)
     assert not out['r'].mastered and out['r'].iterations == 3   # the budget ended the phase
     with pytest.raises(ValueError, match='stale'):
-        service.report(ticket.start_id, 1, True)
+        service.report(x.start_id, 1, True)
+    assert service.status().refused_outcomes == 9  # a stale outcome is no offence
     idle = service.sample()  # between phases: old starts, tickets of the next phase
     assert idle.phase_index == 2 and idle.state in ('a', 'b')
 

@@ -33,6 +33,7 @@ from trl_learning.ros_workers import Endpoints, WorkerLink
 from trl_learning.trl_config import TRLConfig
 from trl_learning.trl_loop import ResumePoint, run_curriculum
 from trl_sim.node_runtime import declare_config, guarded, run_node
+from trl_sim.reply_cache import ReplyCache
 from trl_sim.state_files import entry_from_state, load_states, state_from_entry
 
 RESUME_FORMAT = 'trl-curriculum-resume/1'
@@ -62,7 +63,13 @@ class CurriculumNodeConfig:
     """After P_i met P_task: train from the task start until the last final_window episodes succeed >=
     mastery_threshold; then the state is 'done'."""
     service_timeout_s: float = 30.0
-    """A driver or tendency call without an answer after this long fails the curriculum, naming it."""
+    """A driver call without an answer to any attempt after this long fails the curriculum, naming it. The
+    tendency update is an action with no fixed deadline: it is waited for while the tendency node is up."""
+    service_retry_s: float = 1.0
+    """A call whose reply has not come after this long is sent again with the same request_id; each further
+    wait doubles, up to service_timeout_s in all."""
+    max_keyframes: int = 64
+    """Most keyframes ~/set_keyframes accepts (each is tried on the driver before it is accepted)."""
     run_dir: str = ''
     """Folder of curriculum.json, phases.csv, phase_states.csv, status.json; empty: nothing is saved."""
 
@@ -72,8 +79,11 @@ class CurriculumNodeConfig:
         for name in ('num_actions', 'task_start_samples', 'nearby_steps', 'phase_episode_budget', 'final_window'):
             if getattr(self, name) < 1:
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
-        if not self.service_timeout_s > 0:
-            raise ValueError(f'parameter service_timeout_s = {self.service_timeout_s}: must be > 0')
+        if not 0 < self.service_retry_s <= self.service_timeout_s:
+            raise ValueError(f'parameters service_retry_s = {self.service_retry_s} and service_timeout_s = '
+                             f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')
+        if self.max_keyframes < 0:
+            raise ValueError(f'parameter max_keyframes = {self.max_keyframes}: must be >= 0')
         for name in ('goal_file', 'keyframes_file'):
             path = getattr(self, name)
             if path and not pathlib.Path(path).is_file():
@@ -96,12 +106,13 @@ def progress_towards_start(env, states) -> float:
 
 
 class RemoteTendency:
-    """The loop's classifier is the tendency node: the workers submit episodes, the loop asks for the update."""
+    """The loop's classifier is the tendency node: the workers submit episodes, the loop asks for the update
+    (the TrainTendency action, waited for while the tendency node is up: an update may take minutes)."""
     held_observations = 0
 
     def __init__(self, link: WorkerLink, prefix: str, service: CurriculumService, logger):
-        from trl_msgs.srv import TrainTendency
-        self.link, self.name, self.srv = link, f'{prefix}/train', TrainTendency
+        from trl_msgs.action import TrainTendency
+        self.link, self.name, self.action = link, f'{prefix}/train', TrainTendency
         self.service, self.log = service, logger
 
     def add_episode(self, observations, success):  # never called: PhaseTraining.episodes is empty here
@@ -112,10 +123,18 @@ class RemoteTendency:
 
     def update(self):
         phase = self.service.status().phase_index
-        r = self.link.call(self.srv, self.name, self.srv.Request(phase_index=phase))
+        started = time.monotonic()
+
+        def feedback(msg):
+            f = msg.feedback
+            if f.epoch == f.epochs or f.epoch % 5 == 0:
+                self.log.info(f'tendency update of phase {phase}: epoch {f.epoch}/{f.epochs}, loss {f.loss:.3f}')
+
+        r = self.link.run_action(self.action, self.name, self.action.Goal(phase_index=phase), feedback,
+                                 should_stop=lambda: self.service.closed)
         if r.success:
-            self.log.info(f'tendency trained on phase {phase}: {r.samples} observations, loss {r.loss:.3f}, '
-                          f'accuracy {r.accuracy:.2f}')
+            self.log.info(f'tendency trained on phase {phase}: {r.samples} of {r.held} observations, loss '
+                          f'{r.loss:.3f}, accuracy {r.accuracy:.2f}, {time.monotonic() - started:.1f} s')
         else:
             self.log.warning(f'tendency update of phase {phase} refused: {r.message}')
 
@@ -147,9 +166,12 @@ class CurriculumNode:
         self.template = None            # the driver's reset state: what a keyframe must look like
         self._new_keyframes = None      # set by ~/set_keyframes, taken by the loop before its next phase
         self._keyframe_lock = threading.Lock()
+        self.driver = None              # the loop's RosStateDriver, once the driver answered
+        self._keyframe_link = None
         log = node.get_logger()
         node.create_service(SampleStart, '~/sample_start', guarded(log, self._sample))
-        node.create_service(ReportOutcome, '~/report_outcome', guarded(log, self._report))
+        # a retried report (its reply was lost) gets the first answer, not a "reported already" refusal
+        node.create_service(ReportOutcome, '~/report_outcome', guarded(log, self._report, ReplyCache()))
         node.create_service(SetKeyframes, '~/set_keyframes', guarded(log, self._set_keyframes))
         self._publish(self.service.status())
         self.thread = threading.Thread(target=self._loop, name='trl_loop', daemon=True)
@@ -175,7 +197,10 @@ class CurriculumNode:
         msg = request.keyframes
         if msg.names and len(msg.names) != len(msg.keyframes):
             raise ValueError(f'{len(msg.names)} names for {len(msg.keyframes)} keyframes')
-        if self.template is None:
+        if len(msg.keyframes) > self.config.max_keyframes:
+            raise ValueError(f'{len(msg.keyframes)} keyframes: at most {self.config.max_keyframes} '
+                             f'(parameter max_keyframes)')
+        if self.template is None or self.driver is None:
             raise ValueError('the driver has not answered yet; try again when phase 1 has started')
         states = []
         for i, key in enumerate(msg.keyframes):
@@ -190,11 +215,20 @@ class CurriculumNode:
                 if list(mine) != list(theirs):
                     raise ValueError(f'keyframe {i}: {what} {list(mine)}, the driver\'s states have {list(theirs)}')
             states.append(self.env.fresh(state))
+        self.driver.try_states(states, self._check_link())  # refused now, naming the keyframe, not mid-run
         with self._keyframe_lock:
             self._new_keyframes = states
         response.success = True
         response.message = f'{len(states)} keyframes, used from the next phase on' if states else 'keyframes off'
         return response
+
+    def _check_link(self) -> WorkerLink:
+        """The service thread's own link to the driver (a WorkerLink belongs to one thread)."""
+        if self._keyframe_link is None:
+            self._keyframe_link = WorkerLink(0, Endpoints(timeout_s=self.config.service_timeout_s,
+                                                          retry_after_s=self.config.service_retry_s),
+                                             node_name='curriculum_keyframe_check')
+        return self._keyframe_link
 
     def _take_keyframes(self):
         with self._keyframe_lock:
@@ -206,7 +240,8 @@ class CurriculumNode:
         msg = self.PhaseStatus(phase_index=status.phase_index, k=status.k, step_size=status.step_size,
                                iterations=status.iterations, success_rate=status.success_rate,
                                keyframe_jumps=status.keyframe_jumps, keyframes_left=status.keyframes_left,
-                               state=status.state, message=status.message)
+                               refused_outcomes=status.refused_outcomes, state=status.state,
+                               message=status.message)
         msg.header.stamp = self.node.get_clock().now().to_msg()
         with self._status_lock:
             self.status_pub.publish(msg)
@@ -274,12 +309,14 @@ class CurriculumNode:
         cfg = self.config
         link = None
         try:
-            link = WorkerLink(0, Endpoints(timeout_s=cfg.service_timeout_s), node_name='curriculum_loop')
+            link = WorkerLink(0, Endpoints(timeout_s=cfg.service_timeout_s,
+                                                retry_after_s=cfg.service_retry_s), node_name='curriculum_loop')
             driver = RosStateDriver(link, cfg.driver, cfg.num_actions)
             self.template = driver.reset()
             [(_, goal)] = load_states(cfg.goal_file, self.template, 'goal')[:1]
             self.env = DriverCurriculumEnv(driver, goal, cfg.episode_counters, cfg.task_start_samples,
                                            cfg.nearby_steps)
+            self.driver = driver  # ~/set_keyframes may check keyframes on it from now on
             keyframes = None
             if cfg.keyframes_file:
                 keyframes = [self.env.fresh(s) for _, s in load_states(cfg.keyframes_file, self.template,
@@ -327,6 +364,8 @@ class CurriculumNode:
     def close(self) -> None:
         self.service.close()
         self.thread.join(timeout=10)
+        if self._keyframe_link is not None:
+            self._keyframe_link.close()
 
 
 def main(args=None):

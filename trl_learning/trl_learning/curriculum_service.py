@@ -11,8 +11,13 @@ curriculum_node only turns SampleStart / ReportOutcome requests into `sample()` 
   are ordinary A3C episodes (the policy learns from them too); the paper does not say that measuring must not
   train, and separate frozen rollouts would cost a second policy copy per worker.
 
-Start ids: (generation << 16) | slot, where every published start set (a phase, a candidate) is a new
-generation; an outcome quoting an older generation is stale and not counted. Phase indices of tickets: P_i's
+Start ids: (generation << 32) | serial, one per ticket: every published start set (a phase, a candidate, the
+idle set between phases) is a new generation, and every ticket of it a new serial. The service trusts only what
+it issued: an outcome is counted once, for a ticket handed out from the set being counted; a start_id never
+handed out, or reported a second time, is refused and counted in `refused_outcomes` (so made-up or replayed
+reports cannot fake mastery); an outcome quoting an older generation is stale (workers finish episodes after the
+set changed) and is refused without counting against anybody. Generations start at a random base, so tickets of
+an earlier run of the node are not mistaken for this run's. Phase indices of tickets: P_i's
 own starts carry i; every start handed out between two phases (candidates, idle starts while the curriculum
 walks) carries i + 1, the phase being built, so the episodes they produce count as that phase's tendency data
 (the classifier was already updated on phase i's).
@@ -28,13 +33,15 @@ import collections
 import dataclasses
 import threading
 import time
-from typing import Callable, Deque, List, Optional, Sequence
+import random
+from typing import Callable, Deque, Dict, List, Optional, Sequence
 
 import numpy as np
 
 from trl_learning.curriculum_api import MasteryTracker, PhaseTraining, State
 
-SLOT_BITS = 16
+SLOT_BITS = 16      # at most 2^16 - 1 start states in a set
+SERIAL_BITS = 32    # tickets per start set
 STATES = ('waiting', 'training', 'extending', 'final', 'done', 'failed')
 
 
@@ -61,6 +68,7 @@ class Status:
     keyframes_left: int
     message: str
     episodes_reported: int    # all outcomes acknowledged, counted or not
+    refused_outcomes: int = 0 # reports of start_ids never handed out, or reported already
 
 
 @dataclasses.dataclass
@@ -73,11 +81,12 @@ class _StartSet:
     outcomes: List[bool] = dataclasses.field(default_factory=list)
     window: Optional[Deque[bool]] = None
     next_slot: int = 0
+    issued: Dict[int, int] = dataclasses.field(default_factory=dict)  # serial -> slot of tickets not yet reported
 
 
 class CurriculumService:
     def __init__(self, mastery_threshold: float, phase_episode_budget: int = 5000, final_window: int = 20,
-                 on_change: Optional[Callable[[Status], None]] = None):
+                 on_change: Optional[Callable[[Status], None]] = None, first_generation: Optional[int] = None):
         if phase_episode_budget < 1:
             raise ValueError(f'phase_episode_budget = {phase_episode_budget}: must be >= 1')
         if final_window < 1:
@@ -87,7 +96,10 @@ class CurriculumService:
         self.final_window = final_window
         self.on_change = on_change
         self._cv = threading.Condition()
-        self._generation = 0
+        # a random base: a ticket of an earlier run of the node (a worker that outlived it) is unknown here
+        self._generation = (random.randrange(1, 1 << 20) << 8) if first_generation is None else first_generation - 1
+        self._handed: Dict[int, int] = {}  # generation -> tickets handed out
+        self._refused = 0
         self._active: Optional[_StartSet] = None   # what sample() hands out
         self._counted: Optional[_StartSet] = None  # what report() counts (None while idle)
         self._state, self._message = 'waiting', 'waiting for the first phase'
@@ -106,28 +118,40 @@ class CurriculumService:
                 raise ValueError(f'no start state: the curriculum is {self._state} ({self._message})')
             slot = s.next_slot % len(s.states)
             s.next_slot += 1
-            return Ticket((s.generation << SLOT_BITS) | slot, s.phase_index, s.states[slot])
+            serial = self._handed[s.generation]
+            if serial >= 1 << SERIAL_BITS:
+                raise ValueError(f'start set {s.generation}: {serial} tickets, no more ids')
+            self._handed[s.generation] = serial + 1
+            s.issued[serial] = slot
+            return Ticket((s.generation << SERIAL_BITS) | serial, s.phase_index, s.states[slot])
 
     def report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:
         """Count one outcome. Returns True when it completed what the loop waited for (the phase advanced).
-        ValueError for an unknown or stale start (nothing is counted then)."""
-        generation, slot = start_id >> SLOT_BITS, start_id & ((1 << SLOT_BITS) - 1)
+        ValueError for a start_id never handed out or reported already (counted in refused_outcomes), and for a
+        stale one (nothing is counted then)."""
+        generation, serial = start_id >> SERIAL_BITS, start_id & ((1 << SERIAL_BITS) - 1)
         with self._cv:
-            if generation < 1 or generation > self._generation:
-                raise ValueError(f'start_id {start_id}: never handed out')
+            if serial >= self._handed.get(generation, 0):
+                self._refuse(f'start_id {start_id}: never handed out')
             self._reported += 1
             s = self._counted
             if s is None or generation != s.generation:
                 raise ValueError(f'start_id {start_id}: stale (its start set was replaced); not counted')
             if phase_index != s.phase_index:
-                raise ValueError(f'start_id {start_id}: phase_index {phase_index}, the start was handed out in '
-                                 f'phase {s.phase_index}')
-            if slot >= len(s.states):
-                raise ValueError(f'start_id {start_id}: slot {slot} not in a set of {len(s.states)}')
+                self._refuse(f'start_id {start_id}: phase_index {phase_index}, the start was handed out in phase '
+                             f'{s.phase_index}')
+            slot = s.issued.pop(serial, None)
+            if slot is None:
+                self._refuse(f'start_id {start_id}: reported already; counted once')
             completed = self._count(s, slot, bool(success))
             self._cv.notify_all()
         self._changed()
         return completed
+
+    def _refuse(self, message: str) -> None:
+        self._refused += 1
+        self._cv.notify_all()  # the status changed
+        raise ValueError(message)
 
     def _count(self, s: _StartSet, slot: int, success: bool) -> bool:
         s.outcomes.append(success)
@@ -148,8 +172,7 @@ class CurriculumService:
             raise ValueError('an empty start set')
         if len(states) >= 1 << SLOT_BITS:
             raise ValueError(f'{len(states)} start states: at most {(1 << SLOT_BITS) - 1}')
-        self._generation += 1
-        s = _StartSet(self._generation, phase_index, list(states), kind)
+        s = self._new_set(list(states), kind, phase_index)
         if kind == 'phase':
             s.tracker = MasteryTracker(len(states), self.mastery_threshold)
         if kind in ('final', 'task'):
@@ -157,6 +180,11 @@ class CurriculumService:
         self._active = s
         self._counted = s if counted else None
         return s
+
+    def _new_set(self, states: List[State], kind: str, phase_index: int) -> _StartSet:
+        self._generation += 1
+        self._handed[self._generation] = 0
+        return _StartSet(self._generation, phase_index, states, kind)
 
     def _wait(self, done: Callable[[], bool]) -> None:
         while not done():
@@ -199,7 +227,7 @@ class CurriculumService:
     def _to_idle(self, s: _StartSet) -> None:
         """Between phases: keep the workers busy on the last set (not counted), tickets of the next phase."""
         self._state = 'extending'
-        idle = _StartSet(s.generation, self._phase_index + 1, s.states, 'idle')
+        idle = self._new_set(s.states, 'idle', self._phase_index + 1)
         idle.next_slot = s.next_slot
         self._active, self._counted = idle, None
 
@@ -240,6 +268,10 @@ class CurriculumService:
             self._cv.notify_all()
         self._changed()
 
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
     def close(self) -> None:
         with self._cv:
             self._closed = True
@@ -272,7 +304,8 @@ class CurriculumService:
                     rate = float(np.mean(s.window))
             iterations = len(s.outcomes) if s is not None and s.kind in ('phase', 'final', 'task') else 0
             return Status(self._state, self._phase_index, k, self._step_size, iterations, rate,
-                          self._keyframe_jumps, self._keyframes_left, self._message, self._reported)
+                          self._keyframe_jumps, self._keyframes_left, self._message, self._reported,
+                          self._refused)
 
     def _changed(self) -> None:
         if self.on_change is not None:

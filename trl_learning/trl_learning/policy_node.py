@@ -53,7 +53,11 @@ class PolicyNodeConfig:
     tendency: str = '/trl/tendency_node'
     """Service prefix of the tendency node (used by variant trl)."""
     service_timeout_s: float = 30.0
-    """A service call without an answer after this long stops training with an error naming it."""
+    """A service call without an answer to any attempt after this long stops training with an error naming it
+    (the peer is taken for gone)."""
+    service_retry_s: float = 1.0
+    """A call whose reply has not come after this long is sent again with the same request_id (the server
+    answers a repeat from memory); each further wait doubles, up to service_timeout_s in all."""
     max_env_steps: int = 0
     """Stop after this many env steps in all (a resumed run counts from its checkpoint); 0: until stopped."""
     checkpoint_every_steps: int = 20000
@@ -81,8 +85,9 @@ class PolicyNodeConfig:
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
         if self.max_env_steps < 0:
             raise ValueError(f'parameter max_env_steps = {self.max_env_steps}: must be >= 0 (0 = until stopped)')
-        if not self.service_timeout_s > 0:
-            raise ValueError(f'parameter service_timeout_s = {self.service_timeout_s}: must be > 0')
+        if not 0 < self.service_retry_s <= self.service_timeout_s:
+            raise ValueError(f'parameters service_retry_s = {self.service_retry_s} and service_timeout_s = '
+                             f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')
         if '{worker}' not in self.sim_node_format:
             raise ValueError(f'parameter sim_node_format = {self.sim_node_format!r}: must contain {{worker}}')
         if self.mode == 'eval' and not self.run_dir:
@@ -102,7 +107,8 @@ class PolicyNodeConfig:
     def endpoints(self) -> Endpoints:
         uses = self.variant == 'trl'
         return Endpoints(self.sim_node_format, self.curriculum, self.tendency if uses else '',
-                         submit_episodes=uses, timeout_s=self.service_timeout_s)
+                         submit_episodes=uses, timeout_s=self.service_timeout_s,
+                         retry_after_s=self.service_retry_s)
 
 
 def _descriptions():

@@ -2,33 +2,48 @@
 
     ros2 run trl_learning tendency_node --ros-args -p obs_shape:="[9, 9]" -p run_dir:=runs/maze40
 
-Services (bad input gets success = false and a message; nothing is stored or changed then):
-  ~/evaluate  trl_msgs/srv/EvaluateTendency  a batch of observations -> P(success) and hints (one call a rollout)
-  ~/submit    trl_msgs/srv/SubmitEpisodes    labelled episodes of the current phase, held until ~/train
-  ~/train     trl_msgs/srv/TrainTendency     update from the previous weights on the held data, then drop it,
-                                             then save the model (atomically) to <run_dir>/tendency.pt
-Phases: episodes of a phase already trained are stale and refused (workers finish episodes after the curriculum
-moved on); ~/train of phase i trains whatever is held of phases <= i and marks i trained, also when nothing was
-held (then success = false, "nothing to train on"), so later stragglers of phase i cannot block phase i + 1.
+Services and action (bad input gets success = false and a message; nothing is stored or changed then):
+  ~/evaluate  trl_msgs/srv/EvaluateTendency     a batch of observations -> P(success) and hints (one call a
+                                                rollout); served beside training, from the previous weights
+                                                until an update is in
+  ~/submit    trl_msgs/srv/SubmitEpisodes       labelled episodes of the curriculum's phase, held (a uniform
+                                                sample of at most max_train_observations) until ~/train
+  ~/train     trl_msgs/action/TrainTendency     (action) update from the previous weights on the held data,
+                                                then drop it, then save the model (atomically) to
+                                                <run_dir>/tendency.pt; feedback after every epoch; cancelable
+Phases (trl_learning.tendency_phases): the node follows <curriculum>/phase_status and takes episodes and
+updates of the curriculum's phase only; stale, unknown and far-future phases are refused. A goal for a phase
+trained already returns that update's result again (a retried goal trains once). tendency.pt also keeps the
+weights from before the last update: when a resumed curriculum redoes a phase the model was already updated on
+(a kill between the two saves), the node rolls back to them, so the files of a run always agree.
+Executor: multi-threaded; hints, submissions and training run in callback groups of their own.
 At start the model is loaded from <run_dir>/tendency.pt when there is one. The node only translates messages;
 the classifier is trl_learning.tendency.TendencyClassifier.
 """
 import dataclasses
 import pathlib
 import sys
+import threading
 from typing import List
 
 import numpy as np
 import torch
 from rcl_interfaces.msg import ParameterDescriptor
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
-from trl_msgs.srv import EvaluateTendency, SubmitEpisodes, TrainTendency
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from trl_msgs.action import TrainTendency
+from trl_msgs.msg import PhaseStatus
+from trl_msgs.srv import EvaluateTendency, SubmitEpisodes
 
 from trl_learning.checkpoint import atomic_torch_save
 from trl_learning.networks import MAZE_CODES, encode_observation
-from trl_learning.tendency import TendencyClassifier
+from trl_learning.tendency import MAX_OBSERVATIONS, TendencyClassifier, UpdateCancelled, hint_from_probability
+from trl_learning.tendency_phases import PhaseGate
 from trl_learning.trl_config import HINT_MAPPINGS
-from trl_sim.node_runtime import guarded, run_node
+from trl_sim.node_runtime import clip, guarded, run_node
+from trl_sim.reply_cache import ReplyCache
 from trl_sim.ros_convert import image_from_msg
 
 
@@ -42,6 +57,9 @@ class TendencyNodeConfig:
     learning_rate: float = 1e-3
     run_dir: str = ''
     seed: int = 0
+    max_train_observations: int = MAX_OBSERVATIONS
+    max_request_observations: int = 10000
+    curriculum: str = '/trl/curriculum_node'
 
     DESCRIPTIONS = {
         'obs_shape': 'shape of one observation image: [height, width] (mono8, 32FC1) or [height, width, 3] (rgb8)',
@@ -53,6 +71,12 @@ class TendencyNodeConfig:
         'learning_rate': 'Adam step size of the classifier (> 0)',
         'run_dir': 'folder for tendency.pt (loaded at start if present, saved after every update); empty: none',
         'seed': 'seed of the classifier\'s initial weights and data order',
+        'max_train_observations': 'cap on the observations of one update: a phase\'s data is held as a uniform '
+                                  'random sample of at most this many, so an update takes at most epochs x this '
+                                  'many sample passes (>= 1)',
+        'max_request_observations': 'most observations one ~/evaluate or ~/submit request may carry (>= 1)',
+        'curriculum': 'node whose ~/phase_status decides which phase\'s episodes and updates are taken; '
+                      'empty: standalone, any phase after the trained one',
     }
 
     def validate(self) -> 'TendencyNodeConfig':
@@ -65,6 +89,9 @@ class TendencyNodeConfig:
                              f'{"[height, width, 3]" if self.encoding == "rgb8" else "[height, width]"}')
         if self.hint_mapping not in HINT_MAPPINGS:
             raise ValueError(f'parameter hint_mapping = {self.hint_mapping!r}: one of {HINT_MAPPINGS}')
+        if self.max_train_observations < 1 or self.max_request_observations < 1:
+            raise ValueError(f'parameters max_train_observations = {self.max_train_observations} and '
+                             f'max_request_observations = {self.max_request_observations}: must be >= 1')
         if self.epochs < 1 or not self.learning_rate > 0:
             raise ValueError(f'parameters epochs = {self.epochs} (>= 1) and learning_rate = {self.learning_rate} '
                              f'(> 0)')
@@ -89,29 +116,53 @@ class TendencyNode(Node):
         else:
             self.net_shape = (shape[2], shape[0], shape[1]) if len(shape) == 3 else shape
         self.classifier = TendencyClassifier(self.net_shape, cfg.hint_mapping, cfg.learning_rate, cfg.epochs,
-                                             seed=cfg.seed)
+                                             seed=cfg.seed, max_observations=cfg.max_train_observations)
         self.model_path = pathlib.Path(cfg.run_dir) / 'tendency.pt' if cfg.run_dir else None
-        self.held_phase, self.trained_phase = None, 0
+        self.gate = PhaseGate(follow_curriculum=bool(cfg.curriculum))
+        self.previous = None  # (phase, classifier state) from before the last update: what a rollback restores
+        self.results = {}     # phase -> result of its update (a repeated goal gets it again)
+        self.lock = threading.Lock()        # the gate, the held data, the weights, the file
+        self.train_lock = threading.Lock()  # one update at a time
         if self.model_path is not None and self.model_path.is_file():
-            try:
-                payload = torch.load(self.model_path, weights_only=True)
-                self.classifier.load_state_dict(payload)
-                self.trained_phase = int(payload.get('trained_phase', 0))
-            except Exception as exc:
-                raise ValueError(f'{self.model_path}: cannot load the tendency model: {exc}') from exc
-            self.get_logger().info(f'loaded {self.model_path} ({self.classifier.updates} updates, trained through '
-                                   f'phase {self.trained_phase})')
-        self.create_service(EvaluateTendency, '~/evaluate', guarded(self.get_logger(), self._evaluate))
-        self.create_service(SubmitEpisodes, '~/submit', guarded(self.get_logger(), self._submit))
-        self.create_service(TrainTendency, '~/train', guarded(self.get_logger(), self._train))
+            self._load()
+        hints, data = MutuallyExclusiveCallbackGroup(), MutuallyExclusiveCallbackGroup()
+        log = self.get_logger()
+        self.create_service(EvaluateTendency, '~/evaluate', guarded(log, self._evaluate), callback_group=hints)
+        self.create_service(SubmitEpisodes, '~/submit', guarded(log, self._submit, ReplyCache()),
+                            callback_group=data)
+        # reentrant: cancel and result requests are served while a goal trains
+        self.action = ActionServer(self, TrainTendency, '~/train', self._train,
+                                   goal_callback=lambda _: GoalResponse.ACCEPT,
+                                   cancel_callback=lambda _: CancelResponse.ACCEPT,
+                                   callback_group=ReentrantCallbackGroup())
+        if cfg.curriculum:
+            qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                             reliability=ReliabilityPolicy.RELIABLE)
+            self.create_subscription(PhaseStatus, f'{cfg.curriculum.rstrip("/")}/phase_status', self._on_status,
+                                     qos, callback_group=data)
+
+    def _load(self) -> None:
+        try:
+            payload = torch.load(self.model_path, weights_only=True)
+            self.classifier.load_state_dict(payload)
+            self.gate.trained_phase = int(payload.get('trained_phase', 0))
+            if payload.get('previous') is not None:
+                self.previous = (int(payload['previous_phase']), payload['previous'])
+        except Exception as exc:
+            raise ValueError(f'{self.model_path}: cannot load the tendency model: {exc}') from exc
+        self.get_logger().info(f'loaded {self.model_path} ({self.classifier.updates} updates, trained through '
+                               f'phase {self.gate.trained_phase})')
 
     def _batch(self, observations) -> np.ndarray:
         """Observation messages -> one checked array in the classifier's layout."""
+        if len(observations) > self.config.max_request_observations:
+            raise ValueError(f'{len(observations)} observations in one request: at most '
+                             f'{self.config.max_request_observations} (max_request_observations)')
         images = []
         for i, obs in enumerate(observations):
             if obs.image.encoding != self.config.encoding:
-                raise ValueError(f'observation {i}: encoding {obs.image.encoding!r}, this node takes '
-                                 f'{self.config.encoding!r}')
+                raise ValueError(clip(f'observation {i}: encoding {obs.image.encoding!r}, this node takes '
+                                      f'{self.config.encoding!r}', 200))
             try:
                 img = image_from_msg(obs.image)
             except ValueError as exc:
@@ -130,60 +181,118 @@ class TendencyNode(Node):
 
     def _evaluate(self, request, response):
         batch = self._batch(request.observations)
-        probs = self.classifier.probabilities(batch)
+        trained = self.classifier.trained  # read before the forward pass: new weights never give untrained hints
+        probs = self.classifier.probabilities(batch)  # one forward pass with one set of weights, old or new
         response.probabilities = [float(p) for p in probs]
-        response.hints = [float(h) for h in self.classifier.hints(batch)]
+        hints = hint_from_probability(probs, self.config.hint_mapping) if trained else np.zeros_like(probs)
+        response.hints = [float(h) for h in hints]
         response.success = True
         return response
 
     def _submit(self, request, response):
         if not request.episodes:
             raise ValueError('no episodes in the request')
+        total = sum(len(e.observations) for e in request.episodes)
+        if total > self.config.max_request_observations:
+            raise ValueError(f'{total} observations in one request: at most {self.config.max_request_observations}'
+                             f' (max_request_observations)')
         phases = {int(e.phase_index) for e in request.episodes}
-        if min(phases) <= self.trained_phase:
-            raise ValueError(f'stale: episodes of phase {min(phases)}, the classifier was already trained on phase '
-                             f'{self.trained_phase}')
-        if len(phases) != 1 or (self.held_phase is not None and phases != {self.held_phase}):
-            raise ValueError(f'episodes of phase(s) {sorted(phases)}; the held data is of phase {self.held_phase}: '
-                             f'train it first (one phase at a time)')
+        if len(phases) != 1:
+            raise ValueError(f'episodes of phases {sorted(phases)[:5]} in one request: one phase at a time')
+        phase = phases.pop()
         batches = [self._batch(e.observations) for e in request.episodes]  # all checked before any is stored
-        for episode, batch in zip(request.episodes, batches):
-            self.classifier.add_episode(batch, bool(episode.success))
-        self.held_phase = phases.pop()
-        response.stored_observations = self.classifier.held_observations
+        with self.lock:
+            self.gate.check_submit(phase)
+            for episode, batch in zip(request.episodes, batches):
+                self.classifier.add_episode(batch, bool(episode.success))
+            self.gate.stored(phase)
+            response.stored_observations = self.classifier.held_observations
         response.success = True
         return response
 
-    def _train(self, request, response):
-        phase = int(request.phase_index)
-        if phase < 1:
-            raise ValueError(f'phase_index {phase}: phases are 1-based')
-        if self.held_phase is not None and phase < self.held_phase:
-            raise ValueError(f'phase_index {phase}: the held data is of the later phase {self.held_phase}')
-        if phase < self.trained_phase:
-            raise ValueError(f'phase_index {phase}: stale, phase {self.trained_phase} was trained already')
-        self.trained_phase = phase  # from now on, episodes of phases <= phase are stale
-        if self.held_phase is None:
+    def _on_status(self, msg) -> None:
+        with self.lock:
+            if self.gate.on_status(int(msg.phase_index), msg.state) != 'rollback':
+                return
+            phase = int(msg.phase_index)
+            log = self.get_logger()
+            if self.previous is None or self.previous[0] != phase - 1:
+                log.error(f'the curriculum trains phase {phase} again, but the model was updated through phase '
+                          f'{self.gate.trained_phase} and keeps no weights from before phase {phase}: going on '
+                          f'with the newer weights')
+                self.gate.rolled_back(phase - 1)
+                return
+            self.classifier.load_state_dict(self.previous[1])
+            self.gate.rolled_back(phase - 1)
+            self.previous = None
+            self.results = {p: r for p, r in self.results.items() if p < phase}
             self._save()
-            raise ValueError(f'nothing to train on for phase {phase}: no episodes were submitted')
-        report = self.classifier.update()  # the phase's data is dropped inside
-        self.held_phase = None
-        self._save()
-        response.loss, response.accuracy, response.samples = report.loss, report.accuracy, report.samples
-        response.success = True
-        return response
+            log.warning(f'the curriculum resumed before phase {phase}: rolled the model back to its weights after '
+                        f'phase {phase - 1}, so phase {phase} is redone as in an uninterrupted run')
 
+    def _train(self, goal_handle):
+        phase = int(goal_handle.request.phase_index)
+        result = TrainTendency.Result()
+        with self.train_lock:
+            with self.lock:
+                if phase in self.results:  # a goal sent again (its first answer was lost): the same result
+                    goal_handle.succeed()
+                    return self.results[phase]
+                try:
+                    self.gate.check_train(phase, self.classifier.held_observations)
+                except ValueError as exc:
+                    result.success, result.message = False, clip(exc)
+                    goal_handle.abort()
+                    return result
+                data = self.classifier.take_data()
+                self.gate.begin_training(phase)
+            feedback = TrainTendency.Feedback()
+
+            def on_epoch(epoch, epochs, loss):
+                feedback.epoch, feedback.epochs, feedback.loss = epoch, epochs, float(loss)
+                goal_handle.publish_feedback(feedback)
+                return not goal_handle.is_cancel_requested
+
+            try:
+                net, report = self.classifier.fit(data, on_epoch)
+            except UpdateCancelled as exc:
+                with self.lock:
+                    self.gate.end_training(False)
+                    if not self.classifier.held_observations:
+                        self.classifier.restore_data(data)
+                        self.gate.stored(phase)
+                result.success, result.message = False, str(exc)
+                goal_handle.canceled()
+                return result
+            except Exception:
+                with self.lock:
+                    self.gate.end_training(False)
+                raise
+            with self.lock:
+                self.previous = (self.gate.trained_phase, self.classifier.state_dict())
+                self.classifier.install(net)
+                self.gate.end_training(True)
+                self._save()
+                result.success = True
+                result.loss, result.accuracy = report.loss, report.accuracy
+                result.samples, result.held = report.samples, report.held
+                result.message = f'phase {phase}: {report.samples} of {report.held} observations'
+                self.results = {phase: result}
+            goal_handle.succeed()
+            return result
 
     def _save(self):
         if self.model_path is not None:
-            payload = dict(self.classifier.state_dict(), trained_phase=self.trained_phase)
+            payload = dict(self.classifier.state_dict(), trained_phase=self.gate.trained_phase)
+            if self.previous is not None:
+                payload.update(previous=self.previous[1], previous_phase=self.previous[0])
             atomic_torch_save(payload, self.model_path)
 
 
 def main(args=None):
     usage = ('usage: tendency_node [--ros-args -p obs_shape:="[9, 9]" -p encoding:=mono8 -p run_dir:=DIR ...]\n'
              + __doc__.split('\n\n')[1])
-    return run_node('tendency_node', TendencyNode, usage, args)
+    return run_node('tendency_node', TendencyNode, usage, args, threads=4)
 
 
 if __name__ == '__main__':

@@ -27,6 +27,10 @@ uint32 keyframe_jumps
 # Remaining keyframe sets not yet jumped to.
 uint32 keyframes_left
 
+# ReportOutcome requests refused because their start_id was never handed out or was reported already
+# (made-up or repeated outcomes cannot fake mastery; stale ones of an earlier start set are not counted here).
+uint64 refused_outcomes
+
 # One of: "waiting" (no phase yet), "training" (P_i is trained), "extending" (P_{i+1} is being made),
 # "final" (P_i met the task start: training from the task start until it is mastered), "done", "failed"
 # (a budget ran out or a driver refused; `message` says which).

@@ -8,13 +8,16 @@ import signal
 import threading
 
 import rclpy
-from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 
 
-def spin_until_stopped(node, slice_s: float = 0.1) -> None:
+def spin_until_stopped(node, slice_s: float = 0.1, threads: int = 1) -> None:
+    """`threads` > 1: a multi-threaded executor, so callbacks of different callback groups run side by side
+    (the tendency node hints while it trains)."""
     stop = threading.Event()
     previous = signal.signal(signal.SIGTERM, lambda *_: stop.set())
-    executor = SingleThreadedExecutor(context=node.context)
+    executor = (SingleThreadedExecutor(context=node.context) if threads <= 1
+                else MultiThreadedExecutor(num_threads=threads, context=node.context))
     executor.add_node(node)
     try:
         while not stop.is_set() and rclpy.ok(context=node.context):
@@ -27,23 +30,41 @@ def spin_until_stopped(node, slice_s: float = 0.1) -> None:
         executor.shutdown()
 
 
-def guarded(logger, handler):
+MESSAGE_LIMIT = 300
+"""Longest refusal message (characters): a message quotes at most ~200 characters of the request, so a hostile
+request cannot make the node echo megabytes back."""
+
+
+def clip(text: str, limit: int = MESSAGE_LIMIT) -> str:
+    text = str(text)
+    return text if len(text) <= limit else text[:limit - 15] + ' ... (clipped)'
+
+
+def guarded(logger, handler, cache=None):
     """Wrap a service handler: a ValueError becomes success = false with its message; any other exception is
-    logged and reported the same way. The node never dies of a request."""
+    logged and reported the same way. The node never dies of a request. Messages are clipped (MESSAGE_LIMIT).
+    With a `cache` (reply_cache.ReplyCache), a request whose request_id was answered recently gets that answer
+    again and is not acted on twice; refusals are cached too (the retry of a refused request is refused alike)."""
     def callback(request, response):
+        request_id = int(getattr(request, 'request_id', 0)) if cache is not None else 0
+        cached = cache.get(request_id) if request_id else None
+        if cached is not None:
+            return cached
         try:
-            return handler(request, response)
+            response = handler(request, response)
         except ValueError as exc:
-            response.success, response.message = False, str(exc)
+            response.success, response.message = False, clip(exc)
         except Exception as exc:  # a bug must not take the node down: report it
-            logger.error(f'{handler.__name__}: {type(exc).__name__}: {exc}')
-            response.success, response.message = False, f'internal error: {type(exc).__name__}: {exc}'
+            logger.error(clip(f'{handler.__name__}: {type(exc).__name__}: {exc}'))
+            response.success, response.message = False, clip(f'internal error: {type(exc).__name__}: {exc}')
+        if request_id:
+            cache.put(request_id, response)
         return response
     return callback
 
 
 def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,),
-             on_close=None) -> int:
+             on_close=None, threads: int = 1) -> int:
     """The whole life of a trl-ros executable: --help, init, spin until Ctrl-C or SIGTERM, clean shutdown.
     A refusal while constructing (an invalid parameter) prints one line naming it and exits 2."""
     import sys
@@ -55,7 +76,7 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
     try:
         node = make_node()
         # a node object may hold its rclpy node as `ros_node` (when a thread of its own needs the object)
-        spin_until_stopped(getattr(node, 'ros_node', node))
+        spin_until_stopped(getattr(node, 'ros_node', node), threads=threads)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except refusals as exc:

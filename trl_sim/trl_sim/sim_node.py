@@ -3,7 +3,8 @@
     ros2 run trl_sim sim_node --ros-args -p task:=maze40 -r __ns:=/worker0
 
 Services (all answer bad input with success = false and a message naming the problem; the task state is then
-unchanged and the node stays up):
+unchanged and the node stays up; a reset, step or set_state whose request_id was answered recently is answered
+again from memory, not applied twice):
   ~/reset      trl_msgs/srv/Reset       new episode at the task start (optionally seeded)
   ~/step       trl_msgs/srv/Step        lock-step: one action in; observation, reward terms, terminated, truncated out
   ~/set_state  trl_msgs/srv/SetState    reset to an arbitrary state (paper Assumption 1)
@@ -26,6 +27,7 @@ from trl_msgs.srv import GetState, Reset, SetState, Step
 
 from trl_sim import ros_convert
 from trl_sim.node_runtime import guarded, run_node
+from trl_sim.reply_cache import ReplyCache
 from trl_sim.tasks import make_task
 
 
@@ -74,9 +76,13 @@ class SimNode(Node):
         self.image_pub = self.create_publisher(Image, '~/image_raw', 10)
         self.info_pub = self.create_publisher(CameraInfo, '~/camera_info', 10)
         self.joint_pub = self.create_publisher(JointState, '~/joint_states', 10)
-        self.create_service(Reset, '~/reset', guarded(self.get_logger(), self._reset))
-        self.create_service(Step, '~/step', guarded(self.get_logger(), self._step))
-        self.create_service(SetState, '~/set_state', guarded(self.get_logger(), self._set_state))
+        # reset, step and set_state change the task: a retried request (its reply was lost) is answered from
+        # the cache, not applied twice; get_state only reads
+        self.replies = ReplyCache()
+        log = self.get_logger()
+        self.create_service(Reset, '~/reset', guarded(log, self._reset, self.replies))
+        self.create_service(Step, '~/step', guarded(log, self._step, self.replies))
+        self.create_service(SetState, '~/set_state', guarded(log, self._set_state, self.replies))
         self.create_service(GetState, '~/get_state', guarded(self.get_logger(), self._get_state))
         self.latest_action = None
         if cfg.mode == 'free_run':
