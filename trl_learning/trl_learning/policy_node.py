@@ -191,6 +191,12 @@ class PolicyNode:
             log.info(f'resumed from {checkpoint} at {a3c.global_steps} env steps')
         if self.run_dir is not None:
             self.metrics = MetricsCsv(self.run_dir / 'metrics.csv')
+            if self.metrics.last_env_steps > a3c.global_steps:
+                # killed after its last checkpoint: the steps taken since were spent all the same, so the count
+                # goes on from the last episode row (metrics.csv never runs backwards), the weights from policy.pt
+                log.info(f'metrics.csv counts {self.metrics.last_env_steps} env steps, the checkpoint '
+                         f'{a3c.global_steps}: counting on from {self.metrics.last_env_steps}')
+                a3c.global_steps = self.metrics.last_env_steps
         self.stats = StatsWindow(cfg.stats_window, a3c.global_steps, a3c.episodes)
         endpoints = cfg.endpoints()
         log.info(f'training: {self.a3c_config.workers} workers, variant {cfg.variant}, input {a3c.model.input_shape}')

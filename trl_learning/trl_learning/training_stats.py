@@ -62,15 +62,31 @@ class StatsWindow:
 
 
 class MetricsCsv:
+    """metrics.csv, one row per episode, appended and flushed row by row. Opening an existing file (a resumed
+    run) first cuts a half-written last row (a kill mid-write), so the next row starts on a line of its own;
+    `last_env_steps` is the step count of its last row, which a resumed learner continues from."""
+
     def __init__(self, path):
         self.path = pathlib.Path(path)
         self.path.parent.mkdir(parents=True, exist_ok=True)
+        self.last_env_steps = 0
+        if self.path.exists():
+            self._repair()
         new = not self.path.exists() or self.path.stat().st_size == 0
         self._file = open(self.path, 'a', newline='')
         self._writer = csv.writer(self._file)
         if new:
             self._writer.writerow(CSV_FIELDS)
             self._file.flush()
+
+    def _repair(self) -> None:
+        data = self.path.read_bytes()
+        if data and not data.endswith(b'\n'):
+            with open(self.path, 'r+b') as f:
+                f.truncate(data.rfind(b'\n') + 1)
+        rows = read_metrics(self.path)
+        if rows:
+            self.last_env_steps = int(rows[-1]['env_steps'])
 
     def append(self, o: EpisodeOutcome) -> None:
         self._writer.writerow([f'{o.wall_time:.3f}', o.global_steps, o.worker, o.phase_index, o.start_id,
