@@ -31,6 +31,7 @@ def test_curriculum_services_refuse_bad_requests_and_stay_up(tmp_path):
                         tmp_path / 'sim.log')
     node = start_process([CURRICULUM, '--ros-args', '-r', '__ns:=/cn', '-p', f'goal_file:={_goal(tmp_path)}',
                           '-p', 'driver:=/cn/curriculum/sim_node', '-p', 'variant:=plain', '-p', 'phase_size:=4',
+                          '-p', 'max_keyframes:=3',
                           '-p', f'run_dir:={tmp_path / "run"}'], tmp_path / 'curriculum.log')
     try:
         with ros_client('cn_client') as (client_node, executor):
@@ -56,12 +57,19 @@ def test_curriculum_services_refuse_bad_requests_and_stay_up(tmp_path):
             nan_state = state_to_msg(make_task('maze7', seed=3).get_state())
             nan_state.extra_values = [float('nan'), 3.0, 0.0]
             bad.append((keys, SetKeyframes.Request(keyframes=KeyframeSet(keyframes=[nan_state])), 'not a finite'))
+            good = state_to_msg(make_task('maze7', seed=3).cell_state(6, 1))
+            wall = state_to_msg(make_task('maze7', seed=3).cell_state(6, 1))
+            wall.extra_values = [-5.0, 0.0, 0.0]  # well-formed, but off the maze: the driver cannot place it
+            bad.append((keys, SetKeyframes.Request(keyframes=KeyframeSet(keyframes=[good, wall])),
+                        'keyframe 1: the driver refuses it'))
+            bad.append((keys, SetKeyframes.Request(keyframes=KeyframeSet(keyframes=[good] * 4)), 'at most 3'))
             for client, request, needle in bad:
                 response = call(client, request)
                 assert not response.success and needle in response.message, (needle, response.message)
             counted = call(report, ReportOutcome.Request(start_id=ticket.start_id, phase_index=1, success=True))
             assert counted.success
-            good = state_to_msg(make_task('maze7', seed=3).cell_state(6, 1))
+            again = call(report, ReportOutcome.Request(start_id=ticket.start_id, phase_index=1, success=True))
+            assert not again.success and 'reported already' in again.message  # a replay counts once
             ok = call(keys, SetKeyframes.Request(keyframes=KeyframeSet(names=['near'], keyframes=[good])))
             assert ok.success and 'next phase' in ok.message
 
@@ -74,6 +82,7 @@ def test_curriculum_services_refuse_bad_requests_and_stay_up(tmp_path):
             while not got and time.monotonic() < deadline:
                 executor.spin_once(timeout_sec=0.1)
             assert got and got[-1].state == 'training' and got[-1].phase_index == 1 and got[-1].k == 4
+            assert got[-1].iterations == 1 and got[-1].refused_outcomes == 3  # made-up, wrong phase, replay
             assert node.poll() is None
     finally:
         assert stop_process(node) == 0, (tmp_path / 'curriculum.log').read_text()[-2000:]

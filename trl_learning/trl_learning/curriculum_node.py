@@ -187,8 +187,14 @@ class CurriculumNode:
         return response
 
     def _report(self, request, response):
-        response.phase_advanced = self.service.report(int(request.start_id), int(request.phase_index),
-                                                      bool(request.success), int(request.steps))
+        refused = self.service.status().refused_outcomes
+        try:
+            response.phase_advanced = self.service.report(int(request.start_id), int(request.phase_index),
+                                                          bool(request.success), int(request.steps))
+        except ValueError:
+            if self.service.status().refused_outcomes != refused:
+                self._publish(self.service.status())  # the status counts refused reports as they come
+            raise
         response.success = True
         return response
 
