@@ -2,18 +2,21 @@
 
 Checks that phases advance, hints arrive, outcomes are counted, the bag is written and reads back with rosbags,
 the run folder holds what the README says, `trl eval` works, Ctrl-C leaves no orphan process and `--resume`
-continues the run, and a node that dies stops the launcher with a one-line reason.
+continues the run (in a copy of the run folder, leaving the original alone), a node that dies stops the launcher
+with a one-line reason, and a SIGKILLed launcher takes every node and A3C worker with it within 5 s.
 """
 import csv
 import json
 import os
 import pathlib
+import shutil
 import signal
 import subprocess
 import time
 
 import cv2
 import pytest
+import yaml
 
 from helpers.ros_proc import REPO
 from trl_tools.bags import bag_info
@@ -42,6 +45,52 @@ def _no_orphans(run_dir, timeout=10.0):
     while _processes_mentioning(str(run_dir.resolve())) and time.monotonic() < deadline:
         time.sleep(0.2)
     return _processes_mentioning(str(run_dir.resolve()))
+
+
+def _parents():
+    """pid -> parent pid of every process."""
+    out = {}
+    for proc in pathlib.Path('/proc').iterdir():
+        if proc.name.isdigit():
+            try:
+                out[int(proc.name)] = int((proc / 'stat').read_text().rsplit(')', 1)[1].split()[1])
+            except (OSError, IndexError, ValueError):
+                continue
+    return out
+
+
+def _descendants(pid):
+    """Every process below `pid` (the nodes, the policy node's A3C workers and their resource tracker)."""
+    parents, found = _parents(), {pid}
+    grew = True
+    while grew:
+        grew = False
+        for child, parent in parents.items():
+            if parent in found and child not in found:
+                found.add(child)
+                grew = True
+    return found - {pid}
+
+
+def _alive(pid):
+    """Not gone and not a zombie (a process that ended but nobody reaped yet has ended all the same)."""
+    try:
+        return pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] != 'Z'
+    except (OSError, IndexError):
+        return False
+
+
+def _cmdline(pid):
+    try:
+        return pathlib.Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
+    except OSError:
+        return ''
+
+
+def _listing(folder):
+    """Every file and folder below `folder` with its size and modification time."""
+    return sorted((str(p.relative_to(folder)), p.stat().st_size, p.stat().st_mtime_ns)
+                  for p in pathlib.Path(folder).rglob('*'))
 
 
 def _rows(path):
@@ -88,13 +137,21 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
     info = bag_info(run / 'bag')  # the interrupted part's bag was finalised
     assert {t.name for t in info.topics} >= {'/trl/curriculum_node/phase_status', '/trl/policy_node/stats'}
 
+    # the run folder is relocatable: resume a copy somewhere else; the original must not see a single write
+    original, run = run, tmp_path / 'elsewhere' / f'copy of {run.name}'
+    shutil.copytree(original, run)
+    untouched = _listing(original)
     resumed = subprocess.run([TRL, 'train', '--resume', str(run), '--record'], capture_output=True, text=True,
                              timeout=480)
     assert resumed.returncode == 0, resumed.stdout[-3000:] + resumed.stderr[-2000:]
     assert '(resumed)' in resumed.stdout and 'curriculum done' in resumed.stdout
     assert 'from the task start succeed' in resumed.stdout
     assert not _no_orphans(run)
-    assert 'resumed from' in (run / 'logs' / 'policy_node.log').read_text()
+    assert _listing(original) == untouched
+    assert f'resumed from {run.resolve()}/policy.pt' in (run / 'logs' / 'policy_node.log').read_text()
+    session = (run / 'params.session.yaml').read_text()  # what the nodes got: the copy's paths, not the original's
+    assert yaml.safe_load(session)['/**/policy_node']['ros__parameters']['run_dir'] == str(run.resolve())
+    assert str(original) not in session
 
     phases = _rows(run / 'phases.csv')
     after = phases[len(before):]
@@ -157,24 +214,50 @@ def test_a_node_that_dies_stops_the_launcher_with_its_reason(tmp_path):
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode == 1
-    assert 'trl train: tendency_node exited with code -9' in output, output[-2000:]
+    assert 'trl train: tendency_node killed by SIGKILL (log: ' in output, output[-2000:]
     assert not _no_orphans(_only_run(tmp_path))
 
 
-def test_a_killed_launcher_takes_its_nodes_with_it(tmp_path):
+def test_a_killed_launcher_takes_its_nodes_and_workers_with_it_within_5_s(tmp_path):
     proc = _start_train(tmp_path)
     try:
-        deadline = time.monotonic() + 120
-        while time.monotonic() < deadline:
+        def workers_at_work():
+            """The policy node's two A3C workers (found through /proc: their command lines do not name the run),
+            and episodes in metrics.csv: they are past their start, stepping their sim nodes."""
+            below = _descendants(proc.pid)
+            policy = [pid for pid in below if 'policy_node --ros-args' in _cmdline(pid)]
+            parents = _parents()
+            workers[:] = [pid for pid in below if 'spawn_main' in _cmdline(pid) and parents.get(pid) in policy]
             runs = list(tmp_path.iterdir())
-            if runs and (runs[0] / 'status.json').exists() and (runs[0] / 'metrics.csv').exists():
-                break
+            metrics = runs[0] / 'metrics.csv' if runs else None
+            return len(workers) == 2 and metrics is not None and metrics.exists() and metrics.stat().st_size > 200
+        workers = []
+        deadline = time.monotonic() + 120
+        while not workers_at_work() and time.monotonic() < deadline:
             time.sleep(0.3)
+        assert len(workers) == 2 and workers_at_work(), 'the A3C workers never got to work'
         run = _only_run(tmp_path)
-        assert len(_processes_mentioning(str(run.resolve()))) >= 6  # the nodes are up
+        everything = _descendants(proc.pid)
+        assert len([pid for pid in everything if '--ros-args' in _cmdline(pid)]) == 6  # the nodes are up
+        assert set(workers) <= everything
         os.kill(proc.pid, signal.SIGKILL)  # no chance to clean up: the kernel tells the nodes (PDEATHSIG)
+        killed = time.monotonic()
+        names = {pid: _cmdline(pid).split('/lib/')[-1][:120] for pid in everything}
         proc.communicate(timeout=30)
+        ended = {}  # pid -> seconds after the kill
+        while len(ended) < len(everything) and time.monotonic() - killed < 30:
+            ended.update({pid: round(time.monotonic() - killed, 2) for pid in everything
+                          if pid not in ended and not _alive(pid)})
+            time.sleep(0.05)
+        took = max(ended.values(), default=0.0)
+        left = {pid: names[pid] for pid in everything if pid not in ended}
+        slow = sorted((t, names[pid]) for pid, t in ended.items() if t >= 5.0)
     finally:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
-    assert not _no_orphans(run, timeout=30)
+        for pid in everything if 'everything' in locals() else ():  # a failed run: leave nothing behind
+            if _alive(pid):
+                os.kill(pid, signal.SIGKILL)
+    print(f'all {len(everything)} processes of the launcher gone {took:.1f} s after its SIGKILL')
+    assert not left and took < 5.0, (took, left, slow)
+    assert not _no_orphans(run, timeout=1)

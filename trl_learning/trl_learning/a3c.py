@@ -273,10 +273,15 @@ def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper
                  hook_factory, counter, lock, stop_at, stop, outcomes, errors):
     import os
     import signal
+    from trl_learning.process_life import die_with_parent, watch_worker
+    # the parent's pid as the parent knew it (os.getppid() is already init's if the parent died before this line)
+    parent = multiprocessing.parent_process().pid if multiprocessing.parent_process() else os.getppid()
+    die_with_parent(signal.SIGKILL, parent)  # the parent is gone: nobody reads what we would report
+    # asked to stop but stuck (a call to a sim node that is gone): leave after 1 s, not after the call's timeout
+    watch_worker(stop, parent, grace_s=1.0, avoid_files=(__file__,), what=f'a3c worker {worker_id}')
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C reaches the whole group: the parent stops us
     torch.set_num_threads(1)
     torch.manual_seed(config.seed + worker_id)
-    parent = os.getppid()
     try:
         worker = Worker(worker_id, config, shared_model, optimizer, env_factory(worker_id),
                         shaper_factory() if shaper_factory else None, start_source,

@@ -1,34 +1,67 @@
 """Crash-safe A3C checkpoints: model, optimizer state, counters and RNG states.
 
 Written atomically (a temporary file in the same folder, fsync, then rename over the target), so a crash or a
-full disk mid-save leaves the previous checkpoint whole. Loaded with torch.load(weights_only=True): a checkpoint
+full disk mid-save leaves the previous checkpoint whole. A full disk (or quota) raises NoSpaceError, whose message
+is the one line "No space left on device writing <file>". Loaded with torch.load(weights_only=True): a checkpoint
 is data, never code. Every failure names the file and what is wrong with it.
 """
+import errno
 import os
 import pathlib
 import random
+from typing import Optional
 
 import numpy as np
 import torch
 
 FORMAT = 'trl-a3c-checkpoint/1'
+NO_SPACE = (errno.ENOSPC, errno.EDQUOT)
+
+
+class NoSpaceError(OSError):
+    """A run file could not be written for lack of space; str() is "No space left on device writing <file>"."""
+
+    def __str__(self) -> str:
+        return str(self.strerror)
+
+
+def no_space_error(exc: BaseException, path) -> Optional[NoSpaceError]:
+    """A NoSpaceError naming `path` if `exc`, or an exception it came from, is ENOSPC or EDQUOT (torch.save turns
+    the OSError of a failed write into a RuntimeError); else None."""
+    seen = set()
+    while exc is not None and id(exc) not in seen:
+        seen.add(id(exc))
+        if isinstance(exc, NoSpaceError):
+            return exc
+        if isinstance(exc, OSError) and exc.errno in NO_SPACE:
+            return NoSpaceError(exc.errno, f'No space left on device writing {path}', str(path))
+        exc = exc.__cause__ or exc.__context__
+    return None
 
 
 def _atomic_write(path, write) -> pathlib.Path:
     """write(file) to a temporary file in the same folder, fsync, rename over `path`: readers see the old file or
-    the new one, never half of one, and a failed write leaves the old file as it was."""
+    the new one, never half of one, and a failed write leaves the old file as it was and removes the temporary
+    one. No space left: NoSpaceError naming `path`."""
     path = pathlib.Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f'.{path.name}.tmp-{os.getpid()}')
     try:
+        path.parent.mkdir(parents=True, exist_ok=True)
         with open(tmp, 'wb') as f:
             write(f)
             f.flush()
             os.fsync(f.fileno())
         os.replace(tmp, path)
+    except Exception as exc:
+        full = no_space_error(exc, path)
+        if full is None:
+            raise
+        raise full from exc
     finally:
-        if tmp.exists():
+        try:
             tmp.unlink()
+        except FileNotFoundError:
+            pass
     return path
 
 
@@ -95,4 +128,9 @@ def atomic_json_save(payload, path) -> pathlib.Path:
     """JSON, crash-safe (see _atomic_write)."""
     import json
     text = json.dumps(payload, indent=2, sort_keys=True) + '\n'
+    return _atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def atomic_text_save(text: str, path) -> pathlib.Path:
+    """A text file (UTF-8), crash-safe (see _atomic_write)."""
     return _atomic_write(path, lambda f: f.write(text.encode()))

@@ -1,5 +1,7 @@
 """The launcher's plan as data: task configs, the resolved run folder, resume checks (no processes started)."""
 import json
+import pathlib
+import shutil
 
 import pytest
 import yaml
@@ -27,7 +29,11 @@ def test_resolve_fills_the_run_folder_and_overrides(tmp_path):
                               record=True)
     run = str((tmp_path / 'run').resolve())
     assert cfg.params('policy_node')['a3c']['workers'] == 3 and cfg.params('policy_node')['variant'] == 'rcg'
-    assert cfg.params('curriculum_node')['goal_file'] == run + '/goal.yaml'
+    # params.yaml: relative to the run folder; the session's params file: absolute, where the folder is now
+    assert cfg.params('curriculum_node')['goal_file'] == 'goal.yaml' and cfg.params('policy_node')['run_dir'] == '.'
+    session = launch_plan.session_config(cfg, tmp_path / 'run')
+    assert session.params('curriculum_node')['goal_file'] == run + '/goal.yaml'
+    assert session.params('policy_node')['run_dir'] == session.params('curriculum_node')['run_dir'] == run
     names = [n.name for n in launch_plan.plan(cfg)]
     assert names == ['sim_worker0', 'sim_worker1', 'sim_worker2', 'sim_curriculum', 'curriculum_node',
                      'recorder', 'policy_node']  # rcg: no tendency node
@@ -48,28 +54,134 @@ def test_dry_run_writes_a_run_folder_that_reads_back(tmp_path, capsys):
     assert cfg.name == 'maze7' and cfg.launcher['workers'] == 2
 
 
+def _dry_run(root, task='maze7'):
+    assert train.train(task, runs_root=str(root), dry_run=True) == 0
+    [run] = list(pathlib.Path(root).iterdir())
+    return run
+
+
+def _fake_checkpoints(run):
+    """What a run has after training: the files a resume reads, valid."""
+    from trl_learning.a3c import A3C, A3CConfig
+    from trl_learning.checkpoint import atomic_json_save, atomic_torch_save, save_checkpoint
+    from trl_learning.training_stats import CSV_FIELDS
+    save_checkpoint(run / 'policy.pt', A3C(A3CConfig(workers=1, network='maze'), (5, 9, 9), 4))
+    atomic_torch_save({'trained_phase': 1}, run / 'tendency.pt')
+    atomic_json_save({'format': 'trl-curriculum-resume/1', 'status': 'training'}, run / 'curriculum.json')
+    (run / 'metrics.csv').write_text(','.join(CSV_FIELDS) + '\n1.0,100,0,1,65536,1,10,1,0.01,5\n1.5,1')
+
+
 def test_resume_names_the_file_that_is_wrong(tmp_path):
-    assert train.train('maze7', runs_root=str(tmp_path), dry_run=True) == 0
-    [run] = list(tmp_path.iterdir())
+    run = _dry_run(tmp_path)
+    _fake_checkpoints(run)
+    train.check_resumable(run)  # a torn last row of metrics.csv is normal (a killed node): readers skip it
     with pytest.raises(ValueError, match='no such run folder'):
         train.check_resumable(tmp_path / 'nope')
-    (run / 'policy.pt').write_bytes(b'not a checkpoint')
-    with pytest.raises(ValueError, match=r'policy.pt: corrupt'):
+    originals = {name: (run / name).read_bytes() for name in ('params.yaml', 'launcher.yaml', 'goal.yaml',
+                                                              'policy.pt', 'tendency.pt', 'curriculum.json',
+                                                              'metrics.csv')}
+    params = originals['params.yaml']
+    broken = {
+        'params.yaml': [params[:len(params) // 2], params[:-1], params[:-20], b'a: [', b'', params + b'x: [',
+                        params.replace(b'goal_file: goal.yaml', b'goal_file:')],
+        'launcher.yaml': [originals['launcher.yaml'][:-3], b'trl_train: 3\n'],
+        'goal.yaml': [b'- name: goal\n  extras: {row: x', b'[]', b'- name: goal\n  extras: {nope: 1}\n'],
+        'policy.pt': [originals['policy.pt'][:100], b'not a checkpoint'],
+        'tendency.pt': [originals['tendency.pt'][:50]],
+        'curriculum.json': [b'{"format": ', b'[1, 2]'],
+        'metrics.csv': [b'\x00\x00\x00', b'wall_time,env_st'],
+    }
+    for name, contents in broken.items():
+        for content in contents:
+            (run / name).write_bytes(content)
+            with pytest.raises(ValueError) as info:
+                train.check_resumable(run)
+            message = str(info.value)
+            assert message.startswith(str(run / name) + ': '), (name, content[-40:], message)
+            assert '\n' not in message, message  # one line
+            (run / name).write_bytes(originals[name])
         train.check_resumable(run)
-    (run / 'policy.pt').unlink()
-    (run / 'curriculum.json').write_text('{"format": ')
-    with pytest.raises(ValueError, match=r'curriculum.json: corrupt'):
-        train.check_resumable(run)
-    (run / 'curriculum.json').unlink()
-    (run / 'params.yaml').write_text('a: [')
-    with pytest.raises(ValueError, match='params.yaml'):
-        train.check_resumable(run)
-    (run / 'params.yaml').unlink()
-    with pytest.raises(ValueError, match=r'params.yaml: missing'):
-        train.check_resumable(run)
+    for name in ('params.yaml', 'launcher.yaml', 'goal.yaml'):
+        (run / name).unlink()
+        with pytest.raises(ValueError, match=f'{name}: missing'):
+            train.check_resumable(run)
+        (run / name).write_bytes(originals[name])
     with pytest.raises(ValueError, match='keeps its config'):
-        (run / 'params.yaml').write_text(yaml.safe_dump({'/**/sim_node': {'ros__parameters': {}}}))
         train.prepare(None, workers=5, resume=str(run))
+
+
+def test_resume_checks_the_keyframes_file(tmp_path):
+    run = _dry_run(tmp_path, 'maze100')  # a task with shipped keyframes
+    assert yaml.safe_load((run / 'params.yaml').read_text())['/**/curriculum_node']['ros__parameters'][
+        'keyframes_file'] == 'keyframes.yaml'
+    train.check_resumable(run)
+    (run / 'keyframes.yaml').write_text('- name: k0\n  extras: {row: [1, 2]}\n')
+    with pytest.raises(ValueError, match=r'keyframes.yaml: corrupt'):
+        train.check_resumable(run)
+    (run / 'keyframes.yaml').unlink()
+    with pytest.raises(ValueError, match=r'keyframes.yaml: missing'):
+        train.check_resumable(run)
+
+
+def test_a_truncated_params_file_is_named_in_one_line_and_exits_2(tmp_path, capsys):
+    from trl_tools.cli import main
+    run = _dry_run(tmp_path)
+    capsys.readouterr()
+    text = (run / 'params.yaml').read_bytes()
+    (run / 'params.yaml').write_bytes(text[:-30])
+    before = sorted((p.name, p.stat().st_mtime_ns) for p in run.iterdir())
+    assert main(['train', '--resume', str(run)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f'trl train: {run / "params.yaml"}: truncated (its last line, \'# end of params.yaml\', is missing)'
+    assert sorted((p.name, p.stat().st_mtime_ns) for p in run.iterdir()) == before  # nothing was written
+
+
+def _listing(folder):
+    return sorted((str(p.relative_to(folder)), p.stat().st_size, p.stat().st_mtime_ns)
+                  for p in pathlib.Path(folder).rglob('*'))
+
+
+def test_a_copied_run_resumes_in_its_new_place_and_leaves_the_old_one_alone(tmp_path, capsys):
+    old = _dry_run(tmp_path / 'a')
+    _fake_checkpoints(old)
+    params = yaml.safe_load((old / 'params.yaml').read_text())
+    for node, keys in launch_plan.RUN_PATHS.items():  # nothing in params.yaml names the folder itself
+        for key in keys:
+            value = params[f'/**/{node}']['ros__parameters'].get(key)
+            assert value is None or not pathlib.Path(value).is_absolute(), (node, key, value)
+    new = tmp_path / 'b' / 'moved-run'
+    shutil.copytree(old, new)
+    before = _listing(old)
+    capsys.readouterr()
+    assert train.train(None, resume=str(new), dry_run=True) == 0  # validates, writes the session file, prints
+    out = capsys.readouterr().out
+    session = new.resolve() / launch_plan.SESSION_PARAMS
+    assert out.count(f'--params-file {session}') == 6 and str(old) not in out
+    nodes = yaml.safe_load(session.read_text())
+    assert nodes['/**/policy_node']['ros__parameters']['run_dir'] == str(new.resolve())
+    assert nodes['/**/tendency_node']['ros__parameters']['run_dir'] == str(new.resolve())
+    curriculum = nodes['/**/curriculum_node']['ros__parameters']
+    assert curriculum['run_dir'] == str(new.resolve()) and curriculum['goal_file'] == str(new.resolve() / 'goal.yaml')
+    assert str(old) not in session.read_text()
+    assert _listing(old) == before  # the old folder: not one file written, touched or added
+
+
+def test_a_run_made_before_run_folders_were_relocatable_resumes_in_its_new_place(tmp_path):
+    old = _dry_run(tmp_path / 'a')
+    params = yaml.safe_load((old / 'params.yaml').read_text())
+    base = str(old.resolve())  # what params.yaml held then: absolute paths into the folder it was made in
+    params['/**/policy_node']['ros__parameters']['run_dir'] = base
+    params['/**/tendency_node']['ros__parameters']['run_dir'] = base
+    params['/**/curriculum_node']['ros__parameters'].update(run_dir=base, goal_file=base + '/goal.yaml')
+    (old / 'params.yaml').write_text(yaml.safe_dump(params, sort_keys=False))
+    launcher = (old / 'launcher.yaml').read_text().splitlines()
+    (old / 'launcher.yaml').write_text('\n'.join(launcher[1:-1]) + '\n')  # no header and end line either
+    new = tmp_path / 'b'
+    shutil.copytree(old, new)
+    cfg = train.check_resumable(new)
+    session = launch_plan.session_config(cfg, new)
+    assert session.params('curriculum_node')['goal_file'] == str(new.resolve() / 'goal.yaml')
+    assert session.params('policy_node')['run_dir'] == str(new.resolve())
 
 
 def test_cli_exit_codes_for_bad_input(tmp_path, capsys):
@@ -106,3 +218,14 @@ def test_the_launch_file_for_full_installs_is_installed_and_starts_the_same_node
         assert f"executable='{executable}'" in source
     for namespace in ("f'/trl/worker{w}'", "'/trl/curriculum'", "'/trl'"):
         assert namespace in source
+
+
+def test_a_supervisor_given_a_runs_params_yaml_hands_the_nodes_absolute_paths(tmp_path):
+    """What bench/bench_node_suite.py does: Supervisor(run, run / 'params.yaml'); the nodes must not get '.'."""
+    from trl_tools.supervisor import Supervisor
+    run = _dry_run(tmp_path)
+    (run / launch_plan.SESSION_PARAMS).unlink()
+    sup = Supervisor(run, run / 'params.yaml')
+    assert sup.params_file == run.resolve() / launch_plan.SESSION_PARAMS
+    nodes = yaml.safe_load(sup.params_file.read_text())
+    assert nodes['/**/policy_node']['ros__parameters']['run_dir'] == str(run.resolve())

@@ -61,7 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--max-minutes', type=float, help='time budget (default: the config\'s max_minutes)')
     t.add_argument('--eval-episodes', type=int, help='episodes of the final evaluation (default: the config)')
     t.add_argument('--dry-run', action='store_true', help='write the run folder and print the node commands; '
-                   'start nothing (for ros2 launch trl_tools trl_train.launch.py params_file:=<run>/params.yaml)')
+                   'start nothing (for ros2 launch trl_tools trl_train.launch.py '
+                   'params_file:=<run>/params.session.yaml); with --resume RUN: check RUN, start nothing')
     t.set_defaults(func=_train)
     e = sub.add_parser('eval', help='run a trained policy from the task start and print its success rate')
     e.add_argument('run', help='the run folder of trl train')

@@ -2,7 +2,10 @@
 
 A task config (trl_tools/config/<task>.yaml) is a ROS 2 parameter file with one wildcard section per node and a
 `trl_train` section for the launcher. The launcher resolves it (command-line overrides, run-folder paths, the
-goal and keyframe files it writes) into <run>/params.yaml, which every node gets as --params-file, the way
+goal and keyframe files it writes) into <run>/params.yaml. Paths into the run folder (RUN_PATHS: run_dir,
+goal_file, keyframes_file) are stored there relative to the run folder, so a run folder can be copied or moved
+and resumed in its new place; at every start the launcher writes <run>/params.session.yaml, the same with those
+paths made absolute against where the folder is now, and every node gets that as --params-file, the way
 ros2 launch passes parameters. Namespaces: /trl/worker<w>/sim_node (one per A3C worker),
 /trl/curriculum/sim_node (the curriculum's own driver), /trl/tendency_node, /trl/curriculum_node,
 /trl/policy_node, /trl/recorder.
@@ -17,6 +20,13 @@ import yaml
 
 LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 'max_minutes', 'eval_episodes'}
 NODE_SECTIONS = ('sim_node', 'tendency_node', 'curriculum_node', 'policy_node')
+# node parameters that name a place in the run folder: relative to it in params.yaml, absolute for the nodes
+RUN_PATHS = {'tendency_node': ('run_dir',), 'curriculum_node': ('run_dir', 'goal_file', 'keyframes_file'),
+             'policy_node': ('run_dir',)}
+SESSION_PARAMS = 'params.session.yaml'
+# first and last line of params.yaml and launcher.yaml: a file without its last line was cut short
+_HEADER = '# written by trl train; run-folder paths are relative to this folder (see trl_tools.launch_plan)\n'
+_END = '# end of {name}\n'
 
 
 def config_dir() -> pathlib.Path:
@@ -111,7 +121,8 @@ class NodeLaunch:
 
 def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = None,
             variant: Optional[str] = None, record: bool = False) -> TaskConfig:
-    """A copy with the command-line overrides and the run folder's paths filled in."""
+    """A copy with the command-line overrides and the run folder's paths filled in, relative to the run folder
+    (`run_dir` is where it will be; session_config makes them absolute for the nodes)."""
     out = copy.deepcopy(cfg)
     if workers is not None:
         out.launcher['workers'] = workers
@@ -123,46 +134,144 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
         raise ValueError(f'--workers {w}: must be >= 1')
     if v not in ('trl', 'rcg', 'plain'):
         raise ValueError(f"--variant {v}: one of trl, rcg, plain")
-    run = str(run_dir.resolve())
-    out.params('tendency_node')['run_dir'] = run
+    # run-folder paths relative to the run folder (params.yaml stays valid when the folder moves)
+    out.params('tendency_node')['run_dir'] = '.'
     curriculum = out.params('curriculum_node')
-    curriculum.update(run_dir=run, variant=v, goal_file=str(run_dir.resolve() / 'goal.yaml'))
+    curriculum.update(run_dir='.', variant=v, goal_file='goal.yaml')
     if out.launcher.get('keyframes'):
-        curriculum['keyframes_file'] = str(run_dir.resolve() / 'keyframes.yaml')
+        curriculum['keyframes_file'] = 'keyframes.yaml'
     policy = out.params('policy_node')
-    policy.update(run_dir=run, variant=v)
+    policy.update(run_dir='.', variant=v)
     policy.setdefault('a3c', {})['workers'] = w
     return out
 
 
+def session_config(cfg: TaskConfig, run_dir: pathlib.Path) -> TaskConfig:
+    """A copy with every relative RUN_PATHS value made absolute against the run folder where it is now ('' stays
+    '': no file). What the nodes of this session get."""
+    out = copy.deepcopy(cfg)
+    base = pathlib.Path(run_dir).resolve()
+    for node, keys in RUN_PATHS.items():
+        section = out.sections.get(f'/**/{node}', {}).get('ros__parameters', {})
+        for key in keys:
+            value = section.get(key)
+            if isinstance(value, str) and value and not pathlib.Path(value).is_absolute():
+                section[key] = str((base / value).resolve())
+    return out
+
+
+def _relative_to_run(cfg: TaskConfig) -> None:
+    """Runs made before run folders were relocatable hold absolute paths: those inside the run folder they were
+    made in (the policy node's run_dir) become relative, as in a run made now."""
+    old = cfg.sections.get('/**/policy_node', {}).get('ros__parameters', {}).get('run_dir')
+    if not isinstance(old, str) or not pathlib.Path(old).is_absolute():
+        return
+    old = pathlib.Path(old)
+    for node, keys in RUN_PATHS.items():
+        section = cfg.sections.get(f'/**/{node}', {}).get('ros__parameters', {})
+        for key in keys:
+            value = section.get(key)
+            if isinstance(value, str) and pathlib.Path(value).is_absolute():
+                try:
+                    section[key] = str(pathlib.Path(value).relative_to(old))
+                except ValueError:
+                    pass  # a file outside the run folder (a config of your own): it stays where it is
+
+
+def _dump(data) -> str:
+    """YAML in the order given, a value on one line however long (a path is easier to read and grep unfolded)."""
+    return yaml.safe_dump(data, sort_keys=False, width=1 << 20)
+
+
+def _atomic_text(path: pathlib.Path, text: str) -> pathlib.Path:
+    from trl_learning.checkpoint import atomic_text_save
+    return atomic_text_save(text, path)  # a full disk: NoSpaceError naming the file, the old file left whole
+
+
 def write_params(cfg: TaskConfig, path: pathlib.Path) -> pathlib.Path:
-    """<run>/params.yaml: the node sections (what the nodes get) and the launcher section as a comment-free
-    `trl_train` copy in launcher.yaml, so a resumed run starts exactly the same suite."""
+    """<run>/params.yaml: the node sections (what the nodes get, run-folder paths relative) and the launcher
+    section as a `trl_train` copy in launcher.yaml, so a resumed run starts exactly the same suite. Each file
+    starts with _HEADER and ends with its _END line, so a copy cut short shows."""
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(yaml.safe_dump(cfg.sections, sort_keys=False))
-    (path.parent / 'launcher.yaml').write_text(yaml.safe_dump({'trl_train': cfg.launcher}, sort_keys=False))
+    launcher = path.parent / 'launcher.yaml'
+    _atomic_text(path, _HEADER + _dump(cfg.sections) + _END.format(name=path.name))
+    _atomic_text(launcher, _HEADER + _dump({'trl_train': cfg.launcher}) + _END.format(name=launcher.name))
     return path
 
 
+def write_session_params(cfg: TaskConfig, run_dir: pathlib.Path) -> pathlib.Path:
+    """<run>/params.session.yaml for this start: params.yaml with absolute run-folder paths (session_config).
+    Rewritten at every start, so it always names the folder where the run is now; returns its absolute path."""
+    path = pathlib.Path(run_dir).resolve() / SESSION_PARAMS
+    text = ('# written by trl train at the start of this session from params.yaml (edit that one): run-folder '
+            'paths made absolute\n' + _dump(session_config(cfg, run_dir).sections))
+    return _atomic_text(path, text)
+
+
+def _load_marked(path: pathlib.Path):
+    """YAML of a file written by write_params; ValueError naming the file when it is missing, cut short or not
+    YAML. (Files of older runs have no header: they are taken as they are.)"""
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ValueError(f'{path}: missing; is {path.parent} a trl train run folder?') from None
+    except (OSError, UnicodeDecodeError) as exc:
+        raise ValueError(f'{path}: unreadable ({exc})') from exc
+    if text.startswith(_HEADER) and not text.endswith(_END.format(name=path.name)):
+        raise ValueError(f'{path}: truncated (its last line, {_END.format(name=path.name).strip()!r}, is missing)')
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise ValueError(f'{path}: corrupt YAML ({str(exc).splitlines()[0]})') from exc
+
+
+def _first_missing_value(tree, where=''):
+    """The name of the first parameter without a value (`key:` with nothing after it), or None."""
+    if tree is None:
+        return where
+    if isinstance(tree, dict):
+        for key, value in tree.items():
+            found = _first_missing_value(value, f'{where}.{key}' if where else str(key))
+            if found is not None:
+                return found
+    return None
+
+
 def read_run_config(run_dir: pathlib.Path) -> TaskConfig:
-    """The resolved config of an existing run (for --resume and trl eval); names the file that is wrong."""
+    """The config of an existing run (for --resume and trl eval), run-folder paths relative; names the file
+    that is wrong: missing, cut short, not YAML, or without what the launcher needs from it."""
     params, launcher = run_dir / 'params.yaml', run_dir / 'launcher.yaml'
     for path in (params, launcher):
         if not path.is_file():
             raise ValueError(f'{path}: missing; is {run_dir} a trl train run folder?')
-    loaded = {}
-    for path in (params, launcher):
-        try:
-            loaded[path] = yaml.safe_load(path.read_text())
-        except (OSError, yaml.YAMLError) as exc:
-            raise ValueError(f'{path}: corrupt YAML ({str(exc).splitlines()[0]})') from exc
-    sections, launch = loaded[params], loaded[launcher]
-    if not isinstance(sections, dict) or not all(isinstance(s, dict) and 'ros__parameters' in s
+    sections, launch = _load_marked(params), _load_marked(launcher)
+    if not isinstance(sections, dict) or not all(isinstance(s, dict) and isinstance(s.get('ros__parameters'), dict)
                                                  for s in sections.values()):
         raise ValueError(f'{params}: corrupt (not a ROS 2 parameter file)')
     if not isinstance(launch, dict) or not isinstance(launch.get('trl_train'), dict):
         raise ValueError(f'{launcher}: corrupt (no trl_train section)')
-    return TaskConfig(str(launch['trl_train'].get('task')), launch['trl_train'], sections)
+    trl_train = launch['trl_train']
+    workers, variant = trl_train.get('workers', 2), trl_train.get('variant', 'trl')
+    if not isinstance(trl_train.get('task'), str) or isinstance(workers, bool) or not isinstance(workers, int) \
+            or workers < 1 or variant not in ('trl', 'rcg', 'plain'):
+        raise ValueError(f'{launcher}: corrupt (task {trl_train.get("task")!r}, workers {workers!r}, variant '
+                         f'{variant!r})')
+    missing = _first_missing_value(sections)
+    if missing is not None:
+        raise ValueError(f'{params}: corrupt (parameter {missing} has no value)')
+    needed = {'sim_node': (), 'curriculum_node': ('run_dir', 'goal_file'), 'policy_node': ('run_dir',)}
+    if variant == 'trl':
+        needed['tendency_node'] = ('run_dir',)
+    for node, keys in needed.items():
+        section = sections.get(f'/**/{node}')
+        if section is None:
+            raise ValueError(f'{params}: corrupt (no /**/{node} section)')
+        for key in keys:
+            if not isinstance(section['ros__parameters'].get(key), str):
+                raise ValueError(f'{params}: corrupt (no {key} in /**/{node})')
+    cfg = TaskConfig(trl_train['task'], trl_train, sections)
+    _relative_to_run(cfg)
+    return cfg
 
 
 def plan(cfg: TaskConfig, eval_only: bool = False) -> List[NodeLaunch]:
@@ -177,8 +286,9 @@ def plan(cfg: TaskConfig, eval_only: bool = False) -> List[NodeLaunch]:
     nodes.append(NodeLaunch('curriculum_node', 'trl_learning', 'curriculum_node', '/trl'))
     if cfg.launcher.get('record'):
         topics = [str(t) for t in cfg.launcher.get('record_topics') or []]
+        # the bag folder: the launcher sets launcher['bag'] to an absolute path in the run folder (bag, bag-2 ...)
         nodes.append(NodeLaunch('recorder', 'trl_tools', 'recorder', '/trl',
                                 ['-p', f'topics:={yaml.safe_dump(topics, default_flow_style=True).strip()}',
-                                 '-p', f'output:={cfg.params("policy_node")["run_dir"]}/bag']))
+                                 '-p', f'output:={cfg.launcher.get("bag", "bag")}']))
     nodes.append(NodeLaunch('policy_node', 'trl_learning', 'policy_node', '/trl'))
     return nodes

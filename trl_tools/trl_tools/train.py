@@ -1,9 +1,15 @@
 """`trl train` and `trl eval`: run the node suite as separate processes and keep the run folder.
 
-Run folder (runs/<task>-<time>/): params.yaml (every node's resolved parameters) and launcher.yaml, goal.yaml
-and keyframes.yaml (written from the task), logs/<node>.log, policy.pt and tendency.pt (checkpoints),
-curriculum.json (resume point), metrics.csv (per episode), phases.csv and phase_states.csv (per phase),
-status.json, learning_curve.png, phase_scatter.png, eval.json, bag/ (with --record).
+Run folder (runs/<task>-<time>/): params.yaml (every node's parameters, paths into the run folder relative to it)
+and launcher.yaml, params.session.yaml (the same with absolute paths, rewritten at every start: what the nodes
+get), goal.yaml and keyframes.yaml (written from the task), logs/<node>.log, policy.pt and tendency.pt
+(checkpoints), curriculum.json (resume point), metrics.csv (per episode), phases.csv and phase_states.csv (per
+phase), status.json, learning_curve.png, phase_scatter.png, eval.json, bag/ (with --record). A run folder can be
+copied or moved: `--resume` runs it where it is now and writes nothing to the old place.
+
+A full disk: the file that could not be written is named ("No space left on device writing <file>", from the
+launcher or from the node that hit it) and the launcher exits 1; checkpoints are written atomically, so the
+previous ones stay whole.
 """
 import json
 import os
@@ -12,8 +18,9 @@ import sys
 import time
 from typing import Optional
 
+from trl_learning.checkpoint import NoSpaceError, atomic_text_save, no_space_error
 from trl_tools import launch_plan
-from trl_tools.supervisor import Supervisor, last_line
+from trl_tools.supervisor import Running, Supervisor, exit_reason, last_line
 
 PROGRESS_EVERY_S = 2.0
 
@@ -23,16 +30,33 @@ def _print(msg: str) -> None:
 
 
 # ---------------------------------------------------------------------------------------------- run folder
-def write_task_files(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
-    """goal.yaml (and keyframes.yaml) from the task the sim nodes will run."""
-    from trl_sim.goals import goal_state
-    from trl_sim.state_files import load_states, save_states
+def _make_task(cfg: launch_plan.TaskConfig):
+    """The task the sim nodes will run (their parameters in the config)."""
     from trl_sim.tasks import make_task
     sim = cfg.params('sim_node')
     seed = int(sim.get('seed', -1))
-    task = make_task(str(sim.get('task', cfg.name)), seed=None if seed < 0 else seed,
+    return make_task(str(sim.get('task', cfg.name)), seed=None if seed < 0 else seed,
                      max_steps=int(sim.get('max_steps', 0)) or None)
-    save_states(run_dir / 'goal.yaml', [('goal', goal_state(task))], comment=f'goal state of {task.name}')
+
+
+def _save_states(path: pathlib.Path, named, comment: str) -> None:
+    from trl_sim.state_files import save_states
+    try:
+        save_states(path, named, comment=comment)
+    except OSError as exc:
+        full = no_space_error(exc, path)
+        if full is None:
+            raise
+        path.with_name(path.name + '.tmp').unlink(missing_ok=True)  # save_states' temporary file
+        raise full from exc
+
+
+def write_task_files(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
+    """goal.yaml (and keyframes.yaml) from the task the sim nodes will run."""
+    from trl_sim.goals import goal_state
+    from trl_sim.state_files import load_states
+    task = _make_task(cfg)
+    _save_states(run_dir / 'goal.yaml', [('goal', goal_state(task))], comment=f'goal state of {task.name}')
     keyframes = cfg.launcher.get('keyframes')
     if not keyframes:
         return
@@ -44,18 +68,45 @@ def write_task_files(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None
         named = load_keyframes(task)
     else:
         named = load_states(keyframes, task.get_state(), 'keyframe')
-    save_states(run_dir / 'keyframes.yaml', named, comment=f'keyframes of {task.name} ({keyframes})')
+    _save_states(run_dir / 'keyframes.yaml', named, comment=f'keyframes of {task.name} ({keyframes})')
+
+
+def _first_line(exc: BaseException, path=None) -> str:
+    """`Type: first line of the message`; a ValueError that names `path` itself: just the rest of its line."""
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else ''
+    if path is not None and isinstance(exc, ValueError) and text.startswith(f'{path}: '):
+        return text[len(f'{path}: '):]
+    return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
 
 
 def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
-    """Every file a resume reads, checked before anything starts; the error names the file."""
+    """Every file a resume reads (the launcher or a node at its start), checked before anything starts: params.yaml
+    and launcher.yaml, goal.yaml and keyframes.yaml, policy.pt, tendency.pt, curriculum.json, metrics.csv. The
+    error is one line naming the file."""
     if not run_dir.is_dir():
         raise ValueError(f'{run_dir}: no such run folder')
     cfg = launch_plan.read_run_config(run_dir)
-    goal = run_dir / 'goal.yaml'
-    if not goal.is_file():
-        raise ValueError(f'{goal}: missing')
+    curriculum = launch_plan.session_config(cfg, run_dir).params('curriculum_node')
+    task = None
+    for key, what in (('goal_file', 'goal state'), ('keyframes_file', 'keyframes')):
+        if not curriculum.get(key):
+            continue
+        path = pathlib.Path(curriculum[key])
+        if not path.is_file():
+            raise ValueError(f'{path}: missing')
+        if task is None:
+            try:
+                task = _make_task(cfg)
+            except Exception as exc:
+                raise ValueError(f'{run_dir / "params.yaml"}: the task of /**/sim_node cannot be made '
+                                 f'({_first_line(exc)})') from exc
+        from trl_sim.state_files import load_states
+        try:
+            load_states(path, task.get_state(), what)
+        except (OSError, ValueError) as exc:
+            raise ValueError(f'{path}: corrupt ({_first_line(exc, path)})') from exc
     import torch
+    from trl_learning.checkpoint import FORMAT
     for name in ('policy.pt', 'tendency.pt'):
         path = run_dir / name
         if path.exists():
@@ -63,15 +114,27 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
                 payload = torch.load(path, weights_only=True)
                 if not isinstance(payload, dict):
                     raise ValueError('not a checkpoint')
+                if name == 'policy.pt' and payload.get('format') != FORMAT:
+                    raise ValueError(f'not a {FORMAT} file')
             except Exception as exc:
-                raise ValueError(f'{path}: corrupt ({type(exc).__name__}: '
-                                 f'{str(exc).splitlines()[0] if str(exc) else ""})') from exc
+                raise ValueError(f'{path}: corrupt ({_first_line(exc)})') from exc
     state = run_dir / 'curriculum.json'
     if state.exists():
         try:
-            json.loads(state.read_text())
+            if not isinstance(json.loads(state.read_text()), dict):
+                raise ValueError('not a JSON object')
         except (OSError, ValueError) as exc:
-            raise ValueError(f'{state}: corrupt ({exc})') from exc
+            raise ValueError(f'{state}: corrupt ({_first_line(exc)})') from exc
+    metrics = run_dir / 'metrics.csv'
+    if metrics.exists() and metrics.stat().st_size:
+        from trl_learning.training_stats import CSV_FIELDS
+        try:
+            with open(metrics, 'rb') as f:
+                header = f.readline().decode().strip()
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ValueError(f'{metrics}: corrupt ({_first_line(exc)})') from exc
+        if header != ','.join(CSV_FIELDS):
+            raise ValueError(f'{metrics}: corrupt (its first line is not the header {",".join(CSV_FIELDS)})')
     return cfg
 
 
@@ -91,10 +154,45 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
     cfg = launch_plan.task_config(task)
     run_dir = launch_plan.new_run_dir(runs_root, cfg.name)
     cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record)
-    run_dir.mkdir(parents=True)
+    try:
+        run_dir.mkdir(parents=True)
+    except OSError as exc:
+        raise no_space_error(exc, run_dir) or exc
     write_task_files(cfg, run_dir)
     launch_plan.write_params(cfg, run_dir / 'params.yaml')
     return run_dir, cfg
+
+
+def no_space_note(run_dir: pathlib.Path, log: pathlib.Path) -> Optional[str]:
+    """'No space left on device writing <file>' when a node died of a full disk: the file its log names, or (a
+    node that could not even log it) the run folder, when its disk has less than 1 MiB left."""
+    try:
+        lines = log.read_text(errors='replace').splitlines()[-50:]
+    except OSError:
+        lines = []
+    for line in reversed(lines):
+        at = line.find('No space left on device writing ')
+        if at >= 0:
+            return line[at:].strip()
+    try:
+        st = os.statvfs(run_dir)
+        nearly_full = st.f_bavail * st.f_frsize < 1 << 20
+    except OSError:
+        nearly_full = False
+    if nearly_full or any('No space left on device' in line or '[Errno 28]' in line for line in lines):
+        return f'No space left on device writing {run_dir}/ (its disk is full)'
+    return None
+
+
+def _node_ended(run_dir: pathlib.Path, dead: Running) -> str:
+    """The launcher's line about a node that ended on its own: killed by a signal, out of disk, or its reason."""
+    code = dead.proc.returncode
+    if code is not None and code < 0:
+        return f'trl train: {dead.spec.name} {exit_reason(code)} (log: {dead.log})'
+    full = no_space_note(run_dir, dead.log)
+    if full is not None:
+        return f'trl train: {full} ({dead.spec.name} {exit_reason(code)}; log: {dead.log})'
+    return f'trl train: {dead.spec.name} {exit_reason(code)}: {last_line(dead.log) or "no output"} (log: {dead.log})'
 
 
 # ---------------------------------------------------------------------------------------------- progress
@@ -154,29 +252,35 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float) -> str
 def train(task: Optional[str], workers=None, variant=None, record=False, resume=None, runs_root='runs',
           max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False) -> int:
     try:
+        return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run)
+    except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
+        print(f'trl train: {exc}', file=sys.stderr)
+        return 1
+
+
+def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run) -> int:
+    try:
         run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root)
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
-    if dry_run:
-        _print(f'trl train: wrote {run_dir}/params.yaml, launcher.yaml, goal.yaml; the nodes would be:')
-        for spec in launch_plan.plan(cfg):
-            _print('  ' + ' '.join(spec.command(run_dir / 'params.yaml')))
-        return 0
-    budget_s = 60.0 * float(max_minutes if max_minutes is not None else cfg.launcher.get('max_minutes', 15.0))
-    params = run_dir / 'params.yaml'
-    sup = Supervisor(run_dir, params)
     if cfg.launcher.get('record'):
-        bag = run_dir / 'bag'
+        bag = run_dir.resolve() / 'bag'
         n = 1
         while bag.exists():  # a resumed run records a second bag next to the first
             n += 1
-            bag = run_dir / f'bag-{n}'
+            bag = run_dir.resolve() / f'bag-{n}'
         cfg.launcher['bag'] = str(bag)
+    params = launch_plan.write_session_params(cfg, run_dir)  # absolute paths into the run folder where it is now
     nodes = launch_plan.plan(cfg)
-    for spec in nodes:
-        if spec.name == 'recorder':
-            spec.extra[-1] = f'output:={cfg.launcher["bag"]}'
+    if dry_run:
+        _print(f'trl train: wrote {run_dir}/params.yaml, launcher.yaml, goal.yaml and {params.name} (what the '
+               f'nodes get); the nodes would be:')
+        for spec in nodes:
+            _print('  ' + ' '.join(spec.command(params)))
+        return 0
+    budget_s = 60.0 * float(max_minutes if max_minutes is not None else cfg.launcher.get('max_minutes', 15.0))
+    sup = Supervisor(run_dir, params)
     _print(f'trl train: {cfg.name}, variant {cfg.launcher.get("variant")}, {cfg.launcher.get("workers")} workers; '
            f'run folder {run_dir}{" (resumed)" if resume else ""}')
     start = time.monotonic()
@@ -187,9 +291,7 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
         while True:
             dead = sup.dead()
             if dead is not None:
-                reason = last_line(dead.log) or 'no output'
-                _print(f'trl train: {dead.spec.name} exited with code {dead.proc.returncode}: {reason} '
-                       f'(log: {dead.log})')
+                _print(_node_ended(run_dir, dead))
                 sup.stop_all()
                 return 1
             status = read_json(run_dir / 'status.json') or {}
@@ -214,7 +316,9 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
         policy = next(r for r in sup.running if r.spec.name == 'policy_node')
         code = sup.stop(policy)  # saves policy.pt
         if code != 0:
-            _print(f'trl train: policy_node exited with code {code} while stopping: {last_line(policy.log)}')
+            full = no_space_note(run_dir, policy.log)
+            _print(f'trl train: {full} (policy_node {exit_reason(code)} while stopping)' if full else
+                   f'trl train: policy_node {exit_reason(code)} while stopping: {last_line(policy.log)}')
             sup.stop_all()
             return 1
         rows = tail_metrics(run_dir / 'metrics.csv', 1)
@@ -228,12 +332,11 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
         return 130
     finally:
         sup.stop_all()
-    finish_plots(run_dir)
-    if result is None:
+    if not finish_plots(run_dir) or result is None:
         return 1
     summary = {'task': cfg.name, 'variant': cfg.launcher.get('variant'), 'workers': cfg.launcher.get('workers'),
                'wall_s': round(wall, 1), 'env_steps': steps, 'eval_success_rate': result['success_rate']}
-    (run_dir / 'summary.json').write_text(json.dumps(summary, indent=2) + '\n')
+    atomic_text_save(json.dumps(summary, indent=2) + '\n', run_dir / 'summary.json')
     _print(f'trl train: done. {cfg.name}: {100 * result["success_rate"]:.0f} % of {result["episodes"]} episodes '
            f'from the task start succeed, after {wall:.0f} s and {steps:,} env steps. Run folder: {run_dir}')
     return 0
@@ -255,7 +358,9 @@ def run_eval(sup: Supervisor, run_dir: pathlib.Path, episodes: int, timeout_s: f
         return None
     sup.stop(running)
     if code != 0:
-        _print(f'trl eval: policy_node exited with code {code}: {last_line(running.log)}')
+        full = no_space_note(run_dir, running.log)
+        _print(f'trl eval: {full} (policy_node {exit_reason(code)})' if full else
+               f'trl eval: policy_node {exit_reason(code)}: {last_line(running.log)}')
         return None
     result = read_json(run_dir / 'eval.json')
     if result is None:
@@ -274,7 +379,11 @@ def evaluate(run: str, episodes: Optional[int] = None) -> int:
     except ValueError as exc:
         print(f'trl eval: {exc}', file=sys.stderr)
         return 2
-    sup = Supervisor(run_dir, run_dir / 'params.yaml')
+    try:
+        sup = Supervisor(run_dir, launch_plan.write_session_params(cfg, run_dir))
+    except NoSpaceError as exc:
+        print(f'trl eval: {exc}', file=sys.stderr)
+        return 1
     try:
         result = run_eval(sup, run_dir, int(episodes or cfg.launcher.get('eval_episodes', 50)))
     finally:
@@ -287,12 +396,15 @@ def evaluate(run: str, episodes: Optional[int] = None) -> int:
     return 0
 
 
-def finish_plots(run_dir: pathlib.Path) -> None:
+def finish_plots(run_dir: pathlib.Path) -> bool:
+    """The run's plots; False only for a full disk (that fails the run, as for every run file)."""
     from trl_tools import plots
     try:
         written = plots.write_run_plots(run_dir)
-    except Exception as exc:  # a plot must not turn a finished run into a failure
-        _print(f'trl train: plots not written: {type(exc).__name__}: {exc}')
-        return
+    except Exception as exc:  # a plot must not turn a finished run into a failure, but a full disk does
+        full = no_space_error(exc, getattr(exc, 'filename', None) or run_dir)
+        _print(f'trl train: {full}' if full else f'trl train: plots not written: {type(exc).__name__}: {exc}')
+        return full is None
     for path in written:
         _print(f'trl train: wrote {path}')
+    return True
