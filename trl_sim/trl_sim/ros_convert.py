@@ -60,11 +60,18 @@ def image_from_msg(img: Image) -> np.ndarray:
     if img.encoding not in dtypes:
         raise ValueError(f'image encoding {img.encoding!r}: one of {sorted(dtypes)}')
     dtype, channels = dtypes[img.encoding]
-    expected = img.height * img.width * channels * np.dtype(dtype).itemsize
+    row = img.width * channels * np.dtype(dtype).itemsize
+    expected = img.height * row
     if len(img.data) != expected:
         raise ValueError(f'image of {img.width} x {img.height} {img.encoding} needs {expected} bytes, has '
                          f'{len(img.data)}')
-    arr = np.frombuffer(bytes(img.data), dtype=dtype)
+    # rows are packed (the data length says so): a step that disagrees is a malformed message, not a padding
+    if img.height and img.step != row:
+        raise ValueError(f'image of {img.width} x {img.height} {img.encoding}: step {img.step}, its rows have '
+                         f'{row} bytes')
+    if img.is_bigendian and np.dtype(dtype).itemsize > 1:
+        dtype = np.dtype(dtype).newbyteorder('>')  # read as sent (sensor_msgs/Image), returned in native order
+    arr = np.frombuffer(bytes(img.data), dtype=dtype).astype(dtypes[img.encoding][0], copy=False)
     shape = (img.height, img.width) if channels == 1 else (img.height, img.width, channels)
     return arr.reshape(shape)
 

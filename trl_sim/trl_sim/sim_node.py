@@ -77,12 +77,14 @@ class SimNode(Node):
         self.info_pub = self.create_publisher(CameraInfo, '~/camera_info', 10)
         self.joint_pub = self.create_publisher(JointState, '~/joint_states', 10)
         # reset, step and set_state change the task: a retried request (its reply was lost) is answered from
-        # the cache, not applied twice; get_state only reads
-        self.replies = ReplyCache()
+        # the cache, not applied twice; get_state only reads. One cache per service: a request_id that a client
+        # reused on another service must not get that service's reply (a Reset.Response handed to the Step
+        # service makes rclpy's send_response raise TypeError in the executor, and the node died of it)
+        self.replies = {name: ReplyCache() for name in ('reset', 'step', 'set_state')}
         log = self.get_logger()
-        self.create_service(Reset, '~/reset', guarded(log, self._reset, self.replies))
-        self.create_service(Step, '~/step', guarded(log, self._step, self.replies))
-        self.create_service(SetState, '~/set_state', guarded(log, self._set_state, self.replies))
+        self.create_service(Reset, '~/reset', guarded(log, self._reset, self.replies['reset']))
+        self.create_service(Step, '~/step', guarded(log, self._step, self.replies['step']))
+        self.create_service(SetState, '~/set_state', guarded(log, self._set_state, self.replies['set_state']))
         self.create_service(GetState, '~/get_state', guarded(self.get_logger(), self._get_state))
         self.latest_action = None
         if cfg.mode == 'free_run':
