@@ -9,8 +9,8 @@ where the request is valid by the interface (GetState, SampleStart's free-form w
 the answer the classification says. Afterwards every node is up and nothing changed: sim_node's TaskState is the
 one from before the fuzz (checked after every sim request too), the tendency node's probabilities are the same
 and it holds nothing (a valid episode afterwards is all it holds), and the curriculum counted no fuzz outcome
-while its refused_outcomes grew by exactly the refused reports. TRL_FUZZ_SEED=<n> runs another stream, TRL_FUZZ_VERBOSE=1 prints
-every answer (with -s)."""
+while its refused_outcomes grew by exactly the refused reports. TRL_FUZZ_SEED=<n> runs another stream,
+TRL_FUZZ_VERBOSE=1 prints every answer (with -s)."""
 import os
 import time
 

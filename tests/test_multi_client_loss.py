@@ -1,0 +1,159 @@
+"""Lost replies with several clients on one rclpy service (ros2/rmw#372; measured here before the retry: 4 clients
+lost 33 of 38,366 calls in 60 s), and the project's answer to it: WorkerLink sends an unanswered call again with the
+same request_id, and the servers answer a repeated id from their ReplyCache instead of acting twice.
+
+- Four client processes (tests/helpers/episode_client.py) run episodes on one sim_node at once for ~20 s: no
+  episode may fail. The totals (calls, retries) are printed (-s, or the log).
+- In-process and deterministic: a Step server that drops the first reply of every 3rd request_id (a real lost
+  reply: it is never sent); a WorkerLink with retry_after_s = 0.2 gets every answer, the server acts once per
+  request_id, and the link retried exactly as often as replies were dropped.
+"""
+import json
+import os
+import select
+import subprocess
+import threading
+import time
+
+import pytest
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.signals import SignalHandlerOptions
+from trl_msgs.msg import Action
+from trl_msgs.srv import Step
+
+from helpers.ros_proc import REPO, python, start_process, stop_process
+from trl_learning.ros_workers import Endpoints, WorkerLink
+from trl_sim.node_runtime import guarded
+from trl_sim.reply_cache import ReplyCache
+
+pytestmark = pytest.mark.ros
+SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
+CLIENT = str(REPO / 'tests/helpers/episode_client.py')
+CLIENTS, SECONDS = 4, 20.0
+
+
+def _readline(proc, timeout, what):
+    """The next stdout line of a client, or AssertionError after `timeout` (select: no thread, no sleep)."""
+    ready, _, _ = select.select([proc.stdout], [], [], timeout)
+    assert ready, f'{what}: nothing within {timeout} s'
+    line = proc.stdout.readline()
+    assert line, f'{what}: the client ended (exit {proc.wait(timeout=5)})'
+    return line.strip()
+
+
+def test_four_clients_on_one_sim_node_lose_no_episode(tmp_path):
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/loss'], tmp_path / 'sim.log')
+    clients = []
+    try:
+        for i in range(CLIENTS):
+            with open(tmp_path / f'client{i}.log', 'w') as log:  # stderr: rcl logs (the retries' warnings)
+                clients.append(subprocess.Popen(
+                    [python(), CLIENT, '--sim', '/loss/sim_node', '--seconds', str(SECONDS), '--client', str(i)],
+                    stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=log, text=True, start_new_session=True))
+        for i, proc in enumerate(clients):
+            line = _readline(proc, 60.0, f'client {i} ready')
+            assert line == 'ready', line
+        for proc in clients:  # the barrier: all four step at once
+            proc.stdin.write('go\n')
+            proc.stdin.flush()
+        results = []
+        for i, proc in enumerate(clients):
+            out, _ = proc.communicate(timeout=SECONDS + 30)
+            assert proc.returncode == 0, (tmp_path / f'client{i}.log').read_text()[-2000:]
+            results.append(json.loads(out.strip().splitlines()[-1]))
+        assert sim.poll() is None, (tmp_path / 'sim.log').read_text()[-2000:]
+    finally:
+        for proc in clients:
+            stop_process(proc)
+        code = stop_process(sim)
+    calls, retries = sum(r['calls'] for r in results), sum(r['retries'] for r in results)
+    episodes = sum(r['episodes'] for r in results)
+    print(f'\n{CLIENTS} clients on one sim_node for {SECONDS:.0f} s: {calls} calls, {episodes} episodes, {retries} '
+          f'retries (replies not there after 1 s: lost, answered again from the reply cache); per client: '
+          f'{[(r["calls"], r["retries"]) for r in results]}')
+    assert code == 0, (tmp_path / 'sim.log').read_text()[-2000:]
+    assert all(r['failed'] == 0 for r in results), [r['errors'] for r in results]
+    # each client steps a few hundred times a second when alone; four on two shared cores still make thousands
+    assert all(r['calls'] >= 500 for r in results), results
+
+
+class LossyStepServer:
+    """A Step service in a context of its own, spun in a daemon thread. The first reply to every 3rd request_id
+    (the 3rd, 6th, ... id it sees) is never sent; `acts` counts the handler's runs per request_id."""
+
+    def __init__(self, name, cache):
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
+        self.node = rclpy.create_node('lossy_step_server', context=self.context)
+        self.executor = SingleThreadedExecutor(context=self.context)
+        self.executor.add_node(self.node)
+        self.acts, self.ids, self.dropped = {}, [], 0
+        self._current = None  # request_id of the request whose reply is being sent (one executor thread)
+        self._replied = set()
+        callback = guarded(self.node.get_logger(), self._step, cache)
+
+        def on_request(request, response):
+            self._current = int(request.request_id)
+            if self._current not in self.ids:
+                self.ids.append(self._current)
+            return callback(request, response)
+        self.service = self.node.create_service(Step, name, on_request)
+        send = self.service.send_response
+
+        def lossy_send(response, header):
+            rid = self._current
+            first = rid not in self._replied
+            self._replied.add(rid)
+            if first and (self.ids.index(rid) + 1) % 3 == 0:
+                self.dropped += 1  # lost: the client never hears of it
+                return
+            send(response, header)
+        self.service.send_response = lossy_send
+        self._stop = threading.Event()
+        self.thread = threading.Thread(target=self._spin, name='lossy_step_server', daemon=True)
+        self.thread.start()
+
+    def _step(self, request, response):
+        rid = int(request.request_id)
+        self.acts[rid] = self.acts.get(rid, 0) + 1
+        response.success = True
+        response.message = f'acted on {request.action.discrete}'
+        return response
+
+    def _spin(self):
+        while not self._stop.is_set():
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def close(self):
+        self._stop.set()
+        self.thread.join(timeout=10)
+        assert not self.thread.is_alive(), 'the server thread did not stop'
+        self.executor.shutdown()
+        self.node.destroy_node()  # before its context (Fast DDS teardown, see helpers.ros_proc.ros_client)
+        rclpy.shutdown(context=self.context)
+
+
+def lost_reply_run(calls=30, cache_factory=ReplyCache, retry_after_s=0.2, timeout_s=10.0):
+    """`calls` Step calls through WorkerLink against the lossy server: (answers, server, link.retries)."""
+    name = f'/lossy{os.getpid()}/step'
+    server = LossyStepServer(name, cache_factory() if cache_factory else None)
+    link = None
+    try:
+        link = WorkerLink(0, Endpoints(timeout_s=timeout_s, retry_after_s=retry_after_s), node_name='lossy_client')
+        answers = [link.call(Step, name, Step.Request(action=Action(discrete=i))) for i in range(calls)]
+        return answers, server, link.retries
+    finally:
+        if link is not None:
+            link.close()
+        server.close()
+
+
+def test_a_lost_reply_is_retried_with_its_request_id_and_acted_on_once():
+    started = time.monotonic()
+    answers, server, retries = lost_reply_run()
+    assert [(a.success, a.message) for a in answers] == [(True, f'acted on {i}') for i in range(30)]
+    assert len(server.ids) == 30 and set(server.acts) == set(server.ids)
+    assert all(n == 1 for n in server.acts.values()), server.acts  # the retries were answered from the cache
+    assert server.dropped == 10 and retries == server.dropped, (server.dropped, retries)
+    assert time.monotonic() - started < 30
