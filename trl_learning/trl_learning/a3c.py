@@ -344,6 +344,10 @@ class A3C:
                     if time.monotonic() > deadline:
                         raise TimeoutError(f'A3C.train: workers still running after {timeout_s} s')
                     continue
+                # the steps done when the learner takes the outcome in (>= the worker's count at the episode's end,
+                # by at most the other workers' current rollouts): outcomes of two workers can cross in the
+                # queue, and a count taken here never runs backwards (metrics.csv, learning curves)
+                outcome.global_steps = max(outcome.global_steps, counter.value)
                 results.append(outcome)
                 if outcome_sink:
                     outcome_sink(outcome)

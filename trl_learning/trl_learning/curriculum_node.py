@@ -369,7 +369,7 @@ class CurriculumNode:
 
     def close(self) -> None:
         self.service.close()
-        self.thread.join(timeout=10)
+        self.thread.join(timeout=2)  # a loop stuck in a driver call is a daemon: it must not hold the exit
         if self._keyframe_link is not None:
             self._keyframe_link.close()
 

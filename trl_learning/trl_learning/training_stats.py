@@ -86,7 +86,7 @@ class MetricsCsv:
                 f.truncate(data.rfind(b'\n') + 1)
         rows = read_metrics(self.path)
         if rows:
-            self.last_env_steps = int(rows[-1]['env_steps'])
+            self.last_env_steps = int(max(r['env_steps'] for r in rows))
 
     def append(self, o: EpisodeOutcome) -> None:
         self._writer.writerow([f'{o.wall_time:.3f}', o.global_steps, o.worker, o.phase_index, o.start_id,
