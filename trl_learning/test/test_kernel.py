@@ -98,3 +98,58 @@ def test_observation_of_another_size_is_an_error():
     det.observe(np.zeros(4))
     with pytest.raises(ValueError, match='3 values'):
         det.observe(np.zeros(3))
+
+
+# --- boundaries (issue 17): rho exactly at the threshold, delta above a difference
+
+AT_09 = 0.3245928459745012  # kernel([0], [AT_09]) is exactly 0.9 in float64 (checked below)
+
+
+def test_rho_exactly_at_the_threshold_is_not_a_revisit():
+    # revisit iff rho > 0.9, strictly (paper: "if rho is larger than 0.9"); catches `>` -> `>=` in observe()
+    assert kernel([0.0], [AT_09]) == 0.9 and kernel_matrix([[0.0]], [[AT_09]])[0, 0] == 0.9
+    det = RevisitDetector(window=2, threshold=0.9)
+    det.observe(np.array([0.0]))
+    assert det.rho(np.array([AT_09])) == 0.9
+    assert det.observe(np.array([AT_09])) is False
+    just_inside = AT_09 - 1e-9  # k ~ 0.9 + 6e-10
+    det = RevisitDetector(window=2, threshold=0.9)
+    det.observe(np.array([0.0]))
+    assert kernel([0.0], [just_inside]) > 0.9 and det.observe(np.array([just_inside])) is True
+
+
+def test_the_hybrid_reward_uses_the_strict_threshold_of_the_config():
+    from trl_learning.hybrid_reward import HybridReward
+    shaper = HybridReward(TRLConfig(variant='plain'), max_episode_steps=10)  # d = 2, threshold 0.9
+    shaper.start_episode(np.array([0.0]))
+    terms = shaper.shape(np.array([[AT_09], [0.0]]), [0.0, 0.0])
+    assert terms.revisited.tolist() == [False, True]  # at 0.9: no revisit; the start again: k = 1, a revisit
+
+
+def test_delta_larger_than_the_squared_difference_gives_one():
+    # Eq. 1 subtracts delta from the *squared* difference per dimension, floored at 0: with delta = 0.3 the
+    # differences 0.5 (0.25) and 0.2 (0.04) both count as 0. An |x - y| - delta rule would give 0.2 -> e^-0.04;
+    # a missing floor e^+0.31 > 1.
+    assert kernel([0, 0], [0.5, 0.2], delta=0.3) == 1.0
+    assert kernel([0, 0], [0.5, 0.2], delta=0.26) == 1.0
+    assert kernel([0, 0], [0.5, 0.2], delta=0.24) == pytest.approx(math.exp(-0.01))
+    assert kernel_matrix([[0, 0]], [[0.5, 0.2]], delta=0.3)[0, 0] == 1.0
+
+
+def test_the_detector_and_the_hybrid_reward_pass_delta_on():
+    # k([0], [0.5]) = e^-0.25 ~ 0.78: no revisit without delta, k = 1 (a revisit) with delta = 0.3
+    for delta, expected in ((0.0, False), (0.3, True)):
+        det = RevisitDetector(window=2, delta=delta)
+        det.observe(np.array([0.0]))
+        assert det.observe(np.array([0.5])) is expected
+    from trl_learning.hybrid_reward import HybridReward
+    shaper = HybridReward(TRLConfig(variant='plain', kernel_delta=0.3), max_episode_steps=10)
+    shaper.start_episode(np.array([0.0]))
+    assert shaper.shape(np.array([[0.5]]), [0.0]).revisited.tolist() == [True]
+
+
+def test_the_detector_passes_sigma_on():
+    # k([0], [0.5]) = e^-0.25 ~ 0.78 < 0.9; with sigma = 4, e^-0.0625 ~ 0.94 > 0.9
+    det = RevisitDetector(window=2, sigma=4.0)
+    det.observe(np.array([0.0]))
+    assert det.observe(np.array([0.5])) is True

@@ -64,3 +64,39 @@ def test_empty_or_malformed_keyframes_are_refused():
         KeyframeScheme([np.zeros(DIMS), np.zeros(3)], env, cfg, rng)
     with pytest.raises(ValueError, match='phase_size'):
         KeyframeScheme([np.zeros(DIMS)], env, TRLConfig(phase_size=0), rng)
+
+
+# --- boundary (issue 17): J exactly at 0.3 K
+
+def test_j_exactly_three_tenths_of_k_does_not_jump():
+    # sigma = 0.01 makes a far pair's k = e^-1200 = 0.0 exactly and a match's k = 1: J = covered exactly.
+    # K = 10: 0.3 K = 3.0; J = 3.0 must not jump (J > 0.3 K, strictly); catches `>` -> `>=` in jump()
+    k = 10
+    cfg = TRLConfig(phase_size=k, kernel_sigma=0.01)
+    assert cfg.keyframe_coverage * k == 3.0
+    for covered, jumps in ((3, False), (4, True)):
+        scheme = KeyframeScheme([np.zeros(DIMS)], VectorEnv(), cfg, np.random.default_rng(0))
+        q = scheme.remaining[0]
+        assert scheme.coverages(_phase(q, covered, k)) == [float(covered)]
+        assert (scheme.jump(_phase(q, covered, k)) is not None) == jumps
+
+
+def test_the_coverage_limit_comes_from_the_config():
+    # keyframe_coverage = 0.5, K = 10: 5 matches do not jump, 6 do (catches a hard-coded 0.3 or a K of its own)
+    k = 10
+    cfg = TRLConfig(phase_size=k, kernel_sigma=0.01, keyframe_coverage=0.5)
+    for covered, jumps in ((5, False), (6, True)):
+        scheme = KeyframeScheme([np.zeros(DIMS)], VectorEnv(), cfg, np.random.default_rng(0))
+        q = scheme.remaining[0]
+        assert (scheme.jump(_phase(q, covered, k)) is not None) == jumps
+
+
+def test_coverage_uses_the_config_kernel_parameters():
+    # a phase of states 0.5 off Q in one dimension: e^-0.25 each with sigma 1, delta 0; 1 each with delta 0.3
+    k = 4
+    near = [np.eye(DIMS)[1] * 0.5 + np.eye(DIMS)[0] * i * 10 for i in range(k)]
+    plain = KeyframeScheme([np.zeros(DIMS)], VectorEnv(), TRLConfig(phase_size=k), np.random.default_rng(0))
+    forgiving = KeyframeScheme([np.zeros(DIMS)], VectorEnv(), TRLConfig(phase_size=k, kernel_delta=0.3),
+                               np.random.default_rng(0))
+    assert plain.coverages(near)[0] == pytest.approx(k * math.exp(-0.25))
+    assert forgiving.coverages(near)[0] == pytest.approx(k)

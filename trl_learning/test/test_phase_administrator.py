@@ -123,3 +123,39 @@ def test_fixed_step_size_ablation():
 def test_empty_phase_is_an_error():
     with pytest.raises(ValueError, match='current phase is empty'):
         _admin().extend([], 1, [], ScriptedEnv([]), lambda s, m: 0.5, np.random.default_rng(0))
+
+
+# --- issue 17: Eq. 4's mean excludes N_i; the alpha/beta filter at its exact bounds
+
+def test_the_mean_excludes_the_phase_s_own_n():
+    # mean(N_1) = 10, z = 2: ceil(100 / (1 + e^2)) = 12; with N_i in the mean (11, z = 1) it would be 27
+    assert step_size(100, 12, [10]) == 12
+    assert step_size(100, 9, [10, 12]) == 89        # mean 11, z = -2: ceil(88.08)
+    assert step_size(100, 11, [10, 12, 9]) == 34    # mean 31/3, z = 2/3: ceil(33.93)
+
+
+def test_the_administrator_passes_n_i_and_the_earlier_ns_to_eq4():
+    env = ScriptedEnv([1])
+    ext = _admin(phase_size=1, max_walk_steps=100).extend([0], 12, [10], env, lambda s, m: 0.5,
+                                                           np.random.default_rng(0))
+    assert ext.step_size == 12 and env.walks == [12]
+
+
+@pytest.mark.parametrize('alpha,beta', [(0.1, 0.9), (0.3, 0.7)])
+def test_rates_exactly_at_alpha_or_beta_are_rejected(alpha, beta):
+    # Alg. 2 (and TRLConfig): keep iff alpha < SuccessRate < beta, both strict. A rate of exactly alpha is too
+    # hard, exactly beta too easy. Catches `<` -> `<=` on either bound, and bounds not taken from the config.
+    rates = {1: alpha, 2: beta, 3: (alpha + beta) / 2}
+    env = ScriptedEnv([1, 2, 3])
+    ext = _admin(phase_size=1, success_lower=alpha, success_upper=beta).extend(
+        [0], 5, [], env, lambda s, m: rates[s], np.random.default_rng(0))
+    assert ext.states == [3] and ext.status == 'full'
+    assert (ext.too_hard, ext.too_easy, ext.candidates) == (1, 1, 3)
+
+
+def test_a_rate_exactly_at_alpha_counts_as_too_hard_for_the_walk_adaptation():
+    # K rejections at exactly alpha are "too hard": the walk is halved (not doubled as for too easy ones)
+    env = ScriptedEnv(range(1, 1000))
+    ext = _admin(phase_size=2, candidate_budget=2, max_walk_steps=16).extend(
+        [0], 1, [1], env, lambda s, m: 0.1, np.random.default_rng(0))
+    assert env.walks == [8, 8, 4, 4] and ext.too_hard == 4 and ext.too_easy == 0

@@ -177,3 +177,51 @@ def test_when_everything_is_easy_the_task_start_is_probed(probe):
         assert sources == ['goal', 'task'] and result.phases[-1].states == [0] and 0 in trainer.rates_asked
     else:      # easy phases move outward (farthest from P_i first) until one holds the start
         assert 'task' not in sources and len(sources) > 2 and 0 in result.phases[-1].states
+
+
+# --- issue 17: seeds, exact thresholds in the loop
+
+def _short_run(config_seed, trainer_seed=0):
+    """Three phases on the toy chain; the trainer's own seed held fixed, so only TRLConfig.seed varies."""
+    cfg = TRLConfig(variant='plain', phase_size=8, max_walk_steps=8, seed=config_seed, max_phases=3)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+    trainer = TabularQTrainer(env, cfg, seed=trainer_seed, max_episodes_per_phase=200)
+    result = run_curriculum(env, trainer, cfg, record_states=True)
+    return [(p.source, p.step_size, p.iterations, p.states) for p in result.phases]
+
+
+def test_the_config_seed_drives_the_curriculum():
+    # catches an ignored seed (a fixed or unseeded rng in run_curriculum): same seed, same phases; another
+    # seed (same trainer), other start sets
+    a, b, c = _short_run(1), _short_run(1), _short_run(2)
+    assert a == b
+    assert [s for *_, s in a] != [s for *_, s in c]
+
+
+def test_meets_is_strict_at_the_task_match_threshold():
+    at_09 = 0.3245928459745012  # k([at_09], [0]) == 0.9 exactly
+    cfg = TRLConfig()
+    assert not meets(np.array([[at_09]]), np.array([[0.0]]), cfg)
+    assert meets(np.array([[at_09 - 1e-9]]), np.array([[0.0]]), cfg)
+
+
+class _MastersUpTo(_MasterOfAll):
+    """Every candidate too easy (rate 1); the task start's SuccessRate is `task_rate`."""
+
+    def __init__(self, task_rate):
+        super().__init__()
+        self.task_rate = task_rate
+
+    def success_rate(self, state, rollouts):
+        self.rates_asked.append(state)
+        return self.task_rate if state == 0 else 1.0
+
+
+@pytest.mark.parametrize('task_rate,ends_on_task', [(0.9, True), (0.8, False)])
+def test_the_task_start_probe_accepts_a_rate_of_exactly_beta(task_rate, ends_on_task):
+    # documented (TRLConfig.probe_task_start_when_easy): P_task is next when its SuccessRate >= beta
+    cfg = TRLConfig(variant='plain', phase_size=4, max_walk_steps=4, max_phases=40, seed=0)
+    trainer = _MastersUpTo(task_rate)
+    result = run_curriculum(ChainMDP(length=LENGTH, max_steps=5 * LENGTH), trainer, cfg, record_states=True)
+    assert result.status == 'done'
+    assert ([p.source for p in result.phases] == ['goal', 'task']) == ends_on_task

@@ -122,7 +122,8 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
 
     def train(states, source, x, extension=None) -> PhaseRecord:
         starts = list(states)
-        if config.keeps_history and history:
+        # RCG's replay: about rcg_replay_fraction of the training starts, at least one; none for a fraction of 0
+        if config.keeps_history and history and config.rcg_replay_fraction > 0:
             n_old = int(round(config.rcg_replay_fraction / (1 - config.rcg_replay_fraction) * len(starts)))
             picks = rng.integers(len(history), size=max(1, n_old))
             starts += [history[int(p)] for p in picks]
