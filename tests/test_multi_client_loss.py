@@ -23,7 +23,7 @@ from trl_msgs.msg import Action
 from trl_msgs.srv import Step
 
 from helpers.ros_proc import REPO, python, start_process, stop_process
-from trl_learning.ros_workers import Endpoints, WorkerLink
+from trl_learning.ros_workers import Endpoints, ServiceError, WorkerLink
 from trl_sim.node_runtime import guarded
 from trl_sim.reply_cache import ReplyCache
 
@@ -157,3 +157,11 @@ def test_a_lost_reply_is_retried_with_its_request_id_and_acted_on_once():
     assert all(n == 1 for n in server.acts.values()), server.acts  # the retries were answered from the cache
     assert server.dropped == 10 and retries == server.dropped, (server.dropped, retries)
     assert time.monotonic() - started < 30
+
+
+def test_a_peer_that_never_answers_is_an_error_after_timeout_s_even_with_a_longer_retry_wait():
+    """The first attempt's wait is capped at the call's deadline (a retry_after_s above timeout_s once hung)."""
+    started = time.monotonic()
+    with pytest.raises(ServiceError, match='no answer to 1 attempts within 2.0 s'):
+        lost_reply_run(calls=3, retry_after_s=1e6, timeout_s=2.0)  # the third call's reply is dropped
+    assert time.monotonic() - started < 20

@@ -262,9 +262,6 @@ def test_malformed_requests_are_refused_and_change_nothing(tmp_path):
     assert all(code == 0 for code in codes.values()), f'{codes}\n{_logs(tmp_path, procs)}'
 
 
-
-@pytest.mark.xfail(strict=True, reason='tendency_node takes mono8 Maze codes outside 0..4 (one-hot: an all-zero '
-                                       'input): reported, its _batch does not check the codes')
 def test_maze_codes_outside_0_to_4_are_refused(tmp_path):
     """A Maze-code image (mono8: 0 free, 1 wall, 2 exit, 3 agent, 4 outside) with any other value is malformed;
     the node one-hots the codes, so such a cell becomes an all-zero input and the request is answered (and such an
@@ -281,6 +278,7 @@ def test_maze_codes_outside_0_to_4_are_refused(tmp_path):
             episodes=[LabelledEpisode(phase_index=1, success=True, observations=[bad] * 3)]))
         assert proc.poll() is None
         assert not evaluated.success and not stored.success, (evaluated.message, stored.stored_observations)
+        assert 'Maze code 255' in evaluated.message and 'Maze code 255' in stored.message
     finally:
         link.close()
         assert stop_process(proc) == 0, (tmp_path / 'tendency.log').read_text()[-2000:]

@@ -103,7 +103,8 @@ class WorkerLink:
             request.request_id = new_request_id()
         wait = self.endpoints.retry_after_s
         now = time.monotonic()
-        return _Attempt(name, client, request, client.call_async(request), deadline, now + wait, wait)
+        return _Attempt(name, client, request, client.call_async(request), deadline, min(now + wait, deadline),
+                        wait)
 
     def _check(self, a: _Attempt, now: float) -> None:
         """An attempt past its wait: send it again, or give up past the call's deadline."""
@@ -180,7 +181,7 @@ class WorkerLink:
         wait = self.endpoints.retry_after_s
         while True:
             sent = client.send_goal_async(goal, feedback_callback=on_feedback)
-            retry_at = time.monotonic() + wait
+            retry_at = min(time.monotonic() + wait, deadline)
             while not sent.done() and time.monotonic() < retry_at:
                 self.executor.spin_once(timeout_sec=0.05)
             if sent.done():

@@ -171,6 +171,8 @@ class TendencyNode(Node):
                 raise ValueError(f'observation {i}: image of shape {tuple(img.shape)}, this node takes '
                                  f'{tuple(self.config.obs_shape)}')
             if self.one_hot:
+                if img.size and int(img.max()) >= MAZE_CODES:  # one-hot would make such cells all-zero inputs
+                    raise ValueError(f'observation {i}: Maze code {int(img.max())}, codes are 0..{MAZE_CODES - 1}')
                 img = encode_observation(img, 'maze_codes')
             elif img.ndim == 3:
                 img = img.transpose(2, 0, 1)
