@@ -5,8 +5,6 @@ import subprocess
 
 import numpy as np
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
 from sensor_msgs.msg import Image
 from trl_msgs.msg import Action
 from trl_msgs.srv import GetState, Reset, SetState, Step
@@ -25,24 +23,22 @@ def ros(tmp_path):
     """Two sim nodes (maze7 under /w0, maze40 under /w1) and a client node in this process."""
     procs = [start_process([SIM, '--ros-args', '-p', f'task:={task}', '-p', 'seed:=3', '-r', f'__ns:=/{ns}'],
                            tmp_path / f'{ns}.log') for ns, task in (('w0', 'maze7'), ('w1', 'maze40'))]
-    context = rclpy.Context()
-    rclpy.init(context=context)
-    node = rclpy.create_node('sim_test_client', context=context)
-    executor = SingleThreadedExecutor(context=context)
-    executor.add_node(node)
-    clients = {}
-    for ns in ('w0', 'w1'):
-        for name, srv in (('reset', Reset), ('step', Step), ('set_state', SetState), ('get_state', GetState)):
-            client = node.create_client(srv, f'/{ns}/sim_node/{name}')
-            assert client.wait_for_service(timeout_sec=30.0), (tmp_path / f'{ns}.log').read_text()
-            clients[ns, name] = client
+    try:
+        with ros_client('sim_test_client') as (node, executor):  # the node is destroyed before its context
+            clients = {}
+            for ns in ('w0', 'w1'):
+                for name, srv in (('reset', Reset), ('step', Step), ('set_state', SetState),
+                                  ('get_state', GetState)):
+                    client = node.create_client(srv, f'/{ns}/sim_node/{name}')
+                    assert client.wait_for_service(timeout_sec=30.0), (tmp_path / f'{ns}.log').read_text()
+                    clients[ns, name] = client
 
-    def call(ns, name, request):
-        return call_service(node, executor, clients[ns, name], request)
-    yield call, node, executor, procs
-    rclpy.shutdown(context=context)
-    for p, ns in zip(procs, ('w0', 'w1')):
-        assert stop_process(p) == 0, (tmp_path / f'{ns}.log').read_text()
+            def call(ns, name, request):
+                return call_service(node, executor, clients[ns, name], request)
+            yield call, node, executor, procs
+    finally:
+        for p, ns in zip(procs, ('w0', 'w1')):
+            assert stop_process(p) == 0, (tmp_path / f'{ns}.log').read_text()
 
 
 def _step(action):
@@ -139,7 +135,10 @@ def test_free_run_steps_from_the_action_topic(tmp_path):
 def test_sigterm_stops_the_node_cleanly(tmp_path):
     import signal
     proc = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/term'], tmp_path / 'term.log')
-    time.sleep(3)  # let it come up
+    with ros_client('term_client') as (node, executor):  # an answer means it spins: its SIGTERM handler is in
+        client = node.create_client(GetState, '/term/sim_node/get_state')
+        assert client.wait_for_service(timeout_sec=30.0), (tmp_path / 'term.log').read_text()
+        assert call_service(node, executor, client, GetState.Request()).success
     assert proc.poll() is None
     proc.send_signal(signal.SIGTERM)
     assert proc.wait(timeout=10) == 0, (tmp_path / 'term.log').read_text()

@@ -93,7 +93,7 @@ def test_sample_round_robins_and_every_ticket_has_an_id_of_its_own():
     with pytest.raises(ValueError, match='waiting'):
         service.sample()
     result = {}
-    t = threading.Thread(target=lambda: result.setdefault('r', service.train_phase(['a', 'b', 'c'])))
+    t = threading.Thread(daemon=True, target=lambda: result.setdefault('r', service.train_phase(['a', 'b', 'c'])))
     t.start()
     service.wait_until(lambda s: s.state == 'training', 5)
     tickets = [service.sample() for _ in range(4)]
@@ -109,7 +109,7 @@ def test_sample_round_robins_and_every_ticket_has_an_id_of_its_own():
 def test_mastery_needs_the_latest_outcome_of_most_starts():
     service = CurriculumService(0.8, phase_episode_budget=50)
     out = {}
-    t = threading.Thread(target=lambda: out.setdefault('r', service.train_phase(list(range(5)))))
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('r', service.train_phase(list(range(5)))))
     t.start()
     service.wait_until(lambda s: s.state == 'training', 5)
     ids = [service.sample().start_id for _ in range(5)]    # slots 0..4
@@ -128,7 +128,7 @@ def test_mastery_needs_the_latest_outcome_of_most_starts():
 def test_bad_and_stale_reports_are_refused_and_not_counted():
     service = CurriculumService(0.8, phase_episode_budget=3, first_generation=1)
     out = {}
-    t = threading.Thread(target=lambda: out.setdefault('r', service.train_phase(['a', 'b'])))
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('r', service.train_phase(['a', 'b'])))
     t.start()
     service.wait_until(lambda s: s.state == 'training', 5)
     ticket = service.sample()
@@ -161,7 +161,7 @@ def test_bad_and_stale_reports_are_refused_and_not_counted():
 def test_success_rate_counts_the_first_m_outcomes_of_the_candidate():
     service = CurriculumService(0.8)
     out = {}
-    t = threading.Thread(target=lambda: out.setdefault('rate', service.success_rate('cand', 4)))
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rate', service.success_rate('cand', 4)))
     t.start()
     service.wait_until(lambda s: service._counted is not None, 5)
     for success in (True, False, False, True, True):
@@ -184,7 +184,7 @@ def test_close_wakes_a_waiting_loop():
             service.train_phase(['a'])
         except CurriculumClosed as exc:
             errors.append(exc)
-    t = threading.Thread(target=loop)
+    t = threading.Thread(target=loop, daemon=True)
     t.start()
     service.wait_until(lambda s: s.state == 'training', 5)
     service.close()
