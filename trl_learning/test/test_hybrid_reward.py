@@ -27,6 +27,14 @@ def test_a_revisited_state_earns_no_tendency():
     assert terms.tendency == pytest.approx([1e-3, 0.0, 1e-3, 0.0])
 
 
+def test_a_revisited_state_keeps_its_task_reward():
+    shaper = HybridReward(TRLConfig(tendency_scale=0.5), max_episode_steps=50, hint_fn=lambda obs: np.ones(len(obs)))
+    shaper.start_episode(_obs(0)[0])
+    terms = shaper.shape(_obs(1, 0), [0.25, 1.0])   # 0 is the reset frame: a revisit, but r_f is not a hint
+    assert terms.revisited.tolist() == [False, True]
+    assert terms.task.tolist() == [0.25, 1.0] and terms.total == pytest.approx([0.75, 1.0])
+
+
 def test_the_window_spans_rollout_segments_of_one_episode():
     shaper = HybridReward(TRLConfig(), max_episode_steps=50, hint_fn=lambda obs: np.ones(len(obs)))
     shaper.start_episode()

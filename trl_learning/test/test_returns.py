@@ -54,6 +54,13 @@ def test_gae_closed_form():
     assert adv[0] == pytest.approx(1.0 - 0.5)    # terminal: no bootstrap, no carry-over
 
 
+def test_gae_truncated_inside_the_rollout_bootstraps_and_does_not_carry_over():
+    r, v, nv = [1.0, 0.0], [0.5, 0.2], [0.3, 0.4]
+    g, lam = 0.9, 0.5
+    adv = gae(r, v, nv, [False, False], [True, False], gamma=g, lam=lam)
+    assert adv == pytest.approx([1.0 + g * 0.3 - 0.5, 0.0 + g * 0.4 - 0.2])  # A_0 = delta_0 with V(s_1') = .3
+
+
 def test_bad_input():
     with pytest.raises(ValueError, match='both terminated and truncated'):
         n_step_returns([1], [0], [0], [True], [True], 0.9)
