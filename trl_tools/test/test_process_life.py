@@ -191,11 +191,17 @@ def test_a3c_workers_die_with_their_parent(tmp_path):
         assert took < 1.5, took
     finally:
         parent.kill()
-        for pid in workers:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        _kill_all(workers)
+
+
+
+def _kill_all(pids):
+    """Leave nothing behind, whatever the test got to."""
+    for pid in pids:
+        try:
+            os.kill(pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
 
 
 _STUBBORN_NODE = '''
@@ -239,11 +245,7 @@ def test_a_node_that_outlives_the_sigterm_is_killed_with_its_group_by_the_reaper
         assert took < REAPER_GRACE_S + 1.0, took
     finally:
         launcher.kill()
-        for pid in pids:
-            try:
-                os.kill(pid, signal.SIGKILL)
-            except ProcessLookupError:
-                pass
+        _kill_all(pids)
 
 
 def test_after_a_clean_stop_the_reaper_is_gone_and_kills_nothing(tmp_path):
