@@ -2,7 +2,8 @@
 end. After every kill the run's files agree (issue: crash-consistent checkpoints):
 - curriculum.json's phases_done P and tendency.pt's trained_phase T: T == P or T == P + 1 (the tendency's save
   comes first; a resumed curriculum that redoes phase T makes the tendency node roll back, and then T == P);
-- policy.pt loads; metrics.csv's env_steps never run backwards, within a segment or across a resume;
+- policy.pt loads, and was saved on the way out whenever another node was the one killed; metrics.csv's
+  env_steps never run backwards, within a segment or across a resume;
 - the launcher exits 1 naming the killed node.
 At the end: the curriculum is done, T == P, and the evaluation ran."""
 import json
@@ -76,6 +77,7 @@ def _train(args, log):
                             env=dict(os.environ, PYTHONUNBUFFERED='1'))
 
 
+@pytest.mark.timeout(1500)  # an end-to-end run: minutes under load
 def test_sigkill_each_node_once_then_resume_to_the_end(tmp_path):
     runs = tmp_path / 'runs'
     logs = []
@@ -101,6 +103,7 @@ def test_sigkill_each_node_once_then_resume_to_the_end(tmp_path):
                   f'a phase to train before killing {victim}')
             pid = _wait(lambda: _pid_of(victim, run_dir), 30, f'the {victim} process')
             os.kill(pid, signal.SIGKILL)
+            killed_at = time.time()
             rc = proc.wait(timeout=90)
             log.seek(0)
             out = log.read()
@@ -108,6 +111,8 @@ def test_sigkill_each_node_once_then_resume_to_the_end(tmp_path):
             assert any(f'{label} killed by SIGKILL' in line for line in out.splitlines()), out[-2000:]
             p, t, state, steps = _consistent(run_dir)
             assert steps and (not before[1] or steps[0] == before[1][0])  # the same file, grown
+            if victim != 'policy_node':  # the policy saved on its way out, with a peer dead and its calls hanging
+                assert (run_dir / 'policy.pt').stat().st_mtime >= killed_at, f'no policy.pt saved after {victim}'
             before = (p, steps)
         log = open(tmp_path / 'launcher-final.log', 'w+')
         logs.append(log)

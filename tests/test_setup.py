@@ -19,6 +19,7 @@ def _mtimes(*paths):
     return [p.stat().st_mtime_ns for p in paths]
 
 
+@pytest.mark.timeout(900)  # a (re)build of the environment
 def test_second_run_is_a_no_op():
     first = _run()
     assert first.returncode == 0, first.stderr
@@ -66,6 +67,7 @@ def repo_copy(tmp_path):
     return dst
 
 
+@pytest.mark.timeout(900)  # a (re)build of the environment
 def test_interrupted_build_is_not_trusted_by_the_next_run(repo_copy):
     proc = subprocess.Popen([str(repo_copy / 'scripts' / 'setup.sh')], cwd=repo_copy, stderr=subprocess.PIPE,
                             text=True, start_new_session=True)

@@ -109,6 +109,7 @@ def _start_train(tmp_path, *extra):
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
 
+@pytest.mark.timeout(1200)  # an end-to-end run: minutes under load
 def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind(tmp_path):
     """One run, as a user would have it: start with --record, Ctrl-C after two phases, --resume to the end."""
     proc = _start_train(tmp_path, '--record')
@@ -132,7 +133,8 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
     assert 'phase 1 ' in output and 'env steps' in output and 'hint rate' in output  # live progress
     assert not _no_orphans(run)
     before = _rows(run / 'phases.csv')
-    steps_before = max(int(r['env_steps']) for r in _rows(run / 'metrics.csv'))
+    rows_before = _rows(run / 'metrics.csv')
+    steps_before = max(int(r['env_steps']) for r in rows_before)
     assert (run / 'policy.pt').is_file() and (run / 'curriculum.json').is_file()
     info = bag_info(run / 'bag')  # the interrupted part's bag was finalised
     assert {t.name for t in info.topics} >= {'/trl/curriculum_node/phase_status', '/trl/policy_node/stats'}
@@ -155,21 +157,32 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
 
     phases = _rows(run / 'phases.csv')
     after = phases[len(before):]
-    if after:  # the curriculum continued after its last saved phase, not from phase 1
-        assert int(after[0]['phase_index']) == int(before[-1]['phase_index']) + 1 and after[0]['source'] != 'goal'
+    assert after, 'the resumed run trained no phase'  # maze5 needs more than the two phases before the Ctrl-C
+    # the curriculum continued after its last saved phase, not from phase 1
+    assert int(after[0]['phase_index']) == int(before[-1]['phase_index']) + 1 and after[0]['source'] != 'goal'
     assert phases[0]['source'] == 'goal' and len(phases) >= 2                # phases advanced
     assert [int(p['phase_index']) for p in phases] == list(range(1, len(phases) + 1))
     assert all(int(p['iterations']) >= 1 for p in phases)                    # outcomes were counted
     assert json.loads((run / 'curriculum.json').read_text())['status'] == 'done'
     status = json.loads((run / 'status.json').read_text())
     assert status['state'] == 'done' and status['episodes_reported'] > 0
+    assert status['refused_outcomes'] == 0  # 'done' itself needs the final window mastered (train_final)
     metrics = _rows(run / 'metrics.csv')
-    assert max(int(r['env_steps']) for r in metrics) > steps_before         # steps continue from the checkpoint
-    assert sum(int(r['hinted_steps']) for r in metrics) > 0                   # hints arrived
-    assert any(float(r['tendency_return']) != 0 for r in metrics)            # and shaped the reward
+    resumed_rows = metrics[len(rows_before):]
+    assert resumed_rows and min(int(r['env_steps']) for r in resumed_rows) >= steps_before  # the count goes on
+    steps = [int(r['env_steps']) for r in metrics]
+    assert steps == sorted(steps)                                             # and never runs backwards
+    # hints: none in phase 1 (Alg. 1: the classifier has seen nothing), and from phase 2 on they shape the reward
+    phase1 = [r for r in metrics if int(r['phase_index']) == 1]
+    later = [r for r in metrics if int(r['phase_index']) >= 2]
+    assert phase1 and all(float(r['tendency_return']) == 0 for r in phase1)
+    assert sum(int(r['hinted_steps']) for r in later) > 0
+    assert sum(float(r['tendency_return']) != 0 for r in later) > 0.5 * len(later), 'hints were mostly 0'
     assert max(int(r['phase_index']) for r in metrics) == len(phases) + 1     # + the final task-start stage
     ev = json.loads((run / 'eval.json').read_text())
-    assert ev['episodes'] == 10 and 0 <= ev['success_rate'] <= 1
+    # sampled actions from the task start after the final window reached the 80 % mastery threshold: a policy
+    # that learned nothing succeeds in ~0 of these (maze5: 12 steps to the exit, 60 allowed)
+    assert ev['episodes'] == 10 and ev['success_rate'] >= 0.5, ev
     for png in ('learning_curve.png', 'phase_scatter.png'):
         img = cv2.imread(str(run / png))
         assert img is not None and img.shape == (500, 800, 3) and img.min() < 100  # drawn, not blank
