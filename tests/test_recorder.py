@@ -22,6 +22,17 @@ RECORDER = str(INSTALL / 'trl_tools/lib/trl_tools/recorder')
 TRL = str(INSTALL / 'trl_tools/lib/trl_tools/trl')
 
 
+def _flushed(bag, least):
+    """metadata.yaml (rewritten by the recorder after every flush) counts at least `least[topic]` per topic."""
+    import yaml
+    try:
+        info = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    except (OSError, KeyError, TypeError, yaml.YAMLError):
+        return False
+    counts = {t['topic_metadata']['name']: t['message_count'] for t in info.get('topics_with_message_count') or []}
+    return all(counts.get(topic, 0) >= n for topic, n in least.items())
+
+
 def test_records_topics_and_finalises_on_sigterm(tmp_path):
     bag = tmp_path / 'bag'
     sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/rec'], tmp_path / 'sim.log')
@@ -42,7 +53,9 @@ def test_records_topics_and_finalises_on_sigterm(tmp_path):
             for i in range(10):
                 call_service(node, executor, step, Step.Request(action=Action(discrete=i % 4)))
                 pub.publish(PhaseStatus(phase_index=2, k=20, success_rate=0.5, state='training'))
-            time.sleep(1.0)  # let the last messages arrive
+            # the recorder flushes every second: wait until its metadata counts what was sent
+            while time.monotonic() < deadline and not _flushed(bag, {'/rec/sim_node/image_raw': 10, '/rec/status': 10}):
+                executor.spin_once(timeout_sec=0.1)
         rec.send_signal(signal.SIGTERM)
         assert rec.wait(timeout=15) == 0, (tmp_path / 'rec.log').read_text()
     finally:
