@@ -222,3 +222,26 @@ def test_mujoco_set_state_refuses_what_the_physics_cannot_take(tmp_path):
             assert call('step', _step(1)).success
     finally:
         assert stop_process(proc) == 0, (tmp_path / 'mjset.log').read_text()
+
+
+def test_parameters_are_read_only_and_a_set_is_refused_with_the_reason(tmp_path):
+    """A node reads its parameters once, at start: `ros2 param set` (the SetParameters service) must be refused,
+    not accepted and silently ignored."""
+    from rcl_interfaces.msg import Parameter, ParameterValue, ParameterType
+    from rcl_interfaces.srv import DescribeParameters, SetParameters
+    proc = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/ro'], tmp_path / 'ro.log')
+    try:
+        with ros_client('ro_client') as (node, executor):
+            setp = node.create_client(SetParameters, '/ro/sim_node/set_parameters')
+            describe = node.create_client(DescribeParameters, '/ro/sim_node/describe_parameters')
+            assert setp.wait_for_service(timeout_sec=30.0), (tmp_path / 'ro.log').read_text()
+            value = ParameterValue(type=ParameterType.PARAMETER_STRING, string_value='maze40')
+            result = call_service(node, executor, setp, SetParameters.Request(
+                parameters=[Parameter(name='task', value=value)])).results[0]
+            assert not result.successful and 'read-only' in result.reason, result
+            assert describe.wait_for_service(timeout_sec=30.0)
+            [desc] = call_service(node, executor, describe,
+                                  DescribeParameters.Request(names=['task'])).descriptors
+            assert desc.read_only and desc.description
+    finally:
+        assert stop_process(proc) == 0

@@ -103,7 +103,8 @@ class TendencyNode(Node):
         super().__init__('tendency_node')
         defaults, values = TendencyNodeConfig(), {}
         for field in dataclasses.fields(TendencyNodeConfig):
-            desc = ParameterDescriptor(description=TendencyNodeConfig.DESCRIPTIONS[field.name])
+            # read-only: read once, at start; `ros2 param set` is refused, not silently ignored
+            desc = ParameterDescriptor(description=TendencyNodeConfig.DESCRIPTIONS[field.name], read_only=True)
             values[field.name] = self.declare_parameter(field.name, getattr(defaults, field.name), desc).value
         values['obs_shape'] = [int(v) for v in values['obs_shape']]
         self.config = cfg = TendencyNodeConfig(**values).validate()

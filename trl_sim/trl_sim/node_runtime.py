@@ -151,7 +151,8 @@ def declare_config(node, cls, prefix: str = '', descriptions: dict = None, skip=
         if field.name in skip:
             continue
         name, default = prefix + field.name, getattr(defaults, field.name)
-        desc = ParameterDescriptor(description=docs.get(field.name, ''), dynamic_typing=True)
+        # read-only: a node reads its parameters once, at start; `ros2 param set` is refused, not silently ignored
+        desc = ParameterDescriptor(description=docs.get(field.name, ''), dynamic_typing=True, read_only=True)
         if isinstance(default, list) and not default:
             declared = node.declare_parameter(name, Parameter.Type.STRING_ARRAY, desc).value
         else:

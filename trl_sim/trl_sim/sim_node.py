@@ -65,7 +65,8 @@ class SimNode(Node):
         defaults = SimNodeConfig()
         values = {}
         for field in dataclasses.fields(SimNodeConfig):
-            desc = ParameterDescriptor(description=SimNodeConfig.DESCRIPTIONS[field.name])
+            # read-only: read once, at start; `ros2 param set` is refused, not silently ignored
+            desc = ParameterDescriptor(description=SimNodeConfig.DESCRIPTIONS[field.name], read_only=True)
             values[field.name] = self.declare_parameter(field.name, getattr(defaults, field.name), desc).value
         self.config = SimNodeConfig(**values).validate()
         cfg = self.config

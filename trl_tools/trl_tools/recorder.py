@@ -30,9 +30,11 @@ class Recorder(Node):
     def __init__(self):
         super().__init__('recorder')
         p = self.declare_parameter
-        self.topics = list(p('topics', [''], ParameterDescriptor(description='topics to record (absolute names)')).value)
-        output = p('output', '', ParameterDescriptor(description='bag folder to create (must not exist)')).value
-        storage = p('storage', 'sqlite3', ParameterDescriptor(description=f'one of {sorted(STORAGES)}')).value
+        def desc(text):  # read-only: read once, at start; `ros2 param set` is refused, not silently ignored
+            return ParameterDescriptor(description=text, read_only=True)
+        self.topics = list(p('topics', [''], desc('topics to record (absolute names)')).value)
+        output = p('output', '', desc('bag folder to create (must not exist)')).value
+        storage = p('storage', 'sqlite3', desc(f'one of {sorted(STORAGES)}')).value
         self.topics = [t for t in self.topics if t]
         if not self.topics:
             raise ValueError('parameter topics: give at least one topic to record')
