@@ -32,11 +32,14 @@ from trl_learning.ros_driver import RosStateDriver
 from trl_learning.ros_workers import Endpoints, WorkerLink
 from trl_learning.trl_config import TRLConfig
 from trl_learning.trl_loop import ResumePoint, run_curriculum
-from trl_sim.node_runtime import declare_config, guarded, run_node
+from trl_sim.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
 from trl_sim.reply_cache import ReplyCache
 from trl_sim.state_files import entry_from_state, load_states, state_from_entry
 
 RESUME_FORMAT = 'trl-curriculum-resume/1'
+# TRLConfig fields the curriculum does not use, and the node that does
+REWARD_PARAMETERS = {'tendency_scale': 'policy_node', 'revisit_threshold': 'policy_node',
+                     'revisit_window_fraction': 'policy_node', 'hint_mapping': 'tendency_node'}
 
 
 @dataclasses.dataclass
@@ -148,9 +151,12 @@ class CurriculumNode:
         self.node = self.ros_node = node = rclpy.create_node('curriculum_node')
         self.config = declare_config(node, CurriculumNodeConfig).validate()
         try:
-            self.trl = declare_config(node, TRLConfig).validate()
+            # the reward constants are the policy node's (and hint_mapping the tendency node's): not declared
+            # here, so that setting them on the curriculum is refused rather than silently ignored
+            self.trl = declare_config(node, TRLConfig, skip=REWARD_PARAMETERS).validate()
         except ValueError as exc:
             raise ValueError(str(exc).replace('TRLConfig.', 'parameter ')) from exc
+        refuse_unknown_parameters(node, {name: f'set it on the {owner}' for name, owner in REWARD_PARAMETERS.items()})
         self.run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None
         self.resume = self._read_resume()  # a corrupt resume file is refused now, naming it
         qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,

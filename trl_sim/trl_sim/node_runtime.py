@@ -159,3 +159,15 @@ def declare_config(node, cls, prefix: str = '', descriptions: dict = None, skip=
             declared = node.declare_parameter(name, default, desc).value
         values[field.name] = _coerce(name, declared, default)
     return dataclasses.replace(defaults, **values)
+
+
+def refuse_unknown_parameters(node, hints: dict = None) -> None:
+    """After all declarations: a parameter given to this node (-p or a params file) that it does not declare is a
+    mistake the user must hear of (rclpy would ignore it silently). ValueError naming them; `hints` maps a name
+    to where it belongs instead."""
+    declared = set(node._parameters)  # rclpy keeps no public list of the overrides it was given
+    unknown = sorted(name for name in getattr(node, '_parameter_overrides', {}) if name not in declared)
+    if unknown:
+        hints = hints or {}
+        said = '; '.join(f'{name}{" (" + hints[name] + ")" if name in hints else ""}' for name in unknown[:8])
+        raise ValueError(f'{node.get_name()} has no parameter {said}')
