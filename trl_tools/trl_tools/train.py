@@ -196,6 +196,13 @@ def _node_ended(run_dir: pathlib.Path, dead: Running) -> str:
 
 
 # ---------------------------------------------------------------------------------------------- progress
+def read_status(run_dir: pathlib.Path, since: float) -> dict:
+    """The curriculum's status.json, if this launch's curriculum wrote it (wall_time >= since); else {}. A resumed
+    run's folder still holds the last run's status, 'failed' or 'training', until the new node writes its own."""
+    status = read_json(run_dir / 'status.json') or {}
+    return status if float(status.get('wall_time', 0.0)) >= since else {}
+
+
 def read_json(path: pathlib.Path) -> Optional[dict]:
     try:
         return json.loads(path.read_text())
@@ -284,6 +291,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     _print(f'trl train: {cfg.name}, variant {cfg.launcher.get("variant")}, {cfg.launcher.get("workers")} workers; '
            f'run folder {run_dir}{" (resumed)" if resume else ""}')
     start = time.monotonic()
+    launched_at = time.time()
     last_progress = 0.0
     try:
         for spec in nodes:
@@ -294,7 +302,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
                 _print(_node_ended(run_dir, dead))
                 sup.stop_all()
                 return 1
-            status = read_json(run_dir / 'status.json') or {}
+            status = read_status(run_dir, launched_at)
             elapsed = time.monotonic() - start
             if time.monotonic() - last_progress >= PROGRESS_EVERY_S:
                 last_progress = time.monotonic()
