@@ -180,6 +180,7 @@ class CurriculumNode:
         node.create_service(ReportOutcome, '~/report_outcome', guarded(log, self._report, ReplyCache()))
         node.create_service(SetKeyframes, '~/set_keyframes', guarded(log, self._set_keyframes))
         self._publish(self.service.status())
+        self._check_link()  # last: nothing after it can fail and leave the link unclosed
         self.thread = threading.Thread(target=self._loop, name='trl_loop', daemon=True)
         self.thread.start()
 
@@ -235,11 +236,17 @@ class CurriculumNode:
         return response
 
     def _check_link(self) -> WorkerLink:
-        """The service thread's own link to the driver (a WorkerLink belongs to one thread)."""
+        """The service thread's own link to the driver (a WorkerLink belongs to one thread). Made, with its two
+        clients, when the node starts: discovery then happens before the first ~/set_keyframes, not inside it
+        (it took ~2 s, and the single-threaded node answers no worker meanwhile)."""
         if self._keyframe_link is None:
+            from trl_msgs.srv import GetState, SetState
             self._keyframe_link = WorkerLink(0, Endpoints(timeout_s=self.config.service_timeout_s,
                                                           retry_after_s=self.config.service_retry_s),
                                              node_name='curriculum_keyframe_check')
+            driver = self.config.driver.rstrip('/')
+            self._keyframe_link.client(SetState, f'{driver}/set_state')
+            self._keyframe_link.client(GetState, f'{driver}/get_state')
         return self._keyframe_link
 
     def _take_keyframes(self):
