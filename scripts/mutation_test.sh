@@ -1,0 +1,107 @@
+#!/usr/bin/env bash
+# Mutation testing of the pure core of trl_learning (a maintainer command, not part of CI):
+#   scripts/mutation_test.sh              run mutmut on the core modules with their unit tests, print the score
+#   scripts/mutation_test.sh --report DIR print the score of an earlier run (DIR as printed by that run)
+# Env: MUT_WORKDIR (default: a new /tmp/trl-mut-XXXX), MUT_PKGS (where mutmut is pip-installed, default
+# /tmp/trl-mutmut-pkgs), MUT_JOBS (mutmut worker processes, default 1), MUT_ARGS (extra `mutmut run` args,
+# e.g. mutant name globs such as 'trl_learning.kernel*').
+#
+# Nothing in the work tree is touched: the package is installed as a symlink to it, so the modules, the tests
+# and a [mutmut] setup.cfg are copied to the work dir and mutmut (which copies them again into ./mutants) runs
+# there. mutmut is pinned and installed with `pip install --target` into MUT_PKGS, never into the project venv
+# (and not in requirements.lock). It mutates whole files; for a3c.py the score counts only Worker.rollout,
+# Worker.rewards and Worker.loss (the A3C rollout and loss), the rest of the file is listed apart.
+set -euo pipefail
+ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+MUTMUT_VERSION=3.8.1
+MODULES=(kernel hybrid_reward phase_administrator keyframes trl_loop returns a3c)
+TESTS=(kernel hybrid_reward phase_administrator keyframes trl_loop variant_wiring returns a3c_glue mutation_gaps)
+A3C_METHODS='rollout|rewards|loss'
+
+set +u; . "$ROOT/env.sh"; set -u
+PKGS="${MUT_PKGS:-/tmp/trl-mutmut-pkgs}"
+
+report() {  # $1: the work dir of a run
+  cd "$1/mutants"
+  PYTHONPATH="$PKGS${PYTHONPATH:+:$PYTHONPATH}" A3C_METHODS="$A3C_METHODS" python - <<'EOF'
+import json, os, re, sys
+from pathlib import Path
+from collections import Counter
+sys.path.insert(0, os.environ.get('PYTHONPATH', '').split(':')[0])
+from mutmut.stats import status_by_exit_code
+methods = re.compile(r'xǁWorkerǁ(%s)__mutmut_' % os.environ['A3C_METHODS'])
+rows = {}
+for meta in sorted(Path('trl_learning').glob('*.py.meta')):
+    data = json.loads(meta.read_text())
+    for name, code in data.get('exit_code_by_key', {}).items():
+        status = status_by_exit_code[code]
+        mod = meta.name[:-len('.py.meta')]
+        if mod == 'a3c':
+            mod = 'a3c (Worker.rollout/rewards/loss)' if methods.search(name) else 'a3c (rest, not scored)'
+        rows.setdefault(mod, Counter())[status] += 1
+        if status not in ('killed', 'caught by type check', 'not checked') and 'rest, not scored' not in mod:
+            rows.setdefault('_survivors', Counter())[f'{status}: {name}'] += 1
+cols = ['killed', 'survived', 'timeout', 'no tests', 'suspicious', 'segfault', 'not checked']
+print(f"{'module':38}" + ''.join(f'{c:>12}' for c in cols) + f"{'score':>8}")
+tot = Counter()
+for mod in sorted(k for k in rows if k != '_survivors'):
+    c = rows[mod]
+    done = sum(v for k, v in c.items() if k != 'not checked')
+    score = f"{100 * (c['killed'] + c['timeout']) / done:.1f}%" if done else '-'
+    print(f'{mod:38}' + ''.join(f'{c[k]:>12}' for k in cols) + f'{score:>8}')
+    if 'not scored' not in mod:
+        tot.update(c)
+done = sum(v for k, v in tot.items() if k != 'not checked')
+print(f"{'TOTAL (scored)':38}" + ''.join(f'{tot[k]:>12}' for k in cols)
+      + (f"{100 * (tot['killed'] + tot['timeout']) / done:.1f}%" if done else '-').rjust(8))
+print('score = (killed + timeout) / checked. Not killed (see one with: cd %s && PYTHONPATH=%s:$PYTHONPATH '
+      'python -m mutmut show NAME):' % (os.path.dirname(os.getcwd()), os.environ['PYTHONPATH'].split(':')[0]))
+for line in sorted(rows.get('_survivors', {})):
+    print('  ' + line)
+EOF
+}
+
+if [[ "${1:-}" == --report ]]; then report "$2"; exit 0; fi
+
+if ! PYTHONPATH="$PKGS" python -c "import mutmut, sys; sys.exit(mutmut.__version__ != '$MUTMUT_VERSION')" 2>/dev/null; then
+  # --no-deps + the deps the project venv lacks, so that the venv's own pytest (and its plugins) run the tests.
+  pip install -q --target "$PKGS" --no-deps "mutmut==$MUTMUT_VERSION" 'click>=8.4.2' 'libcst>=1.9.0' \
+    'setproctitle>=1.3.7' 'textual>=1.0.0' rich markdown-it-py mdurl mdit-py-plugins linkify-it-py uc-micro-py \
+    platformdirs pygments
+fi
+
+WORK="${MUT_WORKDIR:-$(mktemp -d /tmp/trl-mut-XXXX)}"
+mkdir -p "$WORK/test"
+rm -rf "$WORK/trl_learning" "$WORK/mutants"
+cp -r "$ROOT/trl_learning/trl_learning" "$WORK/trl_learning"
+find "$WORK/trl_learning" -name __pycache__ -prune -exec rm -rf {} +
+for t in "${TESTS[@]}"; do
+  [[ -f "$ROOT/trl_learning/test/test_$t.py" ]] && cp "$ROOT/trl_learning/test/test_$t.py" "$WORK/test/"
+done
+{
+  echo '[mutmut]'
+  echo 'source_paths = trl_learning'
+  echo 'only_mutate ='
+  for m in "${MODULES[@]}"; do echo "    trl_learning/$m.py"; done
+  echo 'pytest_add_cli_args_test_selection ='
+  for f in "$WORK"/test/test_*.py; do echo "    test/$(basename "$f")"; done
+  echo 'pytest_add_cli_args ='
+  echo '    -p'
+  echo '    no:cacheprovider'
+  # torch is not fork-safe once the stats run has used it: fork each mutant from a pytest-free server.
+  echo 'process_isolation = forkserver'
+  echo 'use_git_change_detection = false'
+  echo '[tool:pytest]'
+  echo 'timeout = 120'
+} > "$WORK/setup.cfg"
+
+cd "$WORK"
+# The copy, not the installed (symlinked) work tree, is what the tests import: mutmut puts ./mutants first.
+export PYTHONPATH="$PKGS${PYTHONPATH:+:$PYTHONPATH}"
+echo "mutation_test: work dir $WORK"
+rc=0
+# shellcheck disable=SC2086
+nice -n 10 python -m mutmut run --max-children "${MUT_JOBS:-1}" ${MUT_ARGS:-} || rc=$?
+report "$WORK"
+echo "mutation_test: work dir $WORK (mutmut exit $rc)"
+exit "$rc"
