@@ -23,7 +23,6 @@ import sys
 import tempfile
 import time
 
-import yaml
 
 REPO = pathlib.Path(__file__).resolve().parents[1]
 LIB = REPO / 'ros2_ws' / 'install'

@@ -1,7 +1,6 @@
 """The `ros2 run` layout: each package's executables live at install/<pkg>/lib/<pkg>/<exe> and start."""
 import ast
 import os
-import pathlib
 import subprocess
 
 import pytest

@@ -1,6 +1,5 @@
 """scripts/setup.sh: a second run is a no-op, bad input is refused clearly, an interrupted run is not trusted."""
 import os
-import pathlib
 import shutil
 import signal
 import subprocess

@@ -24,8 +24,7 @@ from typing import Optional
 
 import numpy as np
 
-from trl_sim.task_api import (ActionSpec, ObservationSpec, Step, Task, TaskState, check_seed, quote, read_entries,
-                              require_names)
+from trl_sim.task_api import (ActionSpec, ObservationSpec, Step, Task, TaskState, check_seed, quote, require_names)
 
 FREE, WALL, EXIT, AGENT, OUTSIDE = 0, 1, 2, 3, 4
 VIEW = 9
