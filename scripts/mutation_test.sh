@@ -4,7 +4,7 @@
 #   scripts/mutation_test.sh --report DIR print the score of an earlier run (DIR as printed by that run)
 # Env: MUT_WORKDIR (default: a new /tmp/trl-mut-XXXX), MUT_PKGS (where mutmut is pip-installed, default
 # /tmp/trl-mutmut-pkgs), MUT_JOBS (mutmut worker processes, default 1), MUT_ARGS (extra `mutmut run` args,
-# e.g. mutant name globs such as 'trl_learning.kernel*').
+# mutant name globs such as 'trl_learning.kernel*'; default: the scored mutants, see SELECT below).
 #
 # Nothing in the work tree is touched: the package is installed as a symlink to it, so the modules, the tests
 # and a [mutmut] setup.cfg are copied to the work dir and mutmut (which copies them again into ./mutants) runs
@@ -88,9 +88,15 @@ done
   echo 'pytest_add_cli_args ='
   echo '    -p'
   echo '    no:cacheprovider'
+  # It lists the packages next to the repo's test dirs (absent in this copy) and runs in a subprocess: no kills.
+  echo '    --deselect=test/test_trl_loop.py::test_core_imports_without_rclpy'
   # torch is not fork-safe once the stats run has used it: fork each mutant from a pytest-free server.
   echo 'process_isolation = forkserver'
   echo 'use_git_change_detection = false'
+  # mutmut's default (15 x the covering tests' time) lets a mutant that loops forever hold the run for ~10 min
+  # here (the trl_loop tests cover most modules); 3 x plus 10 s still lets a slow machine finish a clean run.
+  echo 'timeout_multiplier = 3.0'
+  echo 'timeout_constant = 10.0'
   echo '[tool:pytest]'
   echo 'timeout = 120'
 } > "$WORK/setup.cfg"
@@ -101,7 +107,12 @@ export PYTHONPATH="$PKGS${PYTHONPATH:+:$PYTHONPATH}"
 echo "mutation_test: work dir $WORK"
 rc=0
 # shellcheck disable=SC2086
-nice -n 10 python -m mutmut run --max-children "${MUT_JOBS:-1}" ${MUT_ARGS:-} || rc=$?
+# Default selection: every mutant of the core modules, of a3c.py only the scored methods' (the rest is not run).
+SELECT=()
+for m in "${MODULES[@]}"; do [[ $m == a3c ]] || SELECT+=("trl_learning.$m.*"); done
+for f in ${A3C_METHODS//|/ }; do SELECT+=("trl_learning.a3c.x*Worker*${f}__mutmut_*"); done
+# shellcheck disable=SC2086
+nice -n 10 python -m mutmut run --max-children "${MUT_JOBS:-1}" ${MUT_ARGS:-"${SELECT[@]}"} || rc=$?
 report "$WORK"
 echo "mutation_test: work dir $WORK (mutmut exit $rc)"
 exit "$rc"
