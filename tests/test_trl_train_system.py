@@ -172,8 +172,12 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
     assert resumed_rows and min(int(r['env_steps']) for r in resumed_rows) >= steps_before  # the count goes on
     steps = [int(r['env_steps']) for r in metrics]
     assert steps == sorted(steps)                                             # and never runs backwards
-    # hints: none in phase 1 (Alg. 1: the classifier has seen nothing), and from phase 2 on they shape the reward
-    phase1 = [r for r in metrics if int(r['phase_index']) == 1]
+    # hints: none in phase 1 (Alg. 1: the classifier has seen nothing), and from phase 2 on they shape the reward.
+    # Phase-1 episodes still running when the classifier's first update came in (phases.csv's row of phase 1 is
+    # written right after it) get hints from then on, as phase 2's do: only those that ended before it began count
+    # (the update itself takes ~1 s here; phase 1's last episodes end ~1 s before that row).
+    first_update = float(phases[0]['wall_time'])
+    phase1 = [r for r in metrics if int(r['phase_index']) == 1 and float(r['wall_time']) < first_update - 0.5]
     later = [r for r in metrics if int(r['phase_index']) >= 2]
     assert phase1 and all(float(r['tendency_return']) == 0 for r in phase1)
     assert sum(int(r['hinted_steps']) for r in later) > 0
