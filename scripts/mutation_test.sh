@@ -71,13 +71,23 @@ if ! PYTHONPATH="$PKGS" python -c "import mutmut, sys; sys.exit(mutmut.__version
 fi
 
 WORK="${MUT_WORKDIR:-$(mktemp -d /tmp/trl-mut-XXXX)}"
-mkdir -p "$WORK/test"
-rm -rf "$WORK/trl_learning" "$WORK/mutants"
-cp -r "$ROOT/trl_learning/trl_learning" "$WORK/trl_learning"
-find "$WORK/trl_learning" -name __pycache__ -prune -exec rm -rf {} +
+# A fresh copy of the sources and tests; the results of an earlier run in the same work dir (./mutants) are kept
+# only if that copy is unchanged, so that a stopped run resumes and a changed tree is scored anew.
+STAGE="$(mktemp -d "${TMPDIR:-/tmp}/trl-mut-stage-XXXX")"
+mkdir -p "$STAGE/test" "$WORK"
+cp -r "$ROOT/trl_learning/trl_learning" "$STAGE/trl_learning"
+find "$STAGE/trl_learning" -name __pycache__ -prune -exec rm -rf {} +
 for t in "${TESTS[@]}"; do
-  [[ -f "$ROOT/trl_learning/test/test_$t.py" ]] && cp "$ROOT/trl_learning/test/test_$t.py" "$WORK/test/"
+  [[ -f "$ROOT/trl_learning/test/test_$t.py" ]] && cp "$ROOT/trl_learning/test/test_$t.py" "$STAGE/test/"
 done
+if ! diff -rq -x __pycache__ "$STAGE/trl_learning" "$WORK/trl_learning" >/dev/null 2>&1 \
+    || ! diff -rq -x __pycache__ "$STAGE/test" "$WORK/test" >/dev/null 2>&1; then
+  rm -rf "$WORK/trl_learning" "$WORK/test" "$WORK/mutants"
+  mv "$STAGE/trl_learning" "$STAGE/test" "$WORK/"
+else
+  echo "mutation_test: sources unchanged since the last run in $WORK: resuming it"
+fi
+rm -rf "$STAGE"
 {
   echo '[mutmut]'
   echo 'source_paths = trl_learning'

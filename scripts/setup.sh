@@ -147,7 +147,9 @@ if (( FORCE )) || [[ ! -f "$STAMP" ]] || [[ "$(cat "$STAMP")" != "$WS_KEY" ]]; t
     cd "$WS"
     colcon_log="$WS/log/setup-colcon.log"
     mkdir -p "$WS/log"
-    if ! colcon build --symlink-install --event-handlers console_cohesion- \
+    # TRL_COLCON: another colcon executable (the setup tests put a stand-in here to check the stamp logic
+    # without a real build).
+    if ! "${TRL_COLCON:-colcon}" build --symlink-install --event-handlers console_cohesion- \
         --cmake-args -DPython3_EXECUTABLE="$VENV/bin/python" -DBUILD_TESTING=OFF >"$colcon_log" 2>&1; then
       tail -n 40 "$colcon_log" >&2
       die "colcon build failed; full log: $colcon_log"

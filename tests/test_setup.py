@@ -66,25 +66,65 @@ def repo_copy(tmp_path):
     return dst
 
 
-@pytest.mark.timeout(900)  # a (re)build of the environment
-def test_interrupted_build_is_not_trusted_by_the_next_run(repo_copy):
+def _stand_in_colcon(folder, body):
+    """An executable `colcon` that runs `body` (sh) instead of a build: the stamp logic is setup.sh's, not colcon's,
+    and the real build is what every fresh clone (and CI) runs first anyway."""
+    exe = folder / 'colcon'
+    exe.write_text('#!/bin/sh\n' + body + '\n')
+    exe.chmod(0o755)
+    return str(exe)
+
+
+def test_interrupted_build_is_not_trusted_by_the_next_run(repo_copy, tmp_path):
+    (tmp_path / 'hang').mkdir()
+    hang = _stand_in_colcon(tmp_path / 'hang', 'touch "$TRL_TEST_MARK"; exec sleep 120')
+    mark = tmp_path / 'colcon-started'
+    env = dict(os.environ, TRL_COLCON=hang, TRL_TEST_MARK=str(mark))
     proc = subprocess.Popen([str(repo_copy / 'scripts' / 'setup.sh')], cwd=repo_copy, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True)
-    for line in proc.stderr:  # wait until colcon is running, then Ctrl-C the whole group
-        if 'building ros2_ws' in line:
-            time.sleep(3)
-            os.killpg(proc.pid, signal.SIGINT)
-            break
-    proc.wait(timeout=120)
+                            text=True, start_new_session=True, env=env)
+    try:
+        for line in proc.stderr:  # wait until "colcon" is running, then Ctrl-C the whole group
+            if 'building ros2_ws' in line:
+                deadline = time.monotonic() + 30
+                while not mark.exists() and time.monotonic() < deadline:
+                    time.sleep(0.05)
+                assert mark.exists(), 'setup.sh did not start the colcon it was given'
+                os.killpg(proc.pid, signal.SIGINT)
+                break
+        proc.wait(timeout=60)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
     assert proc.returncode != 0
     assert not (repo_copy / 'ros2_ws' / 'install' / '.trl-build-stamp').exists()
     assert not (repo_copy / 'env.sh').exists()  # nothing claims a working environment yet
 
-    again = _run(cwd=repo_copy)
+    (tmp_path / 'fail').mkdir()
+    failing = _stand_in_colcon(tmp_path / 'fail', 'echo "CMake Error: stand-in"; exit 1')
+    failed = _run(cwd=repo_copy, env=dict(os.environ, TRL_COLCON=failing))
+    assert failed.returncode == 1 and 'colcon build failed' in failed.stderr and 'stand-in' in failed.stderr
+    assert not (repo_copy / 'ros2_ws' / 'install' / '.trl-build-stamp').exists()
+    assert not (repo_copy / 'env.sh').exists()
+
+    (tmp_path / 'ok').mkdir()
+    builds = tmp_path / 'builds'
+    ok = _stand_in_colcon(tmp_path / 'ok', f'echo built >> "{builds}"; mkdir -p install; touch install/setup.bash')
+    again = _run(cwd=repo_copy, env=dict(os.environ, TRL_COLCON=ok))
     assert again.returncode == 0, again.stderr
     assert 'building ros2_ws' in again.stderr  # it redid the interrupted part
     assert (repo_copy / 'env.sh').exists()
     assert (repo_copy / 'ros2_ws' / 'install' / '.trl-build-stamp').exists()
+    assert builds.read_text().count('built') == 1
+
+    third = _run(cwd=repo_copy, env=dict(os.environ, TRL_COLCON=ok))  # nothing changed: no build
+    assert third.returncode == 0 and 'building ros2_ws' not in third.stderr, third.stderr
+    (repo_copy / 'trl_sim' / 'trl_sim' / 'new_module.py').write_text('')  # a new file needs install symlinks
+    fourth = _run(cwd=repo_copy, env=dict(os.environ, TRL_COLCON=ok))
+    assert fourth.returncode == 0 and 'building ros2_ws' in fourth.stderr, fourth.stderr
+    (repo_copy / 'trl_sim' / 'trl_sim' / 'new_module.py').write_text('x = 1\n')  # an edited .py is live already
+    fifth = _run(cwd=repo_copy, env=dict(os.environ, TRL_COLCON=ok))
+    assert fifth.returncode == 0 and 'building ros2_ws' not in fifth.stderr, fifth.stderr
+    assert builds.read_text().count('built') == 2
 
 
 def test_a_missing_system_package_prints_the_exact_install_line(tmp_path):
