@@ -1,14 +1,16 @@
 """The whole node suite, as `trl train` starts it: separate processes on a 5 x 5 maze.
 
-Checks that phases advance, hints arrive, outcomes are counted, the bag is written and reads back with rosbags,
-the run folder holds what the README says, `trl eval` works, Ctrl-C leaves no orphan process and `--resume`
-continues the run (in a copy of the run folder, leaving the original alone), a node that dies stops the launcher
-with a one-line reason, and a SIGKILLed launcher takes every node and A3C worker with it within 5 s.
+One run, as a user would have it (one test, because each start of the suite costs ~10 s here): started with
+--record, Ctrl-C after two phases, resumed in a copy of the run folder (the original untouched), each node
+SIGKILLed once mid-phase and the run resumed after each kill, then resumed to the task start. Checked on the way:
+phases advance, hints arrive, outcomes are counted, the bags are written and read back with rosbags, the run
+folder holds what the README says, `trl eval` works, Ctrl-C leaves no orphan process, a node that dies stops the
+launcher with a one-line reason, and after every kill the run's files agree (issue: crash-consistent checkpoints,
+see helpers.train_run.consistent); policy.pt was saved on the way out whenever another node was the one killed.
+And a SIGKILLed launcher takes every node and A3C worker with it within 5 s.
 """
-import csv
 import json
 import os
-import pathlib
 import shutil
 import signal
 import subprocess
@@ -18,88 +20,18 @@ import cv2
 import pytest
 import yaml
 
-from helpers.ros_proc import REPO
+from helpers.train_run import (CONFIG, TRL, alive, cmdline, consistent, descendants, listing, no_orphans,
+                               node_pid, parents, rows, status, wait_for)
 from trl_tools.bags import bag_info
 
 pytestmark = pytest.mark.ros
-CONFIG = REPO / 'tests' / 'data' / 'maze5_system.yaml'
-TRL = str(REPO / 'ros2_ws/install/trl_tools/lib/trl_tools/trl')
-
-
-def _processes_mentioning(text: str):
-    """pids whose command line contains `text` (the run folder is in every node's --params-file)."""
-    found = []
-    for proc in pathlib.Path('/proc').iterdir():
-        if proc.name.isdigit():
-            try:
-                cmdline = (proc / 'cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
-            except OSError:
-                continue
-            if text in cmdline and int(proc.name) != os.getpid():
-                found.append((int(proc.name), cmdline))
-    return found
-
-
-def _no_orphans(run_dir, timeout=10.0):
-    deadline = time.monotonic() + timeout
-    while _processes_mentioning(str(run_dir.resolve())) and time.monotonic() < deadline:
-        time.sleep(0.2)
-    return _processes_mentioning(str(run_dir.resolve()))
-
-
-def _parents():
-    """pid -> parent pid of every process."""
-    out = {}
-    for proc in pathlib.Path('/proc').iterdir():
-        if proc.name.isdigit():
-            try:
-                out[int(proc.name)] = int((proc / 'stat').read_text().rsplit(')', 1)[1].split()[1])
-            except (OSError, IndexError, ValueError):
-                continue
-    return out
-
-
-def _descendants(pid):
-    """Every process below `pid` (the nodes, the policy node's A3C workers and their resource tracker)."""
-    parents, found = _parents(), {pid}
-    grew = True
-    while grew:
-        grew = False
-        for child, parent in parents.items():
-            if parent in found and child not in found:
-                found.add(child)
-                grew = True
-    return found - {pid}
-
-
-def _alive(pid):
-    """Not gone and not a zombie (a process that ended but nobody reaped yet has ended all the same)."""
-    try:
-        return pathlib.Path(f'/proc/{pid}/stat').read_text().rsplit(')', 1)[1].split()[0] != 'Z'
-    except (OSError, IndexError):
-        return False
-
-
-def _cmdline(pid):
-    try:
-        return pathlib.Path(f'/proc/{pid}/cmdline').read_bytes().replace(b'\0', b' ').decode(errors='replace')
-    except OSError:
-        return ''
-
-
-def _listing(folder):
-    """Every file and folder below `folder` with its size and modification time."""
-    return sorted((str(p.relative_to(folder)), p.stat().st_size, p.stat().st_mtime_ns)
-                  for p in pathlib.Path(folder).rglob('*'))
-
-
-def _rows(path):
-    with open(path, newline='') as f:
-        return list(csv.DictReader(f))
+# executable -> the launcher's name for it (sim_node: worker 0's)
+VICTIMS = {'tendency_node': 'tendency_node', 'curriculum_node': 'curriculum_node', 'policy_node': 'policy_node',
+           'sim_node': 'sim_worker0'}
 
 
 def _only_run(root):
-    runs = list(pathlib.Path(root).iterdir())
+    runs = list(root.iterdir())
     assert len(runs) == 1, runs
     return runs[0]
 
@@ -109,9 +41,46 @@ def _start_train(tmp_path, *extra):
                             stderr=subprocess.STDOUT, text=True, start_new_session=True)
 
 
-@pytest.mark.timeout(1200)  # an end-to-end run: minutes under load
-def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind(tmp_path):
-    """One run, as a user would have it: start with --record, Ctrl-C after two phases, --resume to the end."""
+def _kill_each_node_once(run, tmp_path):
+    """Resume `run`, SIGKILL one node while a phase after the resumed one trains, check the files; per node."""
+    before = consistent(run)
+    for round_, (victim, label) in enumerate(VICTIMS.items()):
+        segment_start = time.time()
+        with open(tmp_path / f'launcher-kill{round_}.log', 'w+') as log:
+            proc = subprocess.Popen([TRL, 'train', '--resume', str(run)], stdout=log, stderr=subprocess.STDOUT,
+                                    start_new_session=True, env=dict(os.environ, PYTHONUNBUFFERED='1'))
+            try:
+                done_before = before[0]
+                # mid-phase: training a phase after the one it resumed from (a status written by this segment:
+                # the file of the killed one says 'training' too)
+                wait_for(lambda: status(run).get('state') == 'training'
+                         and status(run).get('wall_time', 0) > segment_start
+                         and status(run).get('phase_index', 0) > max(done_before, 1), 240,
+                         f'a phase to train before killing {victim}')
+                pid = wait_for(lambda: node_pid(victim, run), 30, f'the {victim} process')
+                os.kill(pid, signal.SIGKILL)
+                killed_at = time.time()
+                rc = proc.wait(timeout=90)
+            finally:
+                if proc.poll() is None:
+                    os.killpg(proc.pid, signal.SIGKILL)
+            log.seek(0)
+            out = log.read()
+        assert rc == 1, out[-2000:]
+        # a node that dies stops the launcher with a one-line reason
+        assert any(line.startswith(f'trl train: {label} killed by SIGKILL (log: ') for line in out.splitlines()), \
+            out[-2000:]
+        assert not no_orphans(run)
+        p, t, state, steps = consistent(run)
+        assert steps[:len(before[3])] == before[3]  # the same file, grown
+        if victim != 'policy_node':  # the policy saved on its way out, with a peer dead and its calls hanging
+            assert (run / 'policy.pt').stat().st_mtime >= killed_at, f'no policy.pt saved after {victim}'
+        before = (p, t, state, steps)
+    return before
+
+
+@pytest.mark.timeout(1800)  # an end-to-end run: minutes under load
+def test_one_run_ctrl_c_each_node_sigkilled_then_resumed_to_the_task_start(tmp_path):
     proc = _start_train(tmp_path, '--record')
     try:
         deadline = time.monotonic() + 240
@@ -119,10 +88,10 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
         while time.monotonic() < deadline:
             runs = list(tmp_path.iterdir())
             run = runs[0] if runs else None
-            if run and (run / 'phases.csv').exists() and len(_rows(run / 'phases.csv')) >= 2:
+            if run and (run / 'phases.csv').exists() and len(rows(run / 'phases.csv')) >= 2:
                 break
             time.sleep(0.5)
-        assert run is not None and len(_rows(run / 'phases.csv')) >= 2
+        assert run is not None and len(rows(run / 'phases.csv')) >= 2
         os.kill(proc.pid, signal.SIGINT)  # what Ctrl-C in the launcher's terminal delivers
         output, _ = proc.communicate(timeout=90)
     finally:
@@ -131,9 +100,9 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
     assert proc.returncode == 130, output[-2000:]
     assert f'trl train --resume {run}' in output
     assert 'phase 1 ' in output and 'env steps' in output and 'hint rate' in output  # live progress
-    assert not _no_orphans(run)
-    before = _rows(run / 'phases.csv')
-    rows_before = _rows(run / 'metrics.csv')
+    assert not no_orphans(run)
+    before = rows(run / 'phases.csv')
+    rows_before = rows(run / 'metrics.csv')
     steps_before = max(int(r['env_steps']) for r in rows_before)
     assert (run / 'policy.pt').is_file() and (run / 'curriculum.json').is_file()
     info = bag_info(run / 'bag')  # the interrupted part's bag was finalised
@@ -142,20 +111,21 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
     # the run folder is relocatable: resume a copy somewhere else; the original must not see a single write
     original, run = run, tmp_path / 'elsewhere' / f'copy of {run.name}'
     shutil.copytree(original, run)
-    untouched = _listing(original)
+    untouched = listing(original)
+    killed = _kill_each_node_once(run, tmp_path)
     resumed = subprocess.run([TRL, 'train', '--resume', str(run), '--record'], capture_output=True, text=True,
                              timeout=480)
     assert resumed.returncode == 0, resumed.stdout[-3000:] + resumed.stderr[-2000:]
     assert '(resumed)' in resumed.stdout and 'curriculum done' in resumed.stdout
     assert 'from the task start succeed' in resumed.stdout
-    assert not _no_orphans(run)
-    assert _listing(original) == untouched
+    assert not no_orphans(run)
+    assert listing(original) == untouched
     assert f'resumed from {run.resolve()}/policy.pt' in (run / 'logs' / 'policy_node.log').read_text()
     session = (run / 'params.session.yaml').read_text()  # what the nodes got: the copy's paths, not the original's
     assert yaml.safe_load(session)['/**/policy_node']['ros__parameters']['run_dir'] == str(run.resolve())
     assert str(original) not in session
 
-    phases = _rows(run / 'phases.csv')
+    phases = rows(run / 'phases.csv')
     after = phases[len(before):]
     assert after, 'the resumed run trained no phase'  # maze5 needs more than the two phases before the Ctrl-C
     # the curriculum continued after its last saved phase, not from phase 1
@@ -163,11 +133,13 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
     assert phases[0]['source'] == 'goal' and len(phases) >= 2                # phases advanced
     assert [int(p['phase_index']) for p in phases] == list(range(1, len(phases) + 1))
     assert all(int(p['iterations']) >= 1 for p in phases)                    # outcomes were counted
-    assert json.loads((run / 'curriculum.json').read_text())['status'] == 'done'
-    status = json.loads((run / 'status.json').read_text())
-    assert status['state'] == 'done' and status['episodes_reported'] > 0
-    assert status['refused_outcomes'] == 0  # 'done' itself needs the final window mastered (train_final)
-    metrics = _rows(run / 'metrics.csv')
+    p, t, state, steps = consistent(run)
+    assert state == 'done' and t == p, (p, t, state)
+    assert steps[:len(killed[3])] == killed[3]
+    final = status(run)
+    assert final['state'] == 'done' and final['episodes_reported'] > 0
+    assert final['refused_outcomes'] == 0  # 'done' itself needs the final window mastered (train_final)
+    metrics = rows(run / 'metrics.csv')
     resumed_rows = metrics[len(rows_before):]
     assert resumed_rows and min(int(r['env_steps']) for r in resumed_rows) >= steps_before  # the count goes on
     steps = [int(r['env_steps']) for r in metrics]
@@ -210,29 +182,7 @@ def test_train_ctrl_c_resume_to_the_task_start_with_bags_and_nothing_left_behind
                            timeout=180)
     assert again.returncode == 0 and 'success rate' in again.stdout and '/5 episodes' in again.stdout, \
         again.stdout + again.stderr
-    assert not _no_orphans(run)
-
-
-def test_a_node_that_dies_stops_the_launcher_with_its_reason(tmp_path):
-    proc = _start_train(tmp_path)
-    try:
-        deadline = time.monotonic() + 120
-        victim = []
-        while time.monotonic() < deadline and not victim:
-            runs = list(tmp_path.iterdir())
-            if runs and (runs[0] / 'status.json').exists():
-                victim = [pid for pid, cmd in _processes_mentioning(str(runs[0].resolve()))
-                          if 'tendency_node --ros-args' in cmd]
-            time.sleep(0.3)
-        assert victim, 'the tendency node never started'
-        os.kill(victim[0], signal.SIGKILL)
-        output, _ = proc.communicate(timeout=90)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-    assert proc.returncode == 1
-    assert 'trl train: tendency_node killed by SIGKILL (log: ' in output, output[-2000:]
-    assert not _no_orphans(_only_run(tmp_path))
+    assert not no_orphans(run)
 
 
 def test_a_killed_launcher_takes_its_nodes_and_workers_with_it_within_5_s(tmp_path):
@@ -241,10 +191,10 @@ def test_a_killed_launcher_takes_its_nodes_and_workers_with_it_within_5_s(tmp_pa
         def workers_at_work():
             """The policy node's two A3C workers (found through /proc: their command lines do not name the run),
             and episodes in metrics.csv: they are past their start, stepping their sim nodes."""
-            below = _descendants(proc.pid)
-            policy = [pid for pid in below if 'policy_node --ros-args' in _cmdline(pid)]
-            parents = _parents()
-            workers[:] = [pid for pid in below if 'spawn_main' in _cmdline(pid) and parents.get(pid) in policy]
+            below = descendants(proc.pid)
+            policy = [pid for pid in below if 'policy_node --ros-args' in cmdline(pid)]
+            tree = parents()
+            workers[:] = [pid for pid in below if 'spawn_main' in cmdline(pid) and tree.get(pid) in policy]
             runs = list(tmp_path.iterdir())
             metrics = runs[0] / 'metrics.csv' if runs else None
             return len(workers) == 2 and metrics is not None and metrics.exists() and metrics.stat().st_size > 200
@@ -254,17 +204,17 @@ def test_a_killed_launcher_takes_its_nodes_and_workers_with_it_within_5_s(tmp_pa
             time.sleep(0.3)
         assert len(workers) == 2 and workers_at_work(), 'the A3C workers never got to work'
         run = _only_run(tmp_path)
-        everything = _descendants(proc.pid)
-        assert len([pid for pid in everything if '--ros-args' in _cmdline(pid)]) == 6  # the nodes are up
+        everything = descendants(proc.pid)
+        assert len([pid for pid in everything if '--ros-args' in cmdline(pid)]) == 6  # the nodes are up
         assert set(workers) <= everything
         os.kill(proc.pid, signal.SIGKILL)  # no chance to clean up: the kernel tells the nodes (PDEATHSIG)
         killed = time.monotonic()
-        names = {pid: _cmdline(pid).split('/lib/')[-1][:120] for pid in everything}
+        names = {pid: cmdline(pid).split('/lib/')[-1][:120] for pid in everything}
         proc.communicate(timeout=30)
         ended = {}  # pid -> seconds after the kill
         while len(ended) < len(everything) and time.monotonic() - killed < 30:
             ended.update({pid: round(time.monotonic() - killed, 2) for pid in everything
-                          if pid not in ended and not _alive(pid)})
+                          if pid not in ended and not alive(pid)})
             time.sleep(0.05)
         took = max(ended.values(), default=0.0)
         left = {pid: names[pid] for pid in everything if pid not in ended}
@@ -273,8 +223,8 @@ def test_a_killed_launcher_takes_its_nodes_and_workers_with_it_within_5_s(tmp_pa
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
         for pid in everything if 'everything' in locals() else ():  # a failed run: leave nothing behind
-            if _alive(pid):
+            if alive(pid):
                 os.kill(pid, signal.SIGKILL)
     print(f'all {len(everything)} processes of the launcher gone {took:.1f} s after its SIGKILL')
     assert not left and took < 5.0, (took, left, slow)
-    assert not _no_orphans(run, timeout=1)
+    assert not no_orphans(run, timeout=1)
