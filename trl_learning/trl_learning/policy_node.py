@@ -268,7 +268,7 @@ def main(args=None) -> int:
         return 0
     # Ctrl-C and SIGTERM set a flag: the workers finish their update and the checkpoint is saved
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    holder = None
+    holder = spinner = None
     try:
         holder = PolicyNode()
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -286,6 +286,11 @@ def main(args=None) -> int:
     finally:
         if holder is not None:
             holder.stop.set()
+            # The spinner leaves its spin_once within 0.1 s; destroying the node (or exiting) while it is still
+            # inside rclpy's C++ wait aborts the process ("terminate called without an active exception", seen
+            # under load in the corrupt-resume test).
+            if spinner is not None:
+                spinner.join(timeout=5.0)
             holder.node.destroy_node()
         rclpy.try_shutdown()
 
@@ -299,6 +304,12 @@ def _spin(holder) -> None:
             executor.spin_once(timeout_sec=0.1)
     except Exception:  # the context was shut down under us: nothing left to serve
         pass
+    finally:
+        try:
+            executor.remove_node(holder.node)
+            executor.shutdown()
+        except Exception:  # a context already shut down has nothing left to release here
+            pass
 
 
 if __name__ == '__main__':
