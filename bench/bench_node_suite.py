@@ -81,7 +81,7 @@ def tendency_latency(tmp: pathlib.Path, calls: int = 200) -> dict:
     from trl_msgs.srv import EvaluateTendency
     sys.path.insert(0, str(REPO / 'tests'))
     from helpers.ros_proc import call_service, ros_client, start_process, stop_process
-    from trl_sim.ros_convert import observation_msg
+    from trl_common.ros.convert import observation_msg
     exe = str(LIB / 'trl_learning/lib/trl_learning/tendency_node')
     out = {}
     for label, shape, encoding, extra in (('maze 9x9 mono8', [9, 9], 'mono8', []),

@@ -98,8 +98,6 @@ rm -rf "$STAGE"
   echo 'pytest_add_cli_args ='
   echo '    -p'
   echo '    no:cacheprovider'
-  # It lists the packages next to the repo's test dirs (absent in this copy) and runs in a subprocess: no kills.
-  echo '    --deselect=test/test_trl_loop.py::test_core_imports_without_rclpy'
   # torch is not fork-safe once the stats run has used it: fork each mutant from a pytest-free server.
   echo 'process_isolation = forkserver'
   echo 'use_git_change_detection = false'

@@ -11,8 +11,8 @@ from trl_msgs.srv import ReportOutcome, SampleStart, SetKeyframes
 
 from helpers.ros_proc import REPO, call_service, ros_client, start_process, stop_process
 from trl_sim.goals import goal_state
-from trl_sim.ros_convert import state_to_msg
-from trl_sim.state_files import save_states
+from trl_common.ros.convert import state_to_msg
+from trl_common.state_files import save_states
 from trl_sim.tasks import make_task
 
 pytestmark = pytest.mark.ros

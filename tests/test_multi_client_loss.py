@@ -23,9 +23,9 @@ from trl_msgs.msg import Action
 from trl_msgs.srv import Step
 
 from helpers.ros_proc import REPO, python, start_process, stop_process
-from trl_learning.ros_workers import Endpoints, ServiceError, WorkerLink
-from trl_sim.node_runtime import guarded
-from trl_sim.reply_cache import ReplyCache
+from trl_learning.ros.workers import Endpoints, ServiceError, WorkerLink
+from trl_common.ros.node_runtime import guarded
+from trl_common.reply_cache import ReplyCache
 
 pytestmark = pytest.mark.ros
 SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')

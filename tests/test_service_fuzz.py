@@ -4,7 +4,7 @@ sizes and data lengths, 10 kB names, NaN and inf, unknown and duplicate names, n
 out of range or of the wrong kind, made-up start_ids and phase indices, more observations or keyframes than the
 caps, empty requests, request ids replayed or reused on another service; tests/helpers/fuzz_requests.py).
 
-Each gets an answer with success = false and a message of 1 to 300 characters (node_runtime.MESSAGE_LIMIT), or,
+Each gets an answer with success = false and a message of 1 to 300 characters (trl_common.ros.node_runtime.MESSAGE_LIMIT), or,
 where the request is valid by the interface (GetState, SampleStart's free-form worker_id) or replays a request_id,
 the answer the classification says. Afterwards every node is up and nothing changed: sim_node's TaskState is the
 one from before the fuzz (checked after every sim request too), the tendency node's probabilities are the same
@@ -23,12 +23,12 @@ from trl_msgs.srv import (EvaluateTendency, GetState, ReportOutcome, Reset, Samp
 
 from helpers.fuzz_requests import Context, fuzz_cases, mono8_observation
 from helpers.ros_proc import REPO, start_process, stop_process
-from trl_learning.ros_workers import Endpoints, ServiceError, WorkerLink
+from trl_learning.ros.workers import Endpoints, ServiceError, WorkerLink
 from trl_sim.goals import goal_state
 from trl_sim.maze import FREE, WALL
-from trl_sim.node_runtime import MESSAGE_LIMIT
-from trl_sim.ros_convert import state_to_msg
-from trl_sim.state_files import save_states
+from trl_common.ros.node_runtime import MESSAGE_LIMIT
+from trl_common.ros.convert import state_to_msg
+from trl_common.state_files import save_states
 from trl_sim.tasks import make_task
 
 pytestmark = pytest.mark.ros

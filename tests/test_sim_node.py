@@ -12,7 +12,7 @@ from trl_msgs.srv import GetState, Reset, SetState, Step
 import time
 
 from helpers.ros_proc import REPO, call_service, ros_client, start_process, stop_process
-from trl_sim.ros_convert import image_from_msg
+from trl_common.ros.convert import image_from_msg
 
 pytestmark = pytest.mark.ros
 SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
@@ -186,7 +186,7 @@ def test_mujoco_set_state_refuses_what_the_physics_cannot_take(tmp_path):
     """~/set_state of a MuJoCo task (trl_sim.state_checks): each refusal names the field, the state is unchanged,
     and the next valid set_state is taken."""
     import copy
-    from trl_sim.ros_convert import state_from_msg
+    from trl_common.ros.convert import state_from_msg
     proc = start_process([SIM, '--ros-args', '-p', 'task:=conveyance', '-r', '__ns:=/mjset'], tmp_path / 'mjset.log')
     try:
         with ros_client('mjset_client') as (node, executor):

@@ -1,4 +1,4 @@
-"""tendency_node as its own process, driven by the project's own client (ros_workers.WorkerLink): hints before
+"""tendency_node as its own process, driven by the project's own client (trl_learning.ros.workers.WorkerLink): hints before
 and after training, the TrainTendency action (feedback, cancel, a repeated goal trains once, hints served while
 it trains), the phase rules (it follows the curriculum's phase_status), the model saved and reloaded, the
 rollback when a resumed curriculum redoes a phase, and malformed requests answered while the node stays up."""
@@ -14,8 +14,8 @@ from trl_msgs.msg import LabelledEpisode, Observation, PhaseStatus
 from trl_msgs.srv import EvaluateTendency, SubmitEpisodes
 
 from helpers.ros_proc import REPO, start_process, stop_process
-from trl_learning.ros_workers import Endpoints, WorkerLink
-from trl_sim.ros_convert import image_msg
+from trl_learning.ros.workers import Endpoints, WorkerLink
+from trl_common.ros.convert import image_msg
 
 pytestmark = pytest.mark.ros
 NODE = str(REPO / 'ros2_ws/install/trl_learning/lib/trl_learning/tendency_node')

@@ -9,8 +9,10 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>trl_msgs</exec_depend>
-  <exec_depend>trl_sim</exec_depend>
+  <exec_depend>trl_common</exec_depend>
   <exec_depend>std_msgs</exec_depend>
+  <!-- only the tests use trl_sim's tasks: the learner itself runs against any driver -->
+  <test_depend>trl_sim</test_depend>
   <test_depend>python3-pytest</test_depend>
 
   <export>

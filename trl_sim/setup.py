@@ -26,7 +26,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'sim_node = trl_sim.sim_node:main',
+            'sim_node = trl_sim.ros.sim_node:main',
         ],
     },
 )

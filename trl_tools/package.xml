@@ -9,6 +9,7 @@
 
   <exec_depend>rclpy</exec_depend>
   <exec_depend>trl_msgs</exec_depend>
+  <exec_depend>trl_common</exec_depend>
   <exec_depend>trl_sim</exec_depend>
   <exec_depend>trl_learning</exec_depend>
   <test_depend>python3-pytest</test_depend>

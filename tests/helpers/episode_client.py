@@ -2,7 +2,7 @@
 
     python tests/helpers/episode_client.py --sim /loss/sim_node --seconds 20 --client 0
 
-Runs episodes through the project's own client (ros_workers.WorkerLink + SimServiceEnv: retries with request ids)
+Runs episodes through the project's own client (trl_learning.ros.workers: WorkerLink + SimServiceEnv: retries with request ids)
 for `--seconds`: a reset, then random steps until terminated or truncated. Several clients on one sim node
 interleave their steps (one task state): that is fine here, the test is about the service losing replies
 (ros2/rmw#372), not the episodes' meaning. Protocol on stdout: `ready` once the service answered, then it waits
@@ -25,7 +25,7 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
 
     from trl_msgs.srv import GetState
-    from trl_learning.ros_workers import Endpoints, SimServiceEnv, WorkerLink
+    from trl_learning.ros.workers import Endpoints, SimServiceEnv, WorkerLink
     link = WorkerLink(args.client, Endpoints(sim_node_format=args.sim, curriculum='', tendency='',
                                              timeout_s=args.timeout), node_name=f'episode_client{args.client}')
     calls = episodes = failed = 0

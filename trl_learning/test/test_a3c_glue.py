@@ -24,7 +24,7 @@ from trl_learning import a3c
 from trl_learning.a3c import A3CConfig, SharedAdam, Worker
 from trl_learning.hybrid_reward import HybridReward
 from trl_learning.trl_config import TRLConfig
-from trl_sim.task_api import Step
+from trl_common.task_types import Step
 
 LOGITS = np.array([[0.5, -0.2, 0.1], [-0.3, 0.4, 0.0], [0.2, 0.2, -0.6], [1.0, -0.5, 0.3],
                    [-0.1, 0.6, -0.4], [0.0, -0.8, 0.7], [0.3, 0.1, -0.2], [-0.6, 0.2, 0.5]])

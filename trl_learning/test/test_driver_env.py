@@ -34,7 +34,7 @@ def test_a_goal_the_driver_refuses_is_an_error_at_once():
     maze = Maze(7, layout_seed=3)
     with pytest.raises(ValueError, match='is a wall'):
         DriverCurriculumEnv(TaskDriver(maze), maze.cell_state(1, 1))
-    from trl_sim.task_api import TaskState
+    from trl_common.task_types import TaskState
     with pytest.raises(ValueError, match="unknown extra"):
         DriverCurriculumEnv(TaskDriver(maze), TaskState(extra_names=['x'], extra_values=[1.0]))
 
@@ -60,7 +60,7 @@ def test_vector_names_match_the_vector():
 
 def test_progress_towards_the_task_start():
     pytest.importorskip('rclpy')
-    from trl_learning.curriculum_node import progress_towards_start
+    from trl_learning.ros.curriculum_node import progress_towards_start
     env, maze = _env()
     assert progress_towards_start(env, [env.goal_state()]) == 0.0
     assert progress_towards_start(env, env.task_start_states()) == 1.0

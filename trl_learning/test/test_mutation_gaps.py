@@ -5,7 +5,7 @@ import pytest
 import torch
 
 from test_a3c_glue import CASES, LOGITS, VALUES, TableNet, _one_rollout, config, ids_of, make_worker, obs
-from trl_sim.task_api import Step
+from trl_common.task_types import Step
 
 
 @pytest.mark.parametrize('gae_lambda', [1.0, 0.5])

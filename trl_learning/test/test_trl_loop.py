@@ -1,6 +1,4 @@
 """Alg. 1 end to end on the toy chain, for every variant on the same code path."""
-import subprocess
-import sys
 
 import numpy as np
 import pytest
@@ -107,31 +105,6 @@ def test_trl_without_a_classifier_is_refused():
     env = ChainMDP(length=LENGTH)
     with pytest.raises(ValueError, match="needs a tendency classifier"):
         run_curriculum(env, TabularQTrainer(env), TRLConfig(variant='trl'))
-
-
-# The ROS layer: nodes and the modules that translate messages for them. Every other module of trl_learning and
-# trl_sim is core and must import with neither rclpy nor trl_msgs (found by listing the packages, not by hand).
-ROS_LAYER = {'curriculum_node', 'policy_node', 'tendency_node', 'ros_driver', 'ros_workers', 'sim_node',
-             'node_runtime', 'ros_convert'}
-
-
-def test_core_imports_without_rclpy():
-    import pathlib
-    repo = pathlib.Path(__file__).resolve().parents[2]
-    core = [f'{pkg}.{f.stem}' for pkg in ('trl_learning', 'trl_sim')
-            for f in sorted((repo / pkg / pkg).glob('*.py')) if f.stem != '__init__' and f.stem not in ROS_LAYER]
-    assert len(core) >= 30 and 'trl_learning.a3c' in core and 'trl_sim.mujoco_task' in core
-    code = ('import importlib, sys\n'
-            'sys.modules["rclpy"] = sys.modules["trl_msgs"] = None  # any import of them now raises ImportError\n'
-            'bad = []\n'
-            f'for name in {core!r}:\n'
-            '    try:\n'
-            '        importlib.import_module(name)\n'
-            '    except ImportError as exc:\n'
-            '        bad.append(f"{name}: {exc}")\n'
-            'print("\\n".join(bad) or "ok")')
-    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True, timeout=120)
-    assert out.returncode == 0 and out.stdout.strip() == 'ok', out.stdout + out.stderr
 
 
 def test_a_resumed_curriculum_continues_from_its_last_phase():

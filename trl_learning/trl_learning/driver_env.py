@@ -13,7 +13,7 @@ from typing import List, Protocol, Sequence
 
 import numpy as np
 
-from trl_sim.task_api import TaskState
+from trl_common.task_types import TaskState
 
 
 class StateDriver(Protocol):

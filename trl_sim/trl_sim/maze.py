@@ -227,8 +227,8 @@ def keyframes_file(n: int) -> pathlib.Path:
 
 
 def load_keyframes(maze: Maze, path=None) -> list:
-    """Keyframes of a maze: a trl_sim.state_files list ({name, extras: {row, col}}), each checked by placing it."""
-    from trl_sim.state_files import load_states
+    """Keyframes of a maze: a trl_common.state_files list ({name, extras: {row, col}}), each checked by placing it."""
+    from trl_common.state_files import load_states
     path = pathlib.Path(path or keyframes_file(maze.n))
     out = []
     for i, (name, state) in enumerate(load_states(path, maze.cell_state(*maze.start), 'keyframe')):

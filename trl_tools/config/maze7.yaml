@@ -6,7 +6,7 @@ trl_train:
   task: maze7
   workers: 2                 # A3C workers, each with its own sim node
   variant: trl               # trl | rcg | plain
-  keyframes: ''              # '' none, 'shipped' the task's keyframe file, or a path (trl_sim.state_files)
+  keyframes: ''              # '' none, 'shipped' the task's keyframe file, or a path (trl_common.state_files)
   record_topics: [/trl/curriculum_node/phase_status, /trl/policy_node/stats, /trl/worker0/sim_node/image_raw]
   max_minutes: 15.0          # stop with an error when the curriculum is not done by then
   eval_episodes: 50          # trl eval / the final evaluation from the task start

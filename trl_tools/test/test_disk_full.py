@@ -101,7 +101,7 @@ def test_the_goal_file_on_a_full_disk_names_the_file_and_exits_1(tmp_path, monke
     real = pathlib.Path.write_text
 
     def write_text(self, *args, **kwargs):
-        if self.name == 'goal.yaml.tmp':  # trl_sim.state_files.save_states writes this, then renames it
+        if self.name == 'goal.yaml.tmp':  # trl_common.state_files.save_states writes this, then renames it
             raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
         return real(self, *args, **kwargs)
     monkeypatch.setattr(pathlib.Path, 'write_text', write_text)

@@ -40,7 +40,7 @@ def _make_task(cfg: launch_plan.TaskConfig):
 
 
 def _save_states(path: pathlib.Path, named, comment: str) -> None:
-    from trl_sim.state_files import save_states
+    from trl_common.state_files import save_states
     try:
         save_states(path, named, comment=comment)
     except OSError as exc:
@@ -54,7 +54,7 @@ def _save_states(path: pathlib.Path, named, comment: str) -> None:
 def write_task_files(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
     """goal.yaml (and keyframes.yaml) from the task the sim nodes will run."""
     from trl_sim.goals import goal_state
-    from trl_sim.state_files import load_states
+    from trl_common.state_files import load_states
     task = _make_task(cfg)
     _save_states(run_dir / 'goal.yaml', [('goal', goal_state(task))], comment=f'goal state of {task.name}')
     keyframes = cfg.launcher.get('keyframes')
@@ -100,7 +100,7 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
             except Exception as exc:
                 raise ValueError(f'{run_dir / "params.yaml"}: the task of /**/sim_node cannot be made '
                                  f'({_first_line(exc)})') from exc
-        from trl_sim.state_files import load_states
+        from trl_common.state_files import load_states
         try:
             load_states(path, task.get_state(), what)
         except (OSError, ValueError) as exc:

@@ -1,5 +1,5 @@
 # 8 rough key states of the 100 x 100 maze (paper Sec. 5.3 used 8): cells at 1/9 .. 8/9 of the shortest
-# path from the start to the exit (599 steps), found by breadth-first search. Format: trl_sim.state_files.
+# path from the start to the exit (599 steps), found by breadth-first search. Format: trl_common.state_files.
 - name: 1/9 of the way
   extras: {row: 6, col: 72}
 - name: 2/9 of the way

@@ -25,9 +25,9 @@ from sensor_msgs.msg import CameraInfo, Image, JointState
 from trl_msgs.msg import Action
 from trl_msgs.srv import GetState, Reset, SetState, Step
 
-from trl_sim import ros_convert
-from trl_sim.node_runtime import guarded, run_node
-from trl_sim.reply_cache import ReplyCache
+from trl_common.ros import convert as ros_convert
+from trl_common.ros.node_runtime import guarded, run_node
+from trl_common.reply_cache import ReplyCache
 from trl_sim.tasks import make_task
 
 

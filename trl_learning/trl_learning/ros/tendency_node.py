@@ -42,9 +42,9 @@ from trl_learning.networks import MAZE_CODES, encode_observation
 from trl_learning.tendency import MAX_OBSERVATIONS, TendencyClassifier, UpdateCancelled, hint_from_probability
 from trl_learning.tendency_phases import PhaseGate
 from trl_learning.trl_config import HINT_MAPPINGS
-from trl_sim.node_runtime import clip, guarded, run_node
-from trl_sim.reply_cache import ReplyCache
-from trl_sim.ros_convert import image_from_msg
+from trl_common.ros.node_runtime import clip, guarded, run_node
+from trl_common.reply_cache import ReplyCache
+from trl_common.ros.convert import image_from_msg
 
 
 @dataclasses.dataclass

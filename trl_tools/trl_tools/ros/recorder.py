@@ -14,7 +14,7 @@ import sys
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
-from trl_sim.node_runtime import run_node
+from trl_common.ros.node_runtime import run_node
 from trl_tools.bags import STORAGES, BagWriter
 
 FLUSH_S = 1.0  # what a kill may lose; a flush costs a commit (with fsync) and a metadata.yaml rewrite

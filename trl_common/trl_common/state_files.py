@@ -11,7 +11,7 @@ from typing import Dict, List, Sequence, Tuple
 
 import yaml
 
-from trl_sim.task_api import TaskState, read_entries
+from trl_common.task_types import TaskState, read_entries
 
 KEYS = {'name', 'joints', 'velocities', 'objects', 'twists', 'extras'}
 

@@ -5,9 +5,9 @@ One lock guards the driver: the curriculum's walks (its loop thread) and the key
 (a service callback, on a link of its own) never interleave inside one another's sequence of calls."""
 import threading
 
-from trl_learning.ros_workers import WorkerLink
-from trl_sim import ros_convert
-from trl_sim.task_api import TaskState
+from trl_learning.ros.workers import WorkerLink
+from trl_common.ros import convert as ros_convert
+from trl_common.task_types import TaskState
 
 
 class RosStateDriver:

@@ -25,11 +25,11 @@ import time
 from trl_learning.a3c import A3C, A3CConfig, Worker
 from trl_learning.checkpoint import atomic_json_save, load_checkpoint, save_checkpoint
 from trl_learning.networks import encode_observation
-from trl_learning.ros_workers import (CurriculumStartSource, Endpoints, HookFactory, ShaperFactory, SimEnvFactory,
+from trl_learning.ros.workers import (CurriculumStartSource, Endpoints, HookFactory, ShaperFactory, SimEnvFactory,
                                       SimServiceEnv, WorkerLink)
 from trl_learning.training_stats import MetricsCsv, StatsWindow
 from trl_learning.trl_config import VARIANTS, TRLConfig
-from trl_sim.node_runtime import declare_config, field_docs
+from trl_common.ros.node_runtime import declare_config, field_docs
 
 ENCODINGS = {'maze_codes': 'mono8', 'rgb8': 'rgb8', 'depth': '32FC1'}
 

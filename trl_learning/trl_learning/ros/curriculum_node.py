@@ -28,13 +28,13 @@ from typing import List
 from trl_learning.checkpoint import atomic_json_save
 from trl_learning.curriculum_service import CurriculumClosed, CurriculumService
 from trl_learning.driver_env import DriverCurriculumEnv
-from trl_learning.ros_driver import RosStateDriver
-from trl_learning.ros_workers import Endpoints, WorkerLink
+from trl_learning.ros.state_driver import RosStateDriver
+from trl_learning.ros.workers import Endpoints, WorkerLink
 from trl_learning.trl_config import TRLConfig
 from trl_learning.trl_loop import ResumePoint, run_curriculum
-from trl_sim.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
-from trl_sim.reply_cache import ReplyCache
-from trl_sim.state_files import entry_from_state, load_states, state_from_entry
+from trl_common.ros.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
+from trl_common.reply_cache import ReplyCache
+from trl_common.state_files import entry_from_state, load_states, state_from_entry
 
 RESUME_FORMAT = 'trl-curriculum-resume/1'
 # TRLConfig fields the curriculum does not use, and the node that does
@@ -51,9 +51,9 @@ class CurriculumNodeConfig:
     num_actions: int = 4
     """Size of the driver's discrete action set (random walks draw from it)."""
     goal_file: str = ''
-    """YAML (trl_sim.state_files) whose first entry is the goal state s^g (paper Assumption 2). Required."""
+    """YAML (trl_common.state_files) whose first entry is the goal state s^g (paper Assumption 2). Required."""
     keyframes_file: str = ''
-    """YAML (trl_sim.state_files) of key states (Alg. 3); empty: none until ~/set_keyframes."""
+    """YAML (trl_common.state_files) of key states (Alg. 3); empty: none until ~/set_keyframes."""
     episode_counters: List[str] = dataclasses.field(default_factory=lambda: ['steps'])
     """Task extras that count time in an episode: zeroed in every start state, ignored by the kernel."""
     task_start_samples: int = 1
@@ -186,7 +186,7 @@ class CurriculumNode:
 
     # ------------------------------------------------------------------ services
     def _sample(self, request, response):
-        from trl_sim.ros_convert import state_to_msg
+        from trl_common.ros.convert import state_to_msg
         ticket = self.service.sample(request.worker_id)
         response.start_id, response.phase_index = ticket.start_id, ticket.phase_index
         response.state = state_to_msg(ticket.state)
@@ -206,7 +206,7 @@ class CurriculumNode:
         return response
 
     def _set_keyframes(self, request, response):
-        from trl_sim.ros_convert import state_from_msg
+        from trl_common.ros.convert import state_from_msg
         msg = request.keyframes
         if msg.names and len(msg.names) != len(msg.keyframes):
             raise ValueError(f'{len(msg.names)} names for {len(msg.keyframes)} keyframes')

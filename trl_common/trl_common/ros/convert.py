@@ -5,7 +5,7 @@ from sensor_msgs.msg import Image
 from trl_msgs.msg import Observation, RewardTerms
 from trl_msgs.msg import TaskState as TaskStateMsg
 
-from trl_sim.task_api import TaskState
+from trl_common.task_types import TaskState
 
 
 def state_from_msg(msg: TaskStateMsg) -> TaskState:

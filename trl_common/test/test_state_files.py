@@ -1,8 +1,8 @@
-"""Goal and key states as YAML (trl_sim.state_files) and the tasks' goal states (trl_sim.goals)."""
+"""Goal and key states as YAML (trl_common.state_files) and the tasks' goal states (trl_sim.goals)."""
 import pytest
 
 from trl_sim.goals import goal_state
-from trl_sim.state_files import entry_from_state, load_states, save_states, state_from_entry
+from trl_common.state_files import entry_from_state, load_states, save_states, state_from_entry
 from trl_sim.tasks import make_task
 
 

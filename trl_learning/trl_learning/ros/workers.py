@@ -16,7 +16,7 @@ from typing import Dict, List, Optional
 import numpy as np
 
 from trl_learning.a3c import EpisodeHook, EpisodeOutcome
-from trl_sim.task_api import Step
+from trl_common.task_types import Step
 
 
 @dataclasses.dataclass
@@ -240,7 +240,7 @@ def link(worker_id: Optional[int] = None, endpoints: Optional[Endpoints] = None)
     global _LINK
     if _LINK is None:
         if worker_id is None or endpoints is None:
-            raise RuntimeError('ros_workers: no link yet in this process; the env factory opens it')
+            raise RuntimeError('trl_learning.ros.workers: no link yet in this process; the env factory opens it')
         _LINK = WorkerLink(worker_id, endpoints)
     return _LINK
 
@@ -263,7 +263,7 @@ class SimServiceEnv:
 
     @staticmethod
     def _image(observation):
-        from trl_sim.ros_convert import image_from_msg
+        from trl_common.ros.convert import image_from_msg
         return image_from_msg(observation.image)
 
     def reset_to(self, start) -> np.ndarray:
@@ -316,7 +316,7 @@ class ServiceHints:
         self.name, self.encoding, self.srv = f'{endpoints.tendency}/evaluate', encoding, EvaluateTendency
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
-        from trl_sim.ros_convert import observation_msg
+        from trl_common.ros.convert import observation_msg
         request = self.srv.Request(observations=[observation_msg(o, self.encoding) for o in observations])
         r = link().call(self.srv, self.name, request)
         if not r.success:
@@ -352,7 +352,7 @@ class OutcomeHook(EpisodeHook):
             return
         from trl_msgs.msg import LabelledEpisode
         from trl_msgs.srv import ReportOutcome, SubmitEpisodes
-        from trl_sim.ros_convert import observation_msg
+        from trl_common.ros.convert import observation_msg
         worker_link = link()
         phase = worker_link.phase_of.pop(outcome.start_id, 0)
         outcome.phase_index = phase  # travels with the outcome to the policy node's statistics

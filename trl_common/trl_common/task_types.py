@@ -1,0 +1,124 @@
+"""The data every trl-ros process shares (no rclpy, no trl_msgs): a task's resettable state, one step's result, the
+action and observation specs, and the rule for quoting a caller's input in a refusal.
+
+Like dm_env / Gymnasium, an episode ends either `terminated` (a terminal state of the MDP: do not bootstrap) or
+`truncated` (the max-steps limit: bootstrap), never both. Rewards come as named terms ('task' = r_f).
+A task's resettable state (paper Assumption 1) is a plain dict of named float values, so it maps one to one
+onto trl_msgs/TaskState: joints (name -> position, velocity), object poses, and named extras.
+The simulator (trl_sim), a robot driver and the learner (trl_learning) all use these types.
+"""
+import dataclasses
+import math
+from typing import Dict, List, Tuple
+
+import numpy as np
+
+
+@dataclasses.dataclass
+class Step:
+    observation: np.ndarray
+    reward_terms: Dict[str, float]
+    terminated: bool
+    truncated: bool
+
+    @property
+    def reward(self) -> float:
+        return float(sum(self.reward_terms.values()))
+
+
+@dataclasses.dataclass
+class ObservationSpec:
+    shape: Tuple[int, ...]
+    dtype: str            # numpy dtype name
+    encoding: str         # sensor_msgs/Image encoding: 'mono8' (codes), 'rgb8', '32FC1' (depth in metres)
+
+
+@dataclasses.dataclass
+class ActionSpec:
+    num_actions: int
+    names: List[str]
+
+    def check(self, action) -> int:
+        if isinstance(action, (bool, np.bool_)) or not isinstance(action, (int, np.integer)):
+            raise ValueError(f'action {action!r}: must be an integer index in [0, {self.num_actions})')
+        if not 0 <= int(action) < self.num_actions:
+            raise ValueError(f'action {int(action)} out of range [0, {self.num_actions}) '
+                             f'({", ".join(f"{i}={n}" for i, n in enumerate(self.names))})')
+        return int(action)
+
+
+@dataclasses.dataclass
+class TaskState:
+    """Pure-Python mirror of trl_msgs/TaskState."""
+    joint_names: List[str] = dataclasses.field(default_factory=list)
+    joint_positions: List[float] = dataclasses.field(default_factory=list)
+    joint_velocities: List[float] = dataclasses.field(default_factory=list)
+    object_names: List[str] = dataclasses.field(default_factory=list)
+    object_poses: List[List[float]] = dataclasses.field(default_factory=list)  # [x y z qw qx qy qz] each
+    extra_names: List[str] = dataclasses.field(default_factory=list)
+    extra_values: List[float] = dataclasses.field(default_factory=list)
+    object_twists: List[List[float]] = dataclasses.field(default_factory=list)  # [vx vy vz wx wy wz] or empty
+
+    def vector(self) -> np.ndarray:
+        """All values in a fixed order, for the curriculum's kernel and de-duplication."""
+        parts = [self.joint_positions, self.joint_velocities, [v for p in self.object_poses for v in p],
+                 [v for t in self.object_twists for v in t], self.extra_values]
+        return np.array([v for part in parts for v in part], dtype=np.float64)
+
+    def check_shape(self) -> None:
+        """Lengths agree and every value is a finite number, or ValueError naming the field (quoting at most
+        ECHO_LIMIT characters of the input)."""
+        if len(self.joint_positions) != len(self.joint_names):
+            raise ValueError(f'state: {len(self.joint_names)} joint names but {len(self.joint_positions)} positions')
+        if self.joint_velocities and len(self.joint_velocities) != len(self.joint_names):
+            raise ValueError(f'state: {len(self.joint_names)} joint names but {len(self.joint_velocities)} '
+                             f'velocities')
+        if len(self.object_poses) != len(self.object_names):
+            raise ValueError(f'state: {len(self.object_names)} object names but {len(self.object_poses)} poses')
+        for name, pose in zip(self.object_names, self.object_poses):
+            if len(pose) != 7:
+                raise ValueError(f'state: pose of {quote(name)} has {len(pose)} values, needs 7 (x y z qw qx qy qz)')
+        if self.object_twists and len(self.object_twists) != len(self.object_names):
+            raise ValueError(f'state: {len(self.object_names)} object names but {len(self.object_twists)} twists')
+        for name, twist in zip(self.object_names, self.object_twists):
+            if len(twist) != 6 or not all(_finite(v) for v in twist):
+                raise ValueError(f'state: object_twists: twist of {quote(name)} must be 6 finite values '
+                                 f'(vx vy vz wx wy wz)')
+        if len(self.extra_values) != len(self.extra_names):
+            raise ValueError(f'state: {len(self.extra_names)} extra names but {len(self.extra_values)} values')
+        for field in ('joint_positions', 'joint_velocities', 'extra_values'):
+            for i, v in enumerate(getattr(self, field)):
+                if not _finite(v):
+                    raise ValueError(f'state: {field}[{i}] = {quote(v)} is not a finite number')
+        for name, pose in zip(self.object_names, self.object_poses):
+            if not all(_finite(v) for v in pose):
+                raise ValueError(f'state: object_poses: pose of {quote(name)} holds NaN or inf (or a non-number)')
+
+
+def read_entries(path, what: str) -> list:
+    """A non-empty YAML list from `path` (keyframe files), or ValueError naming the file."""
+    import pathlib
+    import yaml
+    path = pathlib.Path(path)
+    try:
+        entries = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f'{path}: cannot read {what}: {exc}') from exc
+    if not isinstance(entries, list) or not entries:
+        raise ValueError(f'{path}: a {what} file is a non-empty list')
+    return entries
+
+
+# Refusals quote the caller's input (names, values) up to this many characters: a megabyte-long name sent to a
+# service must not come back in its reply and the log.
+ECHO_LIMIT = 200
+
+
+def quote(value, limit: int = ECHO_LIMIT) -> str:
+    """repr(value), cut to `limit` characters (ending in '...' when cut)."""
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit - 3] + '...'
+
+
+def _finite(v) -> bool:
+    return isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v)

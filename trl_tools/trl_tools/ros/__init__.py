@@ -1,0 +1,1 @@
+"""trl_tools' ROS layer: the bag recorder node."""
