@@ -1,0 +1,60 @@
+"""trl_common.ros.driver_client against a real sim node in another process: the one client the learner uses for
+a driver's four services. Answers come back as responses, refusals as DriverRefused naming the service and the
+driver's reason, a driver that is not there as ServiceError after timeout_s, bad arguments at construction."""
+import pytest
+
+from helpers.ros_proc import REPO, start_process, stop_process
+from trl_common.ros import convert
+from trl_common.ros.driver_client import DriverClient, DriverRefused
+from trl_common.ros.service_link import ServiceError, ServiceLink
+from trl_common.task_types import TaskState
+
+pytestmark = pytest.mark.ros
+SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
+
+
+@pytest.fixture
+def link(tmp_path):
+    proc = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-r', '__ns:=/dc'],
+                         tmp_path / 'sim.log')
+    client_link = ServiceLink('driver_client_test', timeout_s=30.0, retry_after_s=1.0)
+    try:
+        yield client_link
+    finally:
+        client_link.close()
+        assert stop_process(proc) == 0, (tmp_path / 'sim.log').read_text()
+
+
+def test_the_four_services_and_a_refusal(link):
+    driver = DriverClient(link, '/dc/sim_node/')  # a trailing slash is dropped
+    start = driver.reset()
+    assert start.observation.image.encoding == 'mono8' and list(start.state.extra_names) == ['row', 'col', 'steps']
+    moved = driver.step(2)
+    assert moved.success and not moved.terminated and list(moved.reward.names) == ['task']
+    here = driver.get_state().state
+    assert convert.state_from_msg(here).extra_values != convert.state_from_msg(start.state).extra_values
+    back = driver.set_state(start.state)
+    assert list(back.observation.image.data) == list(start.observation.image.data)
+    assert convert.state_from_msg(driver.get_state().state).extra_values[:2] == \
+        convert.state_from_msg(start.state).extra_values[:2]
+
+    outside = convert.state_to_msg(TaskState(extra_names=['row', 'col'], extra_values=[99.0, 0.0]))
+    with pytest.raises(DriverRefused, match=r'^/dc/sim_node/set_state refused: .*cell \[99, 0\] is outside'):
+        driver.set_state(outside)
+    with pytest.raises(DriverRefused, match=r'^/dc/sim_node/step refused: action 7 out of range'):
+        driver.step(7)
+    assert convert.state_from_msg(driver.get_state().state).extra_values[:2] == \
+        convert.state_from_msg(start.state).extra_values[:2]  # nothing changed by the refusals
+
+
+def test_a_driver_that_is_not_there_and_bad_arguments(link):
+    quick = ServiceLink('driver_client_test_quick', timeout_s=1.0, retry_after_s=0.5)
+    try:
+        with pytest.raises(ServiceError, match=r'^/nobody/sim_node/reset: no such service after 1.0 s'):
+            DriverClient(quick, '/nobody/sim_node').reset()
+    finally:
+        quick.close()
+    with pytest.raises(ValueError, match='fully qualified'):
+        DriverClient(link, 'sim_node')
+    with pytest.raises(ValueError, match='must be > 0'):
+        ServiceLink('bad', timeout_s=0.0)

@@ -1,0 +1,47 @@
+"""The four services every driver serves (trl_msgs Reset / SetState / Step / GetState), as one client.
+
+sim_node serves them; so must a robot driver that replaces it (docs/node_graph.md, the driver contract). The
+learner's workers (trl_learning.ros.workers.SimServiceEnv) and the curriculum's state driver
+(trl_learning.ros.state_driver) reach a driver only through this class, so what a driver has to offer is written
+in one place. Calls go through a ServiceLink (retries with request ids); an answer with success = false is a
+`DriverRefused` naming the service and quoting the driver's reason.
+"""
+from trl_common.ros.service_link import ServiceLink
+
+
+class DriverRefused(ValueError):
+    """The driver answered success = false: a state or action it does not accept (the caller's problem; a
+    driver that does not answer at all is a ServiceError)."""
+
+
+class DriverClient:
+    def __init__(self, link: ServiceLink, prefix: str):
+        from trl_msgs.srv import GetState, Reset, SetState, Step
+        self.link, self.prefix = link, prefix.rstrip('/')
+        if not self.prefix.startswith('/'):
+            raise ValueError(f"driver prefix '{prefix}': must be a fully qualified name (/ns/node)")
+        self.Reset, self.SetState, self.Step, self.GetState = Reset, SetState, Step, GetState
+        self._step = Step.Request()  # reused: the hot path builds no request per step
+
+    def _call(self, srv, name: str, request, link=None):
+        response = (link or self.link).call(srv, f'{self.prefix}/{name}', request)
+        if not response.success:
+            raise DriverRefused(f'{self.prefix}/{name} refused: {response.message}')
+        return response
+
+    def reset(self, link=None):
+        """Reset to the task start. The response: observation, state."""
+        return self._call(self.Reset, 'reset', self.Reset.Request(), link)
+
+    def set_state(self, state_msg, link=None):
+        """Put the driver in `state_msg` (a trl_msgs/TaskState). The response: observation."""
+        return self._call(self.SetState, 'set_state', self.SetState.Request(state=state_msg), link)
+
+    def step(self, action: int, link=None):
+        """One discrete action. The response: observation, reward terms, terminated, truncated."""
+        self._step.action.discrete = int(action)
+        return self._call(self.Step, 'step', self._step, link)
+
+    def get_state(self, link=None):
+        """The driver's current state. The response: state."""
+        return self._call(self.GetState, 'get_state', self.GetState.Request(), link)
