@@ -40,10 +40,6 @@ from trl_sim.task_api import Step, Task, TaskState
 # _steps_past_the_limit wants that refusal), although state_checks says set_state must take back whatever get_state
 # returned. Task.random_walk (task_api.py) does not stop at truncation, so a walk that crosses the limit returns
 # such a state too. The learner is spared only because DriverEnv.fresh zeroes the counter of every state it keeps.
-STEP_LIMIT_BUG = ('set_state refuses steps >= max_steps, which get_state gives at a truncated end and '
-                  'Task.random_walk gives past the limit (see STEP_LIMIT_BUG in task_contract.py)')
-
-
 def _same_state(a: TaskState, b: TaskState, atol: float) -> bool:
     """Same names in the same order and state vectors within `atol` (exactly equal when atol is 0)."""
     names = [(s.joint_names, s.object_names, s.extra_names) for s in (a, b)]
@@ -401,7 +397,6 @@ class TaskContract:
             self._check_observation(fresh, fresh.set_state(state))
             assert _same_state(fresh.get_state(), state, 0.0), f'walk {i}: set_state took it only in part'
 
-    @pytest.mark.xfail(strict=True, raises=ValueError, reason=STEP_LIMIT_BUG)
     def test_the_state_at_a_truncated_end_is_taken_back(self):
         task = self.make_object_under_test(max_steps=self.short_max_steps)
         task.reset(seed=0)
@@ -411,7 +406,6 @@ class TaskContract:
         fresh = self.make_object_under_test(max_steps=self.short_max_steps)
         fresh.set_state(task.get_state())
 
-    @pytest.mark.xfail(strict=True, raises=ValueError, reason=STEP_LIMIT_BUG)
     def test_a_random_walk_across_the_limit_gives_a_state_set_state_takes(self):
         task = self.make_object_under_test(max_steps=self.short_max_steps)
         task.reset(seed=0)

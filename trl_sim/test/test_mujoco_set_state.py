@@ -160,8 +160,8 @@ def _quaternion_past_tolerance(task, s):
 
 
 def _steps_past_the_limit(task, s):
-    s.extra_values[s.extra_names.index('steps')] = float(task.max_steps)
-    return rf'steps = {float(task.max_steps)} must be an integer in \[0, {task.max_steps}\)'
+    s.extra_values[s.extra_names.index('steps')] = float(task.max_steps + 1)
+    return rf'steps = {float(task.max_steps + 1)} must be an integer in \[0, {task.max_steps}\]'
 
 
 def _duplicate_joint(task, s):

@@ -181,8 +181,9 @@ class Maze(Task):
             raise ValueError(f'state: cell [{quote(r, 60)}, {quote(c, 60)}] is outside the {self.n} x {self.n} maze')
         if self.grid[r, c] != FREE:
             raise ValueError(f'state: cell [{r}, {c}] is a wall')
-        if not 0 <= steps < self.max_steps:
-            raise ValueError(f'state: steps = {quote(steps, 60)} outside [0, {self.max_steps})')
+        # max_steps itself is the count after an episode's last step, which get_state reports: it comes back
+        if not 0 <= steps <= self.max_steps:
+            raise ValueError(f'state: steps = {quote(steps, 60)} outside [0, {self.max_steps}]')
         self.pos, self.steps = (r, c), steps  # validated whole before anything changes
         return self.observe()
 

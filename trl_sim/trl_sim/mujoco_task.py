@@ -84,8 +84,9 @@ class MujocoTask(Task):
 
     def check_extras(self, values: Dict[str, float]) -> None:
         steps = values.get('steps', 0)
-        if steps != int(steps) or not 0 <= steps < self.max_steps:
-            raise ValueError(f'state: steps = {steps} must be an integer in [0, {self.max_steps})')
+        # max_steps itself is the count after an episode's last step, which get_state reports: it comes back
+        if steps != int(steps) or not 0 <= steps <= self.max_steps:
+            raise ValueError(f'state: steps = {steps} must be an integer in [0, {self.max_steps}]')
 
     # ------------------------------------------------------------------ rendering and physics
     def observe(self) -> np.ndarray:

@@ -40,10 +40,12 @@ class Task(abc.ABC):
 
     def random_walk(self, state: TaskState, steps: int, rng: np.random.Generator) -> TaskState:
         """Reset to `state`, take `steps` uniformly random actions (stopping early at a terminal state), return
-        the state reached. The curriculum's RandomWalk (paper Alg. 2)."""
+        the state reached. The curriculum's RandomWalk (paper Alg. 2). A walk also stops at the step limit, so
+        that its state is one set_state takes back."""
         self.set_state(state)
         for _ in range(steps):
-            if self.step(int(rng.integers(self.action_spec.num_actions))).terminated:
+            result = self.step(int(rng.integers(self.action_spec.num_actions)))
+            if result.terminated or result.truncated:
                 break
         return self.get_state()
 
