@@ -86,7 +86,8 @@ def tendency_latency(tmp: pathlib.Path, calls: int = 200) -> dict:
     out = {}
     for label, shape, encoding, extra in (('maze 9x9 mono8', [9, 9], 'mono8', []),
                                           ('64x64 rgb8', [64, 64, 3], 'rgb8', [])):
-        proc = start_process([exe, '--ros-args', '-r', '__ns:=/bench', '-p', f'obs_shape:={shape}',
+        proc = start_process([exe, '--ros-args', '-r', '__ns:=/bench', '-p', "task_spec:=''",
+                              '-p', f'obs_shape:={shape}',
                               '-p', f'encoding:={encoding}', *extra], tmp / f'tendency-{encoding}.log')
         try:
             with ros_client('bench_tendency') as (node, executor):

@@ -122,7 +122,7 @@ def test_a_corrupt_resume_file_is_named(tmp_path):
     (run / 'policy.pt').write_bytes(b'garbage')
     out = subprocess.run([POLICY, '--ros-args', '-p', f'run_dir:={run}', '-p', 'mode:=eval',
                           '-p', 'service_timeout_s:=2'], capture_output=True, text=True, timeout=60)
-    # no sim node to evaluate on: exit 1 with one line naming the service it waited for, not a hang or a traceback
+    # no sim node to evaluate on: exit 1 with one line naming what it waited for, not a hang or a traceback
     lines = [line for line in out.stderr.splitlines() if line.strip()]
     assert out.returncode == 1 and len(lines) == 1, out.stderr
-    assert '/trl/worker0/sim_node/reset: no such service after 2.0 s' in lines[0], out.stderr
+    assert '/trl/worker0/sim_node/task_spec: no task spec within 2.0 s' in lines[0], out.stderr

@@ -119,7 +119,8 @@ def test_malformed_requests_are_refused_and_change_nothing(tmp_path):
                                      '-p', 'variant:=plain', '-p', 'phase_size:=4',
                                      '-p', f'max_keyframes:={MAX_KEYFRAMES}', '-p', f'run_dir:={tmp_path / "cur"}'],
                                     tmp_path / 'curriculum.log'),
-        'tendency': start_process([TENDENCY, '--ros-args', '-r', '__ns:=/fzt', '-p', 'obs_shape:=[9, 9]',
+        'tendency': start_process([TENDENCY, '--ros-args', '-r', '__ns:=/fzt',
+                                   '-p', f'task_spec:={SIM_NODE}/task_spec',
                                    '-p', f'curriculum:={CURRICULUM_NODE}', '-p', f'run_dir:={tmp_path / "tn"}',
                                    '-p', f'max_request_observations:={MAX_REQUEST_OBSERVATIONS}'],
                                   tmp_path / 'tendency.log'),
@@ -266,7 +267,8 @@ def test_maze_codes_outside_0_to_4_are_refused(tmp_path):
     """A Maze-code image (mono8: 0 free, 1 wall, 2 exit, 3 agent, 4 outside) with any other value is malformed;
     the node one-hots the codes, so such a cell becomes an all-zero input and the request is answered (and such an
     episode would be stored as training data). Standalone node (no curriculum): phase 1 is taken."""
-    proc = start_process([TENDENCY, '--ros-args', '-r', '__ns:=/fzm', '-p', 'curriculum:=""',
+    proc = start_process([TENDENCY, '--ros-args', '-r', '__ns:=/fzm', '-p', 'curriculum:=""', '-p', "task_spec:=''",
+                          '-p', 'obs_shape:=[9, 9]', '-p', 'encoding:=mono8',
                           '-p', f'run_dir:={tmp_path / "tn"}'], tmp_path / 'tendency.log')
     link = WorkerLink(0, Endpoints(timeout_s=30.0, retry_after_s=2.0), node_name='fuzz_codes_client')
     try:

@@ -19,6 +19,8 @@ from trl_common.ros.convert import image_msg
 
 pytestmark = pytest.mark.ros
 NODE = str(REPO / 'ros2_ws/install/trl_learning/lib/trl_learning/tendency_node')
+# no driver in these tests: the node is told what its observations are (a 9 x 9 Maze view)
+STANDALONE = ['-p', "task_spec:=''", '-p', 'obs_shape:=[9, 9]', '-p', 'encoding:=mono8']
 
 
 def _obs(value, size=9, encoding='mono8'):
@@ -66,7 +68,7 @@ class Tendency:
 
 
 def _start(tmp_path, ns, *params):
-    return start_process([NODE, '--ros-args', '-p', 'obs_shape:=[9, 9]', '-p', f'run_dir:={tmp_path / "run"}',
+    return start_process([NODE, '--ros-args', *STANDALONE, '-p', f'run_dir:={tmp_path / "run"}',
                           '-p', 'epochs:=40', '-p', f'curriculum:=/{ns}/curriculum', *params,
                           '-r', f'__ns:=/{ns}'], tmp_path / f'{ns}.log')
 
@@ -199,7 +201,8 @@ def test_hints_are_served_while_an_update_trains_and_an_update_can_be_cancelled(
 
 
 @pytest.mark.parametrize('params,needle', [(['-p', 'encoding:=jpeg'], "encoding = 'jpeg'"),
-                                           (['-p', 'obs_shape:=[9]'], 'obs_shape = [9]'),
+                                           (['-p', 'encoding:=mono8', '-p', 'obs_shape:=[9]'], 'obs_shape = [9]'),
+                                           (['-p', "task_spec:=''"], 'parameters obs_shape and encoding: required'),
                                            (['-p', 'hint_mapping:=linear'], "hint_mapping = 'linear'"),
                                            (['-p', 'epochs:=0'], 'epochs = 0'),
                                            (['-p', 'max_train_observations:=0'], 'max_train_observations = 0')])
@@ -212,5 +215,6 @@ def test_a_corrupt_saved_model_is_named(tmp_path):
     run = tmp_path / 'run'
     run.mkdir()
     (run / 'tendency.pt').write_bytes(b'garbage')
-    out = subprocess.run([NODE, '--ros-args', '-p', f'run_dir:={run}'], capture_output=True, text=True, timeout=60)
+    out = subprocess.run([NODE, '--ros-args', '-p', f'run_dir:={run}', *STANDALONE], capture_output=True, text=True,
+                         timeout=60)
     assert out.returncode == 2 and 'tendency.pt: cannot load the tendency model' in out.stderr

@@ -18,6 +18,7 @@ set(msg_files
   "msg/PhaseStatus.msg"
   "msg/KeyframeSet.msg"
   "msg/TrainingStats.msg"
+  "msg/TaskSpec.msg"
 )
 set(srv_files
   "srv/Reset.srv"

@@ -15,12 +15,9 @@ trl_train:
     max_steps: 60
 /**/tendency_node:
   ros__parameters:
-    obs_shape: [9, 9]
-    encoding: mono8
     epochs: 5
 /**/curriculum_node:
   ros__parameters:
-    num_actions: 4
     phase_size: 6
     max_walk_steps: 6
     success_rollouts: 5
@@ -28,10 +25,7 @@ trl_train:
     final_window: 10
 /**/policy_node:
   ros__parameters:
-    num_actions: 4
-    max_episode_steps: 60
     checkpoint_every_steps: 5000
     a3c:
       network: maze
-      observation_encoding: maze_codes
       learning_rate: 0.001

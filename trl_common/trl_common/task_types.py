@@ -122,3 +122,60 @@ def quote(value, limit: int = ECHO_LIMIT) -> str:
 
 def _finite(v) -> bool:
     return isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v)
+
+
+@dataclasses.dataclass(frozen=True)
+class TaskSpec:
+    """What a driver's task is, declared once by the task (trl_sim's registry, or a robot driver) and published
+    on the driver's latched `~/task_spec` topic (trl_msgs/TaskSpec): the learner's nodes read their action
+    count, observation shape and encodings there instead of repeating them in their configs."""
+    name: str
+    num_actions: int
+    action_names: Tuple[str, ...]
+    observation_shape: Tuple[int, ...]   # [height, width] (mono8, 32FC1) or [height, width, 3] (rgb8)
+    image_encoding: str                  # sensor_msgs/Image encoding on the wire: mono8 | rgb8 | 32FC1
+    observation_encoding: str            # how the learner encodes a frame: maze_codes | mono8 | rgb8 | depth
+    max_steps: int                       # an episode is truncated after this many steps
+
+    CHANNELS = {'mono8': 2, '32FC1': 2, 'rgb8': 3}
+    LEARNER = {'mono8': ('maze_codes', 'mono8'), '32FC1': ('depth',), 'rgb8': ('rgb8',)}
+
+    def check(self) -> 'TaskSpec':
+        """The fields agree with one another, or ValueError naming the field."""
+        if not self.name:
+            raise ValueError('task spec: name is empty')
+        if self.num_actions < 1 or len(self.action_names) not in (0, self.num_actions):
+            raise ValueError(f'task spec {self.name}: num_actions = {self.num_actions} with '
+                             f'{len(self.action_names)} action names')
+        if self.image_encoding not in self.CHANNELS:
+            raise ValueError(f'task spec {self.name}: image_encoding {quote(self.image_encoding, 40)}: one of '
+                             f'{sorted(self.CHANNELS)}')
+        dims = self.CHANNELS[self.image_encoding]
+        if len(self.observation_shape) != dims or min(self.observation_shape, default=0) < 1 or (
+                dims == 3 and self.observation_shape[2] != 3):
+            raise ValueError(f'task spec {self.name}: observation_shape {list(self.observation_shape)} does not '
+                             f'fit {self.image_encoding} images')
+        if self.observation_encoding not in self.LEARNER[self.image_encoding]:
+            raise ValueError(f'task spec {self.name}: observation_encoding {quote(self.observation_encoding, 40)} '
+                             f'for {self.image_encoding} images: one of {list(self.LEARNER[self.image_encoding])}')
+        if self.max_steps < 1:
+            raise ValueError(f'task spec {self.name}: max_steps = {self.max_steps}: must be >= 1')
+        return self
+
+    def served(self, given: Dict[str, object], source: str, names: Dict[str, str] = None) -> Dict[str, object]:
+        """A node's settings of spec fields, checked against this spec: unset ones (0, '' or empty) take the
+        spec's value; a set one that differs means this node cannot serve the driver's task (ValueError naming
+        the parameter, both values and where the spec came from). `names`: spec field -> the node's parameter
+        name, where they differ. Returns the resolved values, by spec field."""
+        out, names = {}, names or {}
+        for field, value in given.items():
+            have = getattr(self, field)
+            unset = value in (0, '', None) or (isinstance(value, (list, tuple)) and not value)
+            if not unset and (list(value) if isinstance(value, (list, tuple)) else value) != (
+                    list(have) if isinstance(have, tuple) else have):
+                raise ValueError(f'parameter {names.get(field, field)} = {quote(value, 60)}, but the task {self.name} '
+                                 f'of {source} has '
+                                 f'{field} = {list(have) if isinstance(have, tuple) else have!r}: this node cannot '
+                                 f'serve it (leave the parameter unset to take the task\'s)')
+            out[field] = have
+        return out

@@ -313,6 +313,29 @@ class A3C:
         self.global_steps = 0
         self.episodes = 0
 
+    def evaluate(self, env, episodes: int, should_stop: Optional[Callable[[], bool]] = None) -> dict:
+        """Run the current model from the task start for `episodes` episodes on `env` (reset_to(None) / step),
+        with sampled actions as in training (our choice: the paper's curves are of the stochastic policy), and
+        nothing updated. Success = terminated with a positive task return. Returns episodes (run),
+        successes, success_rate, mean_steps."""
+        worker = Worker(0, self.config, self.model, None, env)
+        worker.local = self.model  # act with the model itself; no update is ever made
+        run = successes = steps = 0
+        for _ in range(episodes):
+            if should_stop is not None and should_stop():
+                break
+            worker.obs, task_return = None, 0.0
+            while True:
+                r = worker.rollout()
+                task_return += sum(r.task_rewards)
+                if r.terminated or r.truncated:
+                    break
+            run += 1
+            successes += int(r.terminated and task_return > 0)
+            steps += worker.episode_steps
+        return {'episodes': run, 'successes': successes, 'success_rate': successes / max(1, run),
+                'mean_steps': steps / max(1, run)}
+
     def train(self, env_factory: Callable[[int], Any], steps: int, shaper_factory: Optional[Callable] = None,
               start_source=None, outcome_sink: Optional[Callable[[EpisodeOutcome], None]] = None,
               timeout_s: float = 3600.0, hook_factory: Optional[Callable[[int], EpisodeHook]] = None,

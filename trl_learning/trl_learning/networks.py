@@ -51,6 +51,10 @@ def encode_observation(obs: np.ndarray, encoding: str) -> np.ndarray:
         if arr.ndim != 2:
             raise ValueError(f'maze observation of shape {arr.shape}: expected (H, W) codes')
         return (np.arange(MAZE_CODES)[:, None, None] == arr[None]).astype(np.float32)
+    if encoding == 'mono8':  # a grey camera image: one channel in [0, 1]
+        if arr.ndim != 2:
+            raise ValueError(f'mono8 observation of shape {arr.shape}: expected (H, W)')
+        return arr[None].astype(np.float32) / 255.0
     if encoding == 'rgb8':
         if arr.ndim != 3 or arr.shape[2] != 3:
             raise ValueError(f'rgb8 observation of shape {arr.shape}: expected (H, W, 3)')
@@ -59,7 +63,7 @@ def encode_observation(obs: np.ndarray, encoding: str) -> np.ndarray:
         if arr.ndim != 2:
             raise ValueError(f'depth observation of shape {arr.shape}: expected (H, W)')
         return arr[None].astype(np.float32)
-    raise ValueError(f'observation encoding {encoding!r}: one of maze_codes, rgb8, depth')
+    raise ValueError(f'observation encoding {encoding!r}: one of maze_codes, mono8, rgb8, depth')
 
 
 class ActorCritic(nn.Module):

@@ -159,3 +159,10 @@ def scripted_action(task: Conveyance) -> int:
 
 def solve(task: Conveyance, budget: int = 400) -> List[Step]:
     return run_policy(task, scripted_action, budget)
+
+
+def make(seed=None, max_steps=None) -> Conveyance:
+    """The registry's factory (trl_sim.tasks): a Conveyance, reset with `seed`."""
+    task = Conveyance(max_steps=max_steps) if max_steps else Conveyance()
+    task.reset(seed)
+    return task

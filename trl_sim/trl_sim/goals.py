@@ -9,8 +9,16 @@ from trl_sim.task_api import TaskState, run_policy
 
 
 def goal_state(task, seed: int = 0, budget: int = 2000) -> TaskState:
-    if isinstance(task, Maze):
-        return task.cell_state(*task.exit)
+    """The goal of any registered task (its registry entry says which function below gives it)."""
+    from trl_sim.tasks import goal_of
+    return goal_of(task)
+
+
+def maze_goal(task: Maze) -> TaskState:
+    return task.cell_state(*task.exit)
+
+
+def scripted_goal(task, seed: int = 0, budget: int = 2000) -> TaskState:
     import importlib
     module = importlib.import_module(f'trl_sim.{task.scene}')
     task.reset(seed)

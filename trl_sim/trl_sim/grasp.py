@@ -153,3 +153,10 @@ def scripted_action(task: Grasp) -> int:
 
 def solve(task: Grasp, budget: int = 300) -> List[Step]:
     return run_policy(task, scripted_action, budget)
+
+
+def make(seed=None, max_steps=None) -> Grasp:
+    """The registry's factory (trl_sim.tasks): a Grasp, reset with `seed`."""
+    task = Grasp(max_steps=max_steps) if max_steps else Grasp()
+    task.reset(seed)
+    return task

@@ -122,6 +122,7 @@ class Maze(Task):
         self.max_steps = int(max_steps)
         self.start, self.exit = start_cell(self.n), exit_cell(self.n)
         self.observation_spec = ObservationSpec((VIEW, VIEW), 'uint8', 'mono8')
+        self.observation_encoding = 'maze_codes'  # the mono8 images are cell codes 0..4: the learner one-hots them
         self.action_spec = ActionSpec(4, list(ACTION_NAMES))
         # The padded grid makes the egocentric view a plain slice.
         pad = VIEW // 2
@@ -225,6 +226,12 @@ def solve(maze: Maze) -> list:
 
 def keyframes_file(n: int) -> pathlib.Path:
     return MODELS / f'maze{n}_keyframes.yaml'
+
+
+def make_maze(size: int, seed=None, max_steps=None) -> Maze:
+    """The registry's factory for mazeN (trl_sim.tasks): shipped layouts for 40 and 100, generated from `seed`
+    otherwise. Paper App. C gives no step limit; 10 N^2 steps let a random walk cover a small maze."""
+    return Maze(size, max_steps=max_steps or 10 * size * size, layout_seed=seed if size not in (40, 100) else None)
 
 
 def load_keyframes(maze: Maze, path=None) -> list:

@@ -53,6 +53,7 @@ class MujocoTask(Task):
         if encoding == 'depth':
             self.renderer.enable_depth_rendering()
         self.encoding = encoding
+        self.observation_encoding = encoding  # rgb8 | depth: what the learner's networks take
         shape = (self.height, self.width, 3) if encoding == 'rgb8' else (self.height, self.width)
         self.observation_spec = ObservationSpec(shape, 'uint8' if encoding == 'rgb8' else 'float32',
                                                 'rgb8' if encoding == 'rgb8' else '32FC1')

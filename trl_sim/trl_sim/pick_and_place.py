@@ -170,3 +170,10 @@ def scripted_action(task: PickAndPlace) -> int:
 
 def solve(task: PickAndPlace, budget: int = 1500) -> List[Step]:
     return run_policy(task, scripted_action, budget)
+
+
+def make(seed=None, max_steps=None) -> PickAndPlace:
+    """The registry's factory (trl_sim.tasks): a PickAndPlace, reset with `seed`."""
+    task = PickAndPlace(max_steps=max_steps) if max_steps else PickAndPlace()
+    task.reset(seed)
+    return task

@@ -7,8 +7,8 @@ from typing import List, Optional, Sequence
 
 import numpy as np
 
-from trl_common.task_types import (ECHO_LIMIT, ActionSpec, ObservationSpec, Step, TaskState,  # noqa: F401
-                                 quote, read_entries)
+from trl_common.task_types import (ECHO_LIMIT, ActionSpec, ObservationSpec, Step, TaskSpec,  # noqa: F401
+                                   TaskState, quote, read_entries)
 
 
 class Task(abc.ABC):
@@ -18,6 +18,13 @@ class Task(abc.ABC):
     observation_spec: ObservationSpec
     action_spec: ActionSpec
     max_steps: int
+    observation_encoding: str  # how the learner encodes a frame: maze_codes | mono8 | rgb8 | depth
+
+    def spec(self) -> TaskSpec:
+        """This task's facts, as the sim node publishes them on ~/task_spec (the learner reads them there)."""
+        return TaskSpec(self.name, self.action_spec.num_actions, tuple(self.action_spec.names),
+                        tuple(int(v) for v in self.observation_spec.shape), self.observation_spec.encoding,
+                        self.observation_encoding, int(self.max_steps)).check()
 
     @abc.abstractmethod
     def reset(self, seed: Optional[int] = None) -> np.ndarray: ...

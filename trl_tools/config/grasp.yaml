@@ -11,21 +11,13 @@ trl_train:
   ros__parameters:
     task: grasp
     seed: 0
-/**/tendency_node:
-  ros__parameters:
-    obs_shape: [64, 64]
-    encoding: 32FC1
 /**/curriculum_node:
   ros__parameters:
-    num_actions: 7
     phase_size: 20
     max_walk_steps: 20
     success_rollouts: 10
 /**/policy_node:
   ros__parameters:
-    num_actions: 7
-    max_episode_steps: 300
     a3c:
       network: mujoco
-      observation_encoding: depth
       learning_rate: 0.0001

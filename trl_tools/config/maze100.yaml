@@ -12,22 +12,13 @@ trl_train:
   ros__parameters:
     task: maze100
     max_steps: 10000
-/**/tendency_node:
-  ros__parameters:
-    obs_shape: [9, 9]
-    encoding: mono8
-    maze_codes: true
 /**/curriculum_node:
   ros__parameters:
-    num_actions: 4
     phase_size: 20
     max_walk_steps: 40
     success_rollouts: 10
 /**/policy_node:
   ros__parameters:
-    num_actions: 4
-    max_episode_steps: 10000
     a3c:
       network: maze
-      observation_encoding: maze_codes
       learning_rate: 0.0005

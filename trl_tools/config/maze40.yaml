@@ -12,23 +12,14 @@ trl_train:
   ros__parameters:
     task: maze40
     max_steps: 1600          # N^2 steps (the paper gives no limit)
-/**/tendency_node:
-  ros__parameters:
-    obs_shape: [9, 9]
-    encoding: mono8
-    maze_codes: true
 /**/curriculum_node:
   ros__parameters:
-    num_actions: 4
     phase_size: 20
     max_walk_steps: 20
     success_rollouts: 10
     phase_episode_budget: 5000
 /**/policy_node:
   ros__parameters:
-    num_actions: 4
-    max_episode_steps: 1600
     a3c:
       network: maze
-      observation_encoding: maze_codes
       learning_rate: 0.0005

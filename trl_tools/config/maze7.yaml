@@ -17,13 +17,9 @@ trl_train:
     max_steps: 100
 /**/tendency_node:
   ros__parameters:
-    obs_shape: [9, 9]
-    encoding: mono8
-    maze_codes: true
     epochs: 20
 /**/curriculum_node:
   ros__parameters:
-    num_actions: 4
     phase_size: 10           # K
     max_walk_steps: 10       # x_max of Eq. 4
     success_rollouts: 10     # m
@@ -31,11 +27,8 @@ trl_train:
     final_window: 50          # the last 50 task-start episodes must succeed >= 80 %
 /**/policy_node:
   ros__parameters:
-    num_actions: 4
-    max_episode_steps: 100
     checkpoint_every_steps: 20000
     a3c:
       network: maze
-      observation_encoding: maze_codes
       learning_rate: 0.001
       t_max: 20

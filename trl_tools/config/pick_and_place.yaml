@@ -12,21 +12,13 @@ trl_train:
   ros__parameters:
     task: pick_and_place
     seed: 0
-/**/tendency_node:
-  ros__parameters:
-    obs_shape: [32, 160, 3]
-    encoding: rgb8
 /**/curriculum_node:
   ros__parameters:
-    num_actions: 6
     phase_size: 20
     max_walk_steps: 20
     success_rollouts: 10
 /**/policy_node:
   ros__parameters:
-    num_actions: 6
-    max_episode_steps: 1500
     a3c:
       network: pick_and_place
-      observation_encoding: rgb8
       learning_rate: 0.0001

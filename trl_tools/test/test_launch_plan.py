@@ -9,14 +9,28 @@ import yaml
 from trl_tools import launch_plan, train
 
 
-def test_every_shipped_task_config_loads_and_names_its_nodes():
+# The task's facts, declared once by the task and read by the nodes from the driver's ~/task_spec: no shipped
+# config repeats them.
+TASK_FACTS = {'num_actions', 'max_episode_steps', 'observation_encoding', 'obs_shape', 'encoding', 'maze_codes'}
+
+
+def _keys(tree):
+    for key, value in tree.items():
+        yield key
+        if isinstance(value, dict):
+            yield from _keys(value)
+
+
+def test_every_shipped_task_config_loads_names_its_nodes_and_repeats_no_task_fact():
     tasks = launch_plan.known_tasks()
     assert 'maze7' in tasks and 'maze40' in tasks
     for task in tasks:
         cfg = launch_plan.task_config(task)
         assert cfg.name == task or cfg.name.startswith('maze')
-        for node in launch_plan.NODE_SECTIONS:
+        for node in ('sim_node', 'curriculum_node', 'policy_node'):
             assert f'/**/{node}' in cfg.sections, (task, node)
+        repeated = TASK_FACTS & set(_keys(cfg.sections))
+        assert not repeated, f'{task}: {sorted(repeated)} belong to the task spec'
 
 
 def test_an_unknown_task_lists_the_known_ones():

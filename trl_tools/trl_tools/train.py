@@ -53,19 +53,15 @@ def _save_states(path: pathlib.Path, named, comment: str) -> None:
 
 def write_task_files(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
     """goal.yaml (and keyframes.yaml) from the task the sim nodes will run."""
-    from trl_sim.goals import goal_state
     from trl_common.state_files import load_states
+    from trl_sim.tasks import goal_of, shipped_keyframes
     task = _make_task(cfg)
-    _save_states(run_dir / 'goal.yaml', [('goal', goal_state(task))], comment=f'goal state of {task.name}')
+    _save_states(run_dir / 'goal.yaml', [('goal', goal_of(task))], comment=f'goal state of {task.name}')
     keyframes = cfg.launcher.get('keyframes')
     if not keyframes:
         return
     if keyframes == 'shipped':
-        if hasattr(task, 'scene'):
-            from trl_sim.keyframe_files import load_keyframes
-        else:
-            from trl_sim.maze import load_keyframes
-        named = load_keyframes(task)
+        named = shipped_keyframes(task)
     else:
         named = load_states(keyframes, task.get_state(), 'keyframe')
     _save_states(run_dir / 'keyframes.yaml', named, comment=f'keyframes of {task.name} ({keyframes})')

@@ -136,17 +136,18 @@ def _coerce(name: str, value, default):
     raise ValueError(f'parameter {name} = {value!r}: must be {kind.__name__} (like the default {default!r})')
 
 
-def declare_config(node, cls, prefix: str = '', descriptions: dict = None, skip=()):
+def declare_config(node, cls, prefix: str = '', descriptions: dict = None, skip=(), defaults=None):
     """Declare every field of the dataclass `cls` as a ROS parameter `<prefix><field>` (described by
     `descriptions` or the field's docstring), read them back, and return `cls(**values)`. Numbers are typed
     dynamically and coerced to the field's type, so `rate: 1` works for a float; a wrong type is a ValueError
-    naming the parameter (run_node turns it into a one-line exit)."""
+    naming the parameter (run_node turns it into a one-line exit). `defaults`: an instance of `cls` whose values
+    the node declares instead of the class's own (a node whose default is 'take it from the task spec')."""
     import dataclasses
     from rcl_interfaces.msg import ParameterDescriptor
     from rclpy.parameter import Parameter
     docs = dict(field_docs(cls))
     docs.update(descriptions or getattr(cls, 'DESCRIPTIONS', {}) or {})
-    defaults, values = cls(), {}
+    defaults, values = (defaults if defaults is not None else cls()), {}
     for field in dataclasses.fields(cls):
         if field.name in skip:
             continue

@@ -34,6 +34,7 @@ from trl_learning.trl_config import TRLConfig
 from trl_learning.trl_loop import ResumePoint, run_curriculum
 from trl_common.ros.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
 from trl_common.reply_cache import ReplyCache
+from trl_common.ros.task_spec import receive_task_spec
 from trl_common.state_files import entry_from_state, load_states, state_from_entry
 
 RESUME_FORMAT = 'trl-curriculum-resume/1'
@@ -48,8 +49,9 @@ class CurriculumNodeConfig:
     """Service prefix of the driver the curriculum walks on (its own sim node, or a robot driver)."""
     tendency: str = '/trl/tendency_node'
     """Service prefix of the tendency node, trained after every phase (variant trl)."""
-    num_actions: int = 4
-    """Size of the driver's discrete action set (random walks draw from it)."""
+    num_actions: int = 0
+    """Size of the driver's discrete action set (random walks draw from it); 0: the driver's task_spec's (set,
+    it must agree with it)."""
     goal_file: str = ''
     """YAML (trl_common.state_files) whose first entry is the goal state s^g (paper Assumption 2). Required."""
     keyframes_file: str = ''
@@ -79,7 +81,10 @@ class CurriculumNodeConfig:
     def validate(self) -> 'CurriculumNodeConfig':
         if not self.goal_file:
             raise ValueError('parameter goal_file: required (a YAML file whose first entry is the goal state)')
-        for name in ('num_actions', 'task_start_samples', 'nearby_steps', 'phase_episode_budget', 'final_window'):
+        if self.num_actions < 0:
+            raise ValueError(f"parameter num_actions = {self.num_actions}: must be >= 1 (or 0: the driver's "
+                             f"task_spec's)")
+        for name in ('task_start_samples', 'nearby_steps', 'phase_episode_budget', 'final_window'):
             if getattr(self, name) < 1:
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
         if not 0 < self.service_retry_s <= self.service_timeout_s:
@@ -180,7 +185,14 @@ class CurriculumNode:
         node.create_service(ReportOutcome, '~/report_outcome', guarded(log, self._report, ReplyCache()))
         node.create_service(SetKeyframes, '~/set_keyframes', guarded(log, self._set_keyframes))
         self._publish(self.service.status())
-        self._check_link()  # last: nothing after it can fail and leave the link unclosed
+        link = self._check_link()
+        try:  # the driver's task: a node that cannot serve it refuses to start, naming the field
+            topic = f'{self.config.driver.rstrip("/")}/task_spec'
+            spec = receive_task_spec(link.node, link.executor, topic, self.config.service_timeout_s)
+            self.config.num_actions = spec.served({'num_actions': self.config.num_actions}, topic)['num_actions']
+        except BaseException:
+            link.close()
+            raise
         self.thread = threading.Thread(target=self._loop, name='trl_loop', daemon=True)
         self.thread.start()
 

@@ -22,7 +22,7 @@ import sys
 import threading
 import time
 
-from trl_learning.a3c import A3C, A3CConfig, Worker
+from trl_learning.a3c import A3C, A3CConfig
 from trl_learning.checkpoint import atomic_json_save, load_checkpoint, save_checkpoint
 from trl_learning.networks import encode_observation
 from trl_learning.ros.workers import (CurriculumStartSource, Endpoints, HookFactory, ShaperFactory, SimEnvFactory,
@@ -30,8 +30,9 @@ from trl_learning.ros.workers import (CurriculumStartSource, Endpoints, HookFact
 from trl_learning.training_stats import MetricsCsv, StatsWindow
 from trl_learning.trl_config import VARIANTS, TRLConfig
 from trl_common.ros.node_runtime import declare_config, field_docs
+from trl_common.ros.task_spec import receive_task_spec
 
-ENCODINGS = {'maze_codes': 'mono8', 'rgb8': 'rgb8', 'depth': '32FC1'}
+LEARNER_ENCODINGS = ('maze_codes', 'mono8', 'rgb8', 'depth')  # networks.encode_observation
 
 
 @dataclasses.dataclass
@@ -42,10 +43,11 @@ class PolicyNodeConfig:
     variant: str = 'trl'
     """'trl' (hybrid reward with the tendency node's hints, labelled episodes submitted), 'rcg' or 'plain' (task
     reward only). Must match the curriculum node's variant."""
-    num_actions: int = 4
-    """Size of the driver's discrete action set (Maze 4, grasp 7, conveyance 8, pick_and_place 6)."""
-    max_episode_steps: int = 490
-    """The driver's episode step limit; d of Eq. 2 is revisit_window_fraction of it."""
+    num_actions: int = 0
+    """Size of the driver's discrete action set; 0: the driver's task_spec's (set, it must agree with it)."""
+    max_episode_steps: int = 0
+    """The driver's episode step limit (d of Eq. 2 is revisit_window_fraction of it); 0: the driver's
+    task_spec's max_steps (set, it must agree with it)."""
     sim_node_format: str = '/trl/worker{worker}/sim_node'
     """Service prefix of worker w's sim node or robot driver; {worker} is replaced by w."""
     curriculum: str = '/trl/curriculum_node'
@@ -79,10 +81,13 @@ class PolicyNodeConfig:
             raise ValueError(f"parameter mode = {self.mode!r}: 'train' or 'eval'")
         if self.variant not in VARIANTS:
             raise ValueError(f'parameter variant = {self.variant!r}: one of {VARIANTS}')
-        for name in ('num_actions', 'max_episode_steps', 'checkpoint_every_steps', 'eval_episodes',
-                     'stats_window'):
+        for name in ('checkpoint_every_steps', 'eval_episodes', 'stats_window'):
             if getattr(self, name) < 1:
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
+        for name in ('num_actions', 'max_episode_steps'):
+            if getattr(self, name) < 0:
+                raise ValueError(f"parameter {name} = {getattr(self, name)}: must be >= 1 (or 0: the driver's "
+                                 f"task_spec's)")
         if self.max_env_steps < 0:
             raise ValueError(f'parameter max_env_steps = {self.max_env_steps}: must be >= 0 (0 = until stopped)')
         if not 0 < self.service_retry_s <= self.service_timeout_s:
@@ -126,12 +131,15 @@ class PolicyNode:
         self.node = rclpy.create_node('policy_node')
         self.config = declare_config(self.node, PolicyNodeConfig, descriptions=_descriptions()).validate()
         try:
-            self.a3c_config = declare_config(self.node, A3CConfig, prefix='a3c.').validate()
+            # observation_encoding '': the driver's task_spec's (set, it must agree with it)
+            self.a3c_config = declare_config(self.node, A3CConfig, prefix='a3c.',
+                                             defaults=A3CConfig(observation_encoding='')).validate()
         except ValueError as exc:
             raise ValueError(str(exc).replace('A3CConfig.', 'parameter a3c.')) from exc
-        if self.a3c_config.observation_encoding not in ENCODINGS:
+        if self.a3c_config.observation_encoding not in ('', *LEARNER_ENCODINGS):
             raise ValueError(f'parameter a3c.observation_encoding = {self.a3c_config.observation_encoding!r}: '
-                             f'one of {sorted(ENCODINGS)}')
+                             f'one of {list(LEARNER_ENCODINGS)} (or empty: the driver\'s task_spec\'s)')
+        self.spec = None  # the driver's task, read from its task_spec at the start of train / evaluate
         self.run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None
         self.stats_pub = self.node.create_publisher(TrainingStats, '~/stats', 10)
         self.TrainingStats = TrainingStats
@@ -142,12 +150,26 @@ class PolicyNode:
 
     @property
     def encoding(self) -> str:
-        return ENCODINGS[self.a3c_config.observation_encoding]
+        """The image encoding on the wire (the driver's)."""
+        return self.spec.image_encoding
 
     # ------------------------------------------------------------------ shared
+    def _read_task_spec(self, link: WorkerLink) -> None:
+        """The driver's task (worker 0's driver's ~/task_spec): the action count, step limit and observation
+        encoding not set here come from it; one set here that differs ends the node (exit 2, naming it)."""
+        cfg = self.config
+        topic = f'{cfg.sim_node_format.format(worker=0)}/task_spec'
+        self.spec = receive_task_spec(link.node, link.executor, topic, cfg.service_timeout_s)
+        got = self.spec.served({'num_actions': cfg.num_actions, 'max_steps': cfg.max_episode_steps,
+                                'observation_encoding': self.a3c_config.observation_encoding}, topic,
+                               names={'max_steps': 'max_episode_steps',
+                                      'observation_encoding': 'a3c.observation_encoding'})
+        cfg.num_actions, cfg.max_episode_steps = got['num_actions'], got['max_steps']
+        self.a3c_config.observation_encoding = got['observation_encoding']
+
     def _make_a3c(self, probe: SimServiceEnv) -> A3C:
-        obs = probe.reset_to(None)
-        shape = encode_observation(obs, self.a3c_config.observation_encoding).shape
+        self._read_task_spec(probe.link)
+        shape = encode_observation(probe.reset_to(None), self.a3c_config.observation_encoding).shape
         return A3C(self.a3c_config, shape, self.config.num_actions)
 
     def _probe(self):
@@ -233,28 +255,13 @@ class PolicyNode:
             env = SimServiceEnv(worker_link)
             a3c = self._make_a3c(env)
             load_checkpoint(checkpoint, a3c, restore_rng=False)
-            worker = Worker(0, self.a3c_config, a3c.model, None, env)
-            worker.local = a3c.model  # act with the checkpoint itself; nothing is updated
-            successes = steps = 0
-            for _ in range(cfg.eval_episodes):
-                if self.should_stop():
-                    break
-                worker.obs, task_return = None, 0.0
-                while True:
-                    r = worker.rollout()
-                    task_return += sum(r.task_rewards)
-                    if r.terminated or r.truncated:
-                        break
-                successes += int(r.terminated and task_return > 0)
-                steps += worker.episode_steps
+            result = a3c.evaluate(env, cfg.eval_episodes, self.should_stop)
         finally:
             worker_link.close()
-        episodes = max(1, cfg.eval_episodes)
-        result = {'episodes': cfg.eval_episodes, 'successes': successes, 'success_rate': successes / episodes,
-                  'mean_steps': steps / episodes, 'checkpoint': str(checkpoint),
-                  'env_steps_trained': a3c.global_steps}
+        successes = result['successes']
+        result.update(checkpoint=str(checkpoint), env_steps_trained=a3c.global_steps)
         atomic_json_save(result, self.run_dir / 'eval.json')
-        print(f'eval: {successes}/{cfg.eval_episodes} episodes from the task start succeeded '
+        print(f'eval: {successes}/{result["episodes"]} episodes from the task start succeeded '
               f'({100 * result["success_rate"]:.0f} %), mean {result["mean_steps"]:.1f} steps', flush=True)
         return 0
 

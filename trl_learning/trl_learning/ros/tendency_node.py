@@ -1,6 +1,11 @@
 """tendency_node: serves tendency hints and trains the tendency classifier (paper Sec. 4.1) over ROS 2.
 
-    ros2 run trl_learning tendency_node --ros-args -p obs_shape:="[9, 9]" -p run_dir:=runs/maze40
+    ros2 run trl_learning tendency_node --ros-args -p run_dir:=runs/maze40
+    ros2 run trl_learning tendency_node --ros-args -p task_spec:="" -p obs_shape:="[9, 9]" -p encoding:=mono8
+
+The observations' shape and encodings come from the driver's latched ~/task_spec (parameter task_spec; those
+set here must agree with it, or the node refuses to start naming the field); with task_spec empty the node runs
+standalone and they are set here.
 
 Services and action (bad input gets success = false and a message; nothing is stored or changed then):
   ~/evaluate  trl_msgs/srv/EvaluateTendency     a batch of observations -> P(success) and hints (one call a
@@ -31,6 +36,7 @@ import torch
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
+from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from trl_msgs.action import TrainTendency
@@ -45,13 +51,17 @@ from trl_learning.trl_config import HINT_MAPPINGS
 from trl_common.ros.node_runtime import clip, guarded, run_node
 from trl_common.reply_cache import ReplyCache
 from trl_common.ros.convert import image_from_msg
+from trl_common.ros.task_spec import receive_task_spec
+from trl_common.task_types import TaskSpec
 
 
 @dataclasses.dataclass
 class TendencyNodeConfig:
-    obs_shape: List[int] = dataclasses.field(default_factory=lambda: [9, 9])
-    encoding: str = 'mono8'
-    maze_codes: bool = True
+    task_spec: str = '/trl/worker0/sim_node/task_spec'
+    task_spec_timeout_s: float = 30.0
+    obs_shape: List[int] = dataclasses.field(default_factory=list)
+    encoding: str = ''
+    observation_encoding: str = ''
     hint_mapping: str = 'centered'
     epochs: int = 20
     learning_rate: float = 1e-3
@@ -62,10 +72,15 @@ class TendencyNodeConfig:
     curriculum: str = '/trl/curriculum_node'
 
     DESCRIPTIONS = {
-        'obs_shape': 'shape of one observation image: [height, width] (mono8, 32FC1) or [height, width, 3] (rgb8)',
-        'encoding': 'image encoding the observations must have: mono8, rgb8 or 32FC1',
-        'maze_codes': 'mono8 images are Maze cell codes (0..4): one-hot them, as the policy network does; '
-                      'false: treat mono8 as grey levels',
+        'task_spec': "a driver's latched trl_msgs/TaskSpec topic: the observations' shape and encodings come from "
+                     "it (the parameters below, when set, must agree); empty: standalone, set them here",
+        'task_spec_timeout_s': 'how long to wait for the task spec at start (> 0)',
+        'obs_shape': 'shape of one observation image: [height, width] (mono8, 32FC1) or [height, width, 3] '
+                     "(rgb8); []: the task spec's",
+        'encoding': "image encoding the observations must have: mono8, rgb8 or 32FC1; '': the task spec's",
+        'observation_encoding': "what the classifier sees: maze_codes (mono8 cell codes 0..4, one-hot, as the "
+                                "policy network does), mono8 (grey levels), rgb8, depth; '': the task spec's "
+                                "(standalone: maze_codes for mono8)",
         'hint_mapping': "P(success) -> hint: 'centered' (2p - 1) or 'sign' (+-1)",
         'epochs': 'passes over a phase\'s data per update (>= 1)',
         'learning_rate': 'Adam step size of the classifier (> 0)',
@@ -80,13 +95,24 @@ class TendencyNodeConfig:
     }
 
     def validate(self) -> 'TendencyNodeConfig':
-        channels = {'mono8': 2, '32FC1': 2, 'rgb8': 3}
-        if self.encoding not in channels:
+        channels = TaskSpec.CHANNELS
+        if self.encoding and self.encoding not in channels:
             raise ValueError(f'parameter encoding = {self.encoding!r}: one of {sorted(channels)}')
-        if len(self.obs_shape) != channels[self.encoding] or min(self.obs_shape) < 1 or (
-                self.encoding == 'rgb8' and self.obs_shape[2] != 3):
-            raise ValueError(f'parameter obs_shape = {list(self.obs_shape)}: {self.encoding} images need '
+        if self.obs_shape and (min(self.obs_shape) < 1 or self.encoding and (
+                len(self.obs_shape) != channels[self.encoding] or self.encoding == 'rgb8' and self.obs_shape[2] != 3)):
+            raise ValueError(f'parameter obs_shape = {list(self.obs_shape)}: {self.encoding or "the"} images need '
                              f'{"[height, width, 3]" if self.encoding == "rgb8" else "[height, width]"}')
+        if not self.task_spec:  # standalone: the observations are described here
+            if not self.encoding or not self.obs_shape:
+                raise ValueError('parameters obs_shape and encoding: required when task_spec is empty (standalone)')
+            self.observation_encoding = self.observation_encoding or TaskSpec.LEARNER[self.encoding][0]
+            try:
+                self.task().check()
+            except ValueError as exc:  # the observation_encoding does not fit the images
+                raise ValueError(f'parameter observation_encoding = {self.observation_encoding!r}: '
+                                 f'{str(exc).split(": ", 1)[1]}') from exc
+        elif not self.task_spec_timeout_s > 0:
+            raise ValueError(f'parameter task_spec_timeout_s = {self.task_spec_timeout_s}: must be > 0')
         if self.hint_mapping not in HINT_MAPPINGS:
             raise ValueError(f'parameter hint_mapping = {self.hint_mapping!r}: one of {HINT_MAPPINGS}')
         if self.max_train_observations < 1 or self.max_request_observations < 1:
@@ -97,6 +123,22 @@ class TendencyNodeConfig:
                              f'(> 0)')
         return self
 
+    def task(self) -> TaskSpec:
+        """The observations this node takes, as a TaskSpec (standalone: from the parameters)."""
+        try:
+            return TaskSpec('standalone', 1, (), tuple(self.obs_shape), self.encoding, self.observation_encoding, 1)
+        except TypeError as exc:
+            raise ValueError(f'parameter obs_shape = {self.obs_shape!r}: {exc}') from exc
+
+    def serve(self, spec: TaskSpec, source: str) -> 'TendencyNodeConfig':
+        """Take the observation facts of the driver's task (those set here must agree)."""
+        got = spec.served({'observation_shape': self.obs_shape, 'image_encoding': self.encoding,
+                           'observation_encoding': self.observation_encoding}, source,
+                          names={'observation_shape': 'obs_shape', 'image_encoding': 'encoding'})
+        self.obs_shape = list(got['observation_shape'])
+        self.encoding, self.observation_encoding = got['image_encoding'], got['observation_encoding']
+        return self
+
 
 class TendencyNode(Node):
     def __init__(self):
@@ -105,13 +147,25 @@ class TendencyNode(Node):
         for field in dataclasses.fields(TendencyNodeConfig):
             # read-only: read once, at start; `ros2 param set` is refused, not silently ignored
             desc = ParameterDescriptor(description=TendencyNodeConfig.DESCRIPTIONS[field.name], read_only=True)
-            values[field.name] = self.declare_parameter(field.name, getattr(defaults, field.name), desc).value
-        values['obs_shape'] = [int(v) for v in values['obs_shape']]
+            default = getattr(defaults, field.name)
+            if field.name == 'obs_shape':  # an empty default has no type to infer: declare it as integers
+                from rclpy.parameter import Parameter
+                default = Parameter.Type.INTEGER_ARRAY
+            values[field.name] = self.declare_parameter(field.name, default, desc).value
+        values['obs_shape'] = [int(v) for v in values['obs_shape'] or []]
         self.config = cfg = TendencyNodeConfig(**values).validate()
+        if cfg.task_spec:
+            executor = SingleThreadedExecutor(context=self.context)
+            executor.add_node(self)
+            try:
+                cfg.serve(receive_task_spec(self, executor, cfg.task_spec, cfg.task_spec_timeout_s), cfg.task_spec)
+            finally:
+                executor.remove_node(self)
+                executor.shutdown()
         shape = tuple(cfg.obs_shape)
         # what the classifier sees: (H, W, 3) -> (3, H, W); Maze codes -> 5 one-hot channels (scaled by 1/255 as
         # grey levels, codes 0..4 would be near-zero inputs that a few updates cannot separate)
-        self.one_hot = cfg.encoding == 'mono8' and cfg.maze_codes
+        self.one_hot = cfg.observation_encoding == 'maze_codes'
         if self.one_hot:
             self.net_shape = (MAZE_CODES,) + shape
         else:

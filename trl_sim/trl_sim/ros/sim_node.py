@@ -10,6 +10,7 @@ again from memory, not applied twice):
   ~/set_state  trl_msgs/srv/SetState    reset to an arbitrary state (paper Assumption 1)
   ~/get_state  trl_msgs/srv/GetState    the full resettable state
 Topics:
+  ~/task_spec (trl_msgs/TaskSpec, latched): the task's action count, observation shape and encodings, step limit;
   ~/image_raw (sensor_msgs/Image), ~/camera_info (sensor_msgs/CameraInfo) after every reset, step or set_state;
   ~/joint_states (sensor_msgs/JointState) for tasks with joints;
   ~/action (trl_msgs/Action, subscribed) in free-run mode, where the node steps at `rate_hz` with the latest
@@ -28,6 +29,7 @@ from trl_msgs.srv import GetState, Reset, SetState, Step
 from trl_common.ros import convert as ros_convert
 from trl_common.ros.node_runtime import guarded, run_node
 from trl_common.reply_cache import ReplyCache
+from trl_common.ros.task_spec import publish_task_spec
 from trl_sim.tasks import make_task
 
 
@@ -77,6 +79,8 @@ class SimNode(Node):
         self.image_pub = self.create_publisher(Image, '~/image_raw', 10)
         self.info_pub = self.create_publisher(CameraInfo, '~/camera_info', 10)
         self.joint_pub = self.create_publisher(JointState, '~/joint_states', 10)
+        # the task's facts, latched: the learner's nodes read their action count, shapes and encodings here
+        self.spec_pub = publish_task_spec(self, self.task.spec())
         # reset, step and set_state change the task: a retried request (its reply was lost) is answered from
         # the cache, not applied twice; get_state only reads. One cache per service: a request_id that a client
         # reused on another service must not get that service's reply (a Reset.Response handed to the Step
