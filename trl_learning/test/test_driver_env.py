@@ -60,7 +60,7 @@ def test_vector_names_match_the_vector():
 
 def test_progress_towards_the_task_start():
     pytest.importorskip('rclpy')
-    from trl_learning.ros.curriculum_node import progress_towards_start
+    from trl_learning.curriculum_files import progress_towards_start
     env, maze = _env()
     assert progress_towards_start(env, [env.goal_state()]) == 0.0
     assert progress_towards_start(env, env.task_start_states()) == 1.0

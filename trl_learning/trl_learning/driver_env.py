@@ -80,6 +80,20 @@ class DriverCurriculumEnv:
     def goal_state(self) -> TaskState:
         return self.goal
 
+    def start_like(self, state: TaskState, template: TaskState, what: str) -> TaskState:
+        """`state` as a start state (fresh), after checking it has the shape and the names of `template` (the
+        driver's reset state): a keyframe from outside is refused here, naming what differs, not mid-run."""
+        try:
+            state.check_shape()
+        except ValueError as exc:
+            raise ValueError(f'{what}: {exc}') from exc
+        for field, mine, theirs in (('joints', state.joint_names, template.joint_names),
+                                    ('objects', state.object_names, template.object_names),
+                                    ('extras', state.extra_names, template.extra_names)):
+            if list(mine) != list(theirs):
+                raise ValueError(f"{what}: {field} {list(mine)}, the driver's states have {list(theirs)}")
+        return self.fresh(state)
+
     def task_start_states(self) -> List[TaskState]:
         return list(self.task_starts)
 

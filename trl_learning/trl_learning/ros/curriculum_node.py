@@ -16,28 +16,24 @@ status.json (the latest status).
 The loop (trl_learning.trl_loop) runs in a thread of its own; the service handlers only translate messages to
 trl_learning.curriculum_service.
 """
-import csv
 import dataclasses
-import json
 import pathlib
 import sys
 import threading
-import time
 from typing import List
 
-from trl_learning.checkpoint import atomic_json_save
-from trl_learning.curriculum_service import CurriculumClosed, CurriculumService
+from trl_common.reply_cache import ReplyCache
+from trl_common.ros.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
+from trl_common.ros.task_spec import receive_task_spec
+from trl_common.state_files import load_states
+from trl_learning.curriculum_files import RunLog, read_resume
+from trl_learning.curriculum_run import run_to_the_end
+from trl_learning.curriculum_service import CurriculumService
 from trl_learning.driver_env import DriverCurriculumEnv
+from trl_learning.ros.remote_tendency import RemoteTendency
 from trl_learning.ros.state_driver import RosStateDriver
 from trl_learning.ros.workers import Endpoints, WorkerLink
 from trl_learning.trl_config import TRLConfig
-from trl_learning.trl_loop import ResumePoint, run_curriculum
-from trl_common.ros.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
-from trl_common.reply_cache import ReplyCache
-from trl_common.ros.task_spec import receive_task_spec
-from trl_common.state_files import entry_from_state, load_states, state_from_entry
-
-RESUME_FORMAT = 'trl-curriculum-resume/1'
 # TRLConfig fields the curriculum does not use, and the node that does
 REWARD_PARAMETERS = {'tendency_scale': 'policy_node', 'revisit_threshold': 'policy_node',
                      'revisit_window_fraction': 'policy_node', 'hint_mapping': 'tendency_node'}
@@ -99,54 +95,6 @@ class CurriculumNodeConfig:
         return self
 
 
-def progress_towards_start(env, states) -> float:
-    """1 - (distance from P_i's closest state to the task start) / (distance from the goal to it), in state-vector
-    space, clipped to [0, 1]: a rough gauge for the launcher's ETA (the curriculum cannot know how many phases
-    are left), not part of the algorithm."""
-    import numpy as np
-    starts = np.stack([env.state_vector(s) for s in env.task_start_states()])
-    def closest(vectors):
-        return float(min(np.linalg.norm(starts - v, axis=1).min() for v in vectors))
-    full = closest([env.state_vector(env.goal_state())])
-    if full <= 0:
-        return 1.0
-    return float(np.clip(1.0 - closest([env.state_vector(s) for s in states]) / full, 0.0, 1.0))
-
-
-class RemoteTendency:
-    """The loop's classifier is the tendency node: the workers submit episodes, the loop asks for the update
-    (the TrainTendency action, waited for while the tendency node is up: an update may take minutes)."""
-    held_observations = 0
-
-    def __init__(self, link: WorkerLink, prefix: str, service: CurriculumService, logger):
-        from trl_msgs.action import TrainTendency
-        self.link, self.name, self.action = link, f'{prefix}/train', TrainTendency
-        self.service, self.log = service, logger
-
-    def add_episode(self, observations, success):  # never called: PhaseTraining.episodes is empty here
-        raise RuntimeError('curriculum_node: episodes go to the tendency node directly')
-
-    def hints(self, observations):
-        raise RuntimeError('curriculum_node: hints are fetched by the policy workers')
-
-    def update(self):
-        phase = self.service.status().phase_index
-        started = time.monotonic()
-
-        def feedback(msg):
-            f = msg.feedback
-            if f.epoch == f.epochs or f.epoch % 5 == 0:
-                self.log.info(f'tendency update of phase {phase}: epoch {f.epoch}/{f.epochs}, loss {f.loss:.3f}')
-
-        r = self.link.run_action(self.action, self.name, self.action.Goal(phase_index=phase), feedback,
-                                 should_stop=lambda: self.service.closed)
-        if r.success:
-            self.log.info(f'tendency trained on phase {phase}: {r.samples} of {r.held} observations, loss '
-                          f'{r.loss:.3f}, accuracy {r.accuracy:.2f}, {time.monotonic() - started:.1f} s')
-        else:
-            self.log.warning(f'tendency update of phase {phase} refused: {r.message}')
-
-
 class CurriculumNode:
     def __init__(self):
         import rclpy
@@ -162,16 +110,15 @@ class CurriculumNode:
         except ValueError as exc:
             raise ValueError(str(exc).replace('TRLConfig.', 'parameter ')) from exc
         refuse_unknown_parameters(node, {name: f'set it on the {owner}' for name, owner in REWARD_PARAMETERS.items()})
-        self.run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None
-        self.resume = self._read_resume()  # a corrupt resume file is refused now, naming it
+        run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None
+        self.run_log = RunLog(run_dir)
+        # a corrupt resume file is refused now, naming it
+        self.resume = read_resume(run_dir / 'curriculum.json') if run_dir is not None else None
         qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
                          reliability=ReliabilityPolicy.RELIABLE)
         self.PhaseStatus = PhaseStatus
         self.status_pub = node.create_publisher(PhaseStatus, '~/phase_status', qos)
         self._status_lock = threading.Lock()
-        self._last_file_write = 0.0
-        self._last_state = None
-        self._progress = 0.0  # how far the phases have come from the goal towards the task start, 0..1
         self.service = CurriculumService(self.trl.mastery_threshold, self.config.phase_episode_budget,
                                          self.config.final_window, on_change=self._publish)
         self.template = None            # the driver's reset state: what a keyframe must look like
@@ -227,19 +174,8 @@ class CurriculumNode:
                              f'(parameter max_keyframes)')
         if self.template is None or self.driver is None:
             raise ValueError('the driver has not answered yet; try again when phase 1 has started')
-        states = []
-        for i, key in enumerate(msg.keyframes):
-            state = state_from_msg(key)
-            try:
-                state.check_shape()
-            except ValueError as exc:
-                raise ValueError(f'keyframe {i}: {exc}') from exc
-            for what, mine, theirs in (('joints', state.joint_names, self.template.joint_names),
-                                       ('objects', state.object_names, self.template.object_names),
-                                       ('extras', state.extra_names, self.template.extra_names)):
-                if list(mine) != list(theirs):
-                    raise ValueError(f'keyframe {i}: {what} {list(mine)}, the driver\'s states have {list(theirs)}')
-            states.append(self.env.fresh(state))
+        states = [self.env.start_like(state_from_msg(key), self.template, f'keyframe {i}')
+                  for i, key in enumerate(msg.keyframes)]
         self.driver.try_states(states, self._check_link())  # refused now, naming the keyframe, not mid-run
         with self._keyframe_lock:
             self._new_keyframes = states
@@ -266,7 +202,7 @@ class CurriculumNode:
             new, self._new_keyframes = self._new_keyframes, None
         return new
 
-    # ------------------------------------------------------------------ status and files
+    # ------------------------------------------------------------------ status
     def _publish(self, status) -> None:
         msg = self.PhaseStatus(phase_index=status.phase_index, k=status.k, step_size=status.step_size,
                                iterations=status.iterations, success_rate=status.success_rate,
@@ -276,72 +212,15 @@ class CurriculumNode:
         msg.header.stamp = self.node.get_clock().now().to_msg()
         with self._status_lock:
             self.status_pub.publish(msg)
-            now = time.monotonic()
-            changed = (status.state, status.phase_index) != self._last_state
-            if self.run_dir is not None and (changed or now - self._last_file_write > 1.0):
-                self._last_file_write, self._last_state = now, (status.state, status.phase_index)
-                atomic_json_save(dict(dataclasses.asdict(status), wall_time=time.time(), progress=self._progress),
-                                 self.run_dir / 'status.json')
-
-    def _append_csv(self, name: str, header: List[str], rows) -> None:
-        if self.run_dir is None:
-            return
-        path = self.run_dir / name
-        new = not path.exists()
-        with open(path, 'a', newline='') as f:
-            writer = csv.writer(f)
-            if new:
-                writer.writerow(header)
-            writer.writerows(rows)
-
-    def _on_phase_start(self, start) -> None:
-        self._progress = progress_towards_start(self.env, start.states)
-        self.service.announce(start.step_size, start.keyframe_jumps, start.keyframes_left)
-        names = self.env.vector_names(start.states[0])
-        self._append_csv('phase_states.csv', ['phase_index', 'source', 'slot'] + names,
-                         [[start.index, start.source, i] + [f'{v:.6g}' for v in self.env.state_vector(s)]
-                          for i, s in enumerate(start.states)])
-
-    def _on_phase(self, record) -> None:
-        ext = record.extension
-        self._append_csv('phases.csv', ['wall_time', 'phase_index', 'source', 'size', 'step_size', 'iterations',
-                                        'mastered', 'extension_status', 'candidates', 'too_hard', 'too_easy'],
-                         [[f'{time.time():.3f}', record.index, record.source, record.size, record.step_size,
-                           record.iterations, int(record.mastered), ext.status if ext else '',
-                           ext.candidates if ext else 0, ext.too_hard if ext else 0, ext.too_easy if ext else 0]])
-        self.node.get_logger().info(f'phase {record.index} ({record.source}, x = {record.step_size}) trained in '
-                                    f'{record.iterations} episodes, mastered: {record.mastered}')
-
-    def _save_resume(self, point: ResumePoint, status: str = 'training') -> None:
-        if self.run_dir is None:
-            return
-        atomic_json_save({'format': RESUME_FORMAT, 'status': status, 'phases_done': point.phases_done,
-                          'current': [entry_from_state(str(i), s) for i, s in enumerate(point.current)],
-                          'n_i': point.n_i, 'earlier_n': point.earlier_n, 'keyframes_used': point.keyframes_used,
-                          'failures': point.failures}, self.run_dir / 'curriculum.json')
-
-    def _read_resume(self):
-        if self.run_dir is None or not (self.run_dir / 'curriculum.json').exists():
-            return None
-        path = self.run_dir / 'curriculum.json'
-        try:
-            data = json.loads(path.read_text())
-            if data.get('format') != RESUME_FORMAT:
-                raise ValueError(f'not a {RESUME_FORMAT} file')
-            _ = (int(data['phases_done']), list(data['current']), float(data['n_i']), list(data['earlier_n']),
-                 list(data['keyframes_used']), str(data['status']))
-        except (OSError, ValueError, KeyError, TypeError) as exc:
-            raise ValueError(f'{path}: cannot resume from it: {exc}') from exc
-        return data
+            self.run_log.status(status)
 
     # ------------------------------------------------------------------ the loop thread
     def _loop(self) -> None:
-        log = self.node.get_logger()
-        cfg = self.config
-        link = None
+        """The loop thread: the environment over this node's driver, then curriculum_run.run_to_the_end."""
+        cfg, log, link = self.config, self.node.get_logger(), None
         try:
-            link = WorkerLink(0, Endpoints(timeout_s=cfg.service_timeout_s,
-                                                retry_after_s=cfg.service_retry_s), node_name='curriculum_loop')
+            link = WorkerLink(0, Endpoints(timeout_s=cfg.service_timeout_s, retry_after_s=cfg.service_retry_s),
+                              node_name='curriculum_loop')
             driver = RosStateDriver(link, cfg.driver, cfg.num_actions)
             self.template = driver.reset()
             [(_, goal)] = load_states(cfg.goal_file, self.template, 'goal')[:1]
@@ -353,44 +232,18 @@ class CurriculumNode:
                 keyframes = [self.env.fresh(s) for _, s in load_states(cfg.keyframes_file, self.template,
                                                                          'keyframe')]
             tendency = RemoteTendency(link, cfg.tendency, self.service, log) if self.trl.uses_tendency else None
-            resume = None
-            if self.resume is not None:
-                data = self.resume
-                resume = ResumePoint(int(data['phases_done']),
-                                     [self.env.fresh(state_from_entry(e, self.template, 'curriculum.json'))
-                                      for e in data['current']],
-                                     float(data['n_i']), [float(v) for v in data['earlier_n']],
-                                     [int(v) for v in data['keyframes_used']], int(data.get('failures', 0)))
-                self.service.resume_at(resume.phases_done)
-                log.info(f'resuming after phase {resume.phases_done} ({data["status"]})')
-            if self.resume is not None and self.resume['status'] == 'done':
-                message = f'resumed a finished curriculum (phase {resume.phases_done})'
-            else:
-                result = run_curriculum(self.env, self.service, self.trl, tendency=tendency, keyframes=keyframes,
-                                        on_phase=self._on_phase, on_phase_start=self._on_phase_start,
-                                        on_checkpoint=self._save_resume, resume=resume,
-                                        keyframe_updates=self._take_keyframes)
-                if result.status != 'done':
-                    self.service.finish('failed', result.message)
-                    log.error(f'curriculum failed: {result.message}')
-                    return
-                message = result.message
-                self._save_resume(ResumePoint(len(result.phases) + (resume.phases_done if resume else 0),
-                                              result.final_phase, 0.0, [], []), status='done')
-            log.info(f'{message}; training from the task start until {self.trl.mastery_threshold:.0%} of '
-                     f'{cfg.final_window} episodes succeed')
-            self.service.train_final(self.env.task_start_states())
-            self.service.finish('done', f'{message}; the task start is mastered', self.env.task_start_states())
-            log.info('curriculum done')
-        except CurriculumClosed:
-            pass
         except Exception as exc:  # a refused goal, a dead driver: the status says why, the node stays up
-            message = f'{type(exc).__name__}: {exc}'
-            log.error(f'curriculum failed: {message}')
-            self.service.finish('failed', message)
-        finally:
+            log.error(f'curriculum failed: {type(exc).__name__}: {exc}')
+            self.service.finish('failed', f'{type(exc).__name__}: {exc}')
             if link is not None:
                 link.close()
+            return
+        try:
+            run_to_the_end(self.env, self.service, self.trl, self.run_log, log, final_window=cfg.final_window,
+                           tendency=tendency, keyframes=keyframes, resume_data=self.resume, template=self.template,
+                           keyframe_updates=self._take_keyframes)
+        finally:
+            link.close()
 
     def close(self) -> None:
         self.service.close()

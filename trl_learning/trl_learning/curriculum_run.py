@@ -1,0 +1,55 @@
+"""The curriculum's run from start to end (no rclpy): resume or start, Alg. 1-3 (trl_loop.run_curriculum), then
+the final stage from the task start. curriculum_node runs it in a thread of its own, on an environment over its
+driver; everything the run decides is here, the node only builds the environment and answers services."""
+from trl_learning.curriculum_files import RunLog, resume_point
+from trl_learning.curriculum_service import CurriculumClosed, CurriculumService
+from trl_learning.trl_config import TRLConfig
+from trl_learning.trl_loop import ResumePoint, run_curriculum
+
+
+def run_to_the_end(env, service: CurriculumService, trl: TRLConfig, run_log: RunLog, logger, *, final_window: int,
+                   tendency=None, keyframes=None, resume_data=None, template=None, keyframe_updates=None) -> str:
+    """Returns how the run ended: 'done' (the task start mastered), 'failed' (the service's status says why) or
+    'closed' (the node is shutting down). `resume_data`: curriculum.json's content (curriculum_files.read_resume),
+    whose states are completed from `template`, the driver's reset state."""
+    try:
+        resume = None
+        if resume_data is not None:
+            resume = resume_point(resume_data, template, env.fresh)
+            service.resume_at(resume.phases_done)
+            logger.info(f'resuming after phase {resume.phases_done} ({resume_data["status"]})')
+        if resume_data is not None and resume_data['status'] == 'done':
+            message = f'resumed a finished curriculum (phase {resume.phases_done})'
+        else:
+            def on_phase_start(start):
+                run_log.phase_start(start, env)
+                service.announce(start.step_size, start.keyframe_jumps, start.keyframes_left)
+
+            def on_phase(record):
+                run_log.phase(record)
+                logger.info(f'phase {record.index} ({record.source}, x = {record.step_size}) trained in '
+                            f'{record.iterations} episodes, mastered: {record.mastered}')
+
+            result = run_curriculum(env, service, trl, tendency=tendency, keyframes=keyframes, on_phase=on_phase,
+                                    on_phase_start=on_phase_start, on_checkpoint=run_log.resume, resume=resume,
+                                    keyframe_updates=keyframe_updates)
+            if result.status != 'done':
+                service.finish('failed', result.message)
+                logger.error(f'curriculum failed: {result.message}')
+                return 'failed'
+            message = result.message
+            run_log.resume(ResumePoint(len(result.phases) + (resume.phases_done if resume else 0),
+                                       result.final_phase, 0.0, [], []), status='done')
+        logger.info(f'{message}; training from the task start until {trl.mastery_threshold:.0%} of '
+                    f'{final_window} episodes succeed')
+        service.train_final(env.task_start_states())
+        service.finish('done', f'{message}; the task start is mastered', env.task_start_states())
+        logger.info('curriculum done')
+        return 'done'
+    except CurriculumClosed:
+        return 'closed'
+    except Exception as exc:  # a refused goal, a dead driver: the status says why, the node stays up
+        message = f'{type(exc).__name__}: {exc}'
+        logger.error(f'curriculum failed: {message}')
+        service.finish('failed', message)
+        return 'failed'
