@@ -90,19 +90,19 @@ def test_curriculum_services_refuse_bad_requests_and_stay_up(tmp_path):
     assert (tmp_path / 'run' / 'status.json').is_file() and (tmp_path / 'run' / 'phase_states.csv').is_file()
 
 
+# What only a started node can show: the one-line exit 2 itself, a type that does not coerce, a parameter the node
+# does not have (the reward constants belong to the policy node), a prefixed A3C field. Every other refusal is a
+# config check, tested without ROS in trl_learning/test/test_node_configs.py.
 @pytest.mark.parametrize('exe,params,needle', [
     (CURRICULUM, [], 'parameter goal_file: required'),
-    (CURRICULUM, ['-p', 'goal_file:=/nonexistent.yaml'], "goal_file = '/nonexistent.yaml': no such file"),
     (CURRICULUM, ['-p', 'GOAL', '-p', 'success_lower:=0.95'], 'parameter success_lower (alpha = 0.95)'),
     (CURRICULUM, ['-p', 'GOAL', '-p', 'phase_size:=zero'], 'parameter phase_size'),
     (CURRICULUM, ['-p', 'GOAL', '-p', 'tendency_scale:=0.5'],
      'curriculum_node has no parameter tendency_scale (set it on the policy_node)'),
     (CURRICULUM, ['-p', 'GOAL', '-p', 'phase_sise:=4'], 'curriculum_node has no parameter phase_sise'),
-    (POLICY, ['-p', 'mode:=fly'], "parameter mode = 'fly'"),
     (POLICY, ['-p', 'a3c.t_max:=0'], 'parameter a3c.t_max = 0'),
     (POLICY, ['-p', 'num_actions:=four'], 'parameter num_actions'),
     (POLICY, ['-p', 'mode:=eval'], 'parameter run_dir: mode eval needs'),
-    (POLICY, ['-p', 'sim_node_format:=/sim'], 'must contain {worker}'),
 ])
 def test_invalid_parameters_exit_at_once_with_one_line(tmp_path, exe, params, needle):
     params = [f'goal_file:={_goal(tmp_path)}' if p == 'GOAL' else p for p in params]

@@ -107,8 +107,8 @@ def test_images_are_published(ros):
     assert got and got[-1].encoding == 'mono8' and got[-1].width == 9
 
 
+# the one-line exit 2 of a started node (the config's other refusals: trl_sim/test/test_sim_config.py)
 @pytest.mark.parametrize('param,needle', [('task:=mazy', "unknown task 'mazy'; known tasks: maze7"),
-                                          ('mode:=fast', "parameter mode = 'fast'"),
                                           ('rate_hz:=-1.0', 'parameter rate_hz')])
 def test_invalid_parameter_exits_at_once_naming_it(param, needle):
     out = subprocess.run([SIM, '--ros-args', '-p', param], capture_output=True, text=True, timeout=60)

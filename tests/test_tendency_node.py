@@ -200,12 +200,9 @@ def test_hints_are_served_while_an_update_trains_and_an_update_can_be_cancelled(
         assert stop_process(proc) == 0, (tmp_path / 'tc.log').read_text()
 
 
+# the one-line exit 2 of a started node (the other refusals: trl_learning/test/test_node_configs.py)
 @pytest.mark.parametrize('params,needle', [(['-p', 'encoding:=jpeg'], "encoding = 'jpeg'"),
-                                           (['-p', 'encoding:=mono8', '-p', 'obs_shape:=[9]'], 'obs_shape = [9]'),
-                                           (['-p', "task_spec:=''"], 'parameters obs_shape and encoding: required'),
-                                           (['-p', 'hint_mapping:=linear'], "hint_mapping = 'linear'"),
-                                           (['-p', 'epochs:=0'], 'epochs = 0'),
-                                           (['-p', 'max_train_observations:=0'], 'max_train_observations = 0')])
+                                           (['-p', 'epochs:=0'], 'epochs = 0')])
 def test_invalid_parameter_exits_at_once_naming_it(params, needle):
     out = subprocess.run([NODE, '--ros-args', *params], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and needle in out.stderr

@@ -211,11 +211,12 @@ class WideChain(CountdownChain):
         return np.full(3, float(state))
 
 
-def _loop(countdown, keyframes=None, iterations=(), rate_fn=None, resume=None, updates=None, **kw):
-    cfg = TRLConfig(variant='plain', phase_size=K, max_walk_steps=X_MAX, seed=0, **{'max_phases': 50, **kw})
+def _loop(countdown, keyframes=None, iterations=(), rate_fn=None, resume=None, updates=None, tendency=None, **kw):
+    cfg = TRLConfig(phase_size=K, max_walk_steps=X_MAX, seed=0, **{'variant': 'plain', 'max_phases': 50, **kw})
     trainer = RecordingTrainer(iterations, rate_fn=rate_fn)
     starts, records, points = [], [], []
-    result = run_curriculum(WideChain(countdown), trainer, cfg, keyframes=keyframes, record_states=True,
+    result = run_curriculum(WideChain(countdown), trainer, cfg, tendency=tendency, keyframes=keyframes,
+                            record_states=True,
                             on_phase=records.append, on_phase_start=starts.append, on_checkpoint=points.append,
                             resume=resume, keyframe_updates=updates)
     return result, starts, records, points
@@ -425,3 +426,23 @@ def test_the_task_start_probe_measures_m_rollouts_of_each_task_start():
     result = run_curriculum(ChainMDP(length=16, max_steps=80), EasyEverywhere(), cfg)
     assert [p.source for p in result.phases] == ['goal', 'task']
     assert log[-2:] == [('rate', 0, 7), ('train', [0])]
+
+
+def test_a_phase_record_reports_what_the_tendency_holds():
+    """PhaseRecord.tendency_held is the classifier's held_observations after the phase (TendencyClassifier drops
+    its data at update, so it reports 0; this spy keeps every observation: 3 more per phase, as RecordingTrainer
+    gives one episode of 2 and one of 1). Kills run_curriculum mutant 152 (always 0); 155 (1 without a classifier)
+    is killed by the keyframe-jump test above."""
+    class HoldingTendency:
+        held_observations = 0
+
+        def add_episode(self, observations, success):
+            self.held_observations += len(observations)
+
+        def update(self):
+            pass
+
+        def hints(self, observations):
+            return np.zeros(len(observations))
+    result = _loop(15, variant='trl', tendency=HoldingTendency())[0]
+    assert result.status == 'done' and [p.tendency_held for p in result.phases] == [3, 6, 9, 12, 15]

@@ -16,16 +16,15 @@ status.json (the latest status).
 The loop (trl_learning.trl_loop) runs in a thread of its own; the service handlers only translate messages to
 trl_learning.curriculum_service.
 """
-import dataclasses
 import pathlib
 import sys
 import threading
-from typing import List
 
 from trl_common.reply_cache import ReplyCache
 from trl_common.ros.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
 from trl_common.ros.task_spec import receive_task_spec
 from trl_common.state_files import load_states
+from trl_learning.curriculum_config import REWARD_PARAMETERS, CurriculumNodeConfig
 from trl_learning.curriculum_files import RunLog, read_resume
 from trl_learning.curriculum_run import run_to_the_end
 from trl_learning.curriculum_service import CurriculumService
@@ -34,67 +33,6 @@ from trl_learning.ros.remote_tendency import RemoteTendency
 from trl_learning.ros.state_driver import RosStateDriver
 from trl_learning.ros.workers import Endpoints, WorkerLink
 from trl_learning.trl_config import TRLConfig
-# TRLConfig fields the curriculum does not use, and the node that does
-REWARD_PARAMETERS = {'tendency_scale': 'policy_node', 'revisit_threshold': 'policy_node',
-                     'revisit_window_fraction': 'policy_node', 'hint_mapping': 'tendency_node'}
-
-
-@dataclasses.dataclass
-class CurriculumNodeConfig:
-    driver: str = '/trl/curriculum/sim_node'
-    """Service prefix of the driver the curriculum walks on (its own sim node, or a robot driver)."""
-    tendency: str = '/trl/tendency_node'
-    """Service prefix of the tendency node, trained after every phase (variant trl)."""
-    num_actions: int = 0
-    """Size of the driver's discrete action set (random walks draw from it); 0: the driver's task_spec's (set,
-    it must agree with it)."""
-    goal_file: str = ''
-    """YAML (trl_common.state_files) whose first entry is the goal state s^g (paper Assumption 2). Required."""
-    keyframes_file: str = ''
-    """YAML (trl_common.state_files) of key states (Alg. 3); empty: none until ~/set_keyframes."""
-    episode_counters: List[str] = dataclasses.field(default_factory=lambda: ['steps'])
-    """Task extras that count time in an episode: zeroed in every start state, ignored by the kernel."""
-    task_start_samples: int = 1
-    """Resets sampled as P_task (more for tasks with random starts)."""
-    nearby_steps: int = 2
-    """Random-walk length of SampleNearby (Alg. 1, 3)."""
-    phase_episode_budget: int = 5000
-    """A phase that is not mastered after this many counted episodes ends unmastered (N_i = the budget)."""
-    final_window: int = 20
-    """After P_i met P_task: train from the task start until the last final_window episodes succeed >=
-    mastery_threshold; then the state is 'done'."""
-    service_timeout_s: float = 30.0
-    """A driver call without an answer to any attempt after this long fails the curriculum, naming it. The
-    tendency update is an action with no fixed deadline: it is waited for while the tendency node is up."""
-    service_retry_s: float = 1.0
-    """A call whose reply has not come after this long is sent again with the same request_id; each further
-    wait doubles, up to service_timeout_s in all."""
-    max_keyframes: int = 64
-    """Most keyframes ~/set_keyframes accepts (each is tried on the driver before it is accepted)."""
-    run_dir: str = ''
-    """Folder of curriculum.json, phases.csv, phase_states.csv, status.json; empty: nothing is saved."""
-
-    def validate(self) -> 'CurriculumNodeConfig':
-        if not self.goal_file:
-            raise ValueError('parameter goal_file: required (a YAML file whose first entry is the goal state)')
-        if self.num_actions < 0:
-            raise ValueError(f"parameter num_actions = {self.num_actions}: must be >= 1 (or 0: the driver's "
-                             f"task_spec's)")
-        for name in ('task_start_samples', 'nearby_steps', 'phase_episode_budget', 'final_window'):
-            if getattr(self, name) < 1:
-                raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
-        if not 0 < self.service_retry_s <= self.service_timeout_s:
-            raise ValueError(f'parameters service_retry_s = {self.service_retry_s} and service_timeout_s = '
-                             f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')
-        if self.max_keyframes < 0:
-            raise ValueError(f'parameter max_keyframes = {self.max_keyframes}: must be >= 0')
-        for name in ('goal_file', 'keyframes_file'):
-            path = getattr(self, name)
-            if path and not pathlib.Path(path).is_file():
-                raise ValueError(f'parameter {name} = {path!r}: no such file')
-        return self
-
-
 class CurriculumNode:
     def __init__(self):
         import rclpy

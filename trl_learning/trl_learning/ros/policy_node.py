@@ -15,7 +15,6 @@ mode eval: load run_dir/policy.pt, run eval_episodes episodes from the task star
 without learning, print and save the success rate, exit.
 Ctrl-C or SIGTERM: the workers finish their update, the checkpoint is saved, exit 0.
 """
-import dataclasses
 import pathlib
 import signal
 import sys
@@ -25,95 +24,14 @@ import time
 from trl_learning.a3c import A3C, A3CConfig
 from trl_learning.checkpoint import atomic_json_save, load_checkpoint, save_checkpoint
 from trl_learning.networks import encode_observation
-from trl_learning.ros.workers import (CurriculumStartSource, Endpoints, HookFactory, ShaperFactory, SimEnvFactory,
+from trl_learning.policy_config import LEARNER_ENCODINGS, PolicyNodeConfig
+from trl_learning.ros.workers import (CurriculumStartSource, HookFactory, ShaperFactory, SimEnvFactory,
                                       SimServiceEnv, WorkerLink)
 from trl_learning.training_stats import MetricsCsv, StatsWindow
-from trl_learning.trl_config import VARIANTS, TRLConfig
+from trl_learning.trl_config import TRLConfig
 from trl_common.ros.node_runtime import declare_config, field_docs
 from trl_common.ros.task_spec import receive_task_spec
 
-LEARNER_ENCODINGS = ('maze_codes', 'mono8', 'rgb8', 'depth')  # networks.encode_observation
-
-
-@dataclasses.dataclass
-class PolicyNodeConfig:
-    mode: str = 'train'
-    """'train' (A3C with the curriculum) or 'eval' (run the checkpoint in run_dir from the task start, no
-    learning)."""
-    variant: str = 'trl'
-    """'trl' (hybrid reward with the tendency node's hints, labelled episodes submitted), 'rcg' or 'plain' (task
-    reward only). Must match the curriculum node's variant."""
-    num_actions: int = 0
-    """Size of the driver's discrete action set; 0: the driver's task_spec's (set, it must agree with it)."""
-    max_episode_steps: int = 0
-    """The driver's episode step limit (d of Eq. 2 is revisit_window_fraction of it); 0: the driver's
-    task_spec's max_steps (set, it must agree with it)."""
-    sim_node_format: str = '/trl/worker{worker}/sim_node'
-    """Service prefix of worker w's sim node or robot driver; {worker} is replaced by w."""
-    curriculum: str = '/trl/curriculum_node'
-    """Service prefix of the curriculum node; empty: every episode starts at the task start."""
-    tendency: str = '/trl/tendency_node'
-    """Service prefix of the tendency node (used by variant trl)."""
-    service_timeout_s: float = 30.0
-    """A service call without an answer to any attempt after this long stops training with an error naming it
-    (the peer is taken for gone)."""
-    service_retry_s: float = 1.0
-    """A call whose reply has not come after this long is sent again with the same request_id (the server
-    answers a repeat from memory); each further wait doubles, up to service_timeout_s in all."""
-    max_env_steps: int = 0
-    """Stop after this many env steps in all (a resumed run counts from its checkpoint); 0: until stopped."""
-    checkpoint_every_steps: int = 20000
-    """Save run_dir/policy.pt every this many env steps (the workers are restarted from it)."""
-    run_dir: str = ''
-    """Folder of policy.pt, metrics.csv and eval.json; empty: nothing is saved (and eval is refused)."""
-    eval_episodes: int = 50
-    """Episodes of mode eval."""
-    stats_window: int = 50
-    """Episodes in the success-rate window of ~/stats."""
-    tendency_scale: float = 1e-3
-    revisit_threshold: float = 0.9
-    revisit_window_fraction: float = 0.2
-    kernel_sigma: float = 1.0
-    kernel_delta: float = 0.0
-
-    def validate(self) -> 'PolicyNodeConfig':
-        if self.mode not in ('train', 'eval'):
-            raise ValueError(f"parameter mode = {self.mode!r}: 'train' or 'eval'")
-        if self.variant not in VARIANTS:
-            raise ValueError(f'parameter variant = {self.variant!r}: one of {VARIANTS}')
-        for name in ('checkpoint_every_steps', 'eval_episodes', 'stats_window'):
-            if getattr(self, name) < 1:
-                raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
-        for name in ('num_actions', 'max_episode_steps'):
-            if getattr(self, name) < 0:
-                raise ValueError(f"parameter {name} = {getattr(self, name)}: must be >= 1 (or 0: the driver's "
-                                 f"task_spec's)")
-        if self.max_env_steps < 0:
-            raise ValueError(f'parameter max_env_steps = {self.max_env_steps}: must be >= 0 (0 = until stopped)')
-        if not 0 < self.service_retry_s <= self.service_timeout_s:
-            raise ValueError(f'parameters service_retry_s = {self.service_retry_s} and service_timeout_s = '
-                             f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')
-        if '{worker}' not in self.sim_node_format:
-            raise ValueError(f'parameter sim_node_format = {self.sim_node_format!r}: must contain {{worker}}')
-        if self.mode == 'eval' and not self.run_dir:
-            raise ValueError('parameter run_dir: mode eval needs the run folder holding policy.pt')
-        self.trl_config()  # the reward constants, checked by TRLConfig
-        return self
-
-    def trl_config(self) -> TRLConfig:
-        try:
-            return TRLConfig(variant=self.variant, tendency_scale=self.tendency_scale,
-                             revisit_threshold=self.revisit_threshold,
-                             revisit_window_fraction=self.revisit_window_fraction, kernel_sigma=self.kernel_sigma,
-                             kernel_delta=self.kernel_delta).validate()
-        except ValueError as exc:
-            raise ValueError(str(exc).replace('TRLConfig.', 'parameter ')) from exc
-
-    def endpoints(self) -> Endpoints:
-        uses = self.variant == 'trl'
-        return Endpoints(self.sim_node_format, self.curriculum, self.tendency if uses else '',
-                         submit_episodes=uses, timeout_s=self.service_timeout_s,
-                         retry_after_s=self.service_retry_s)
 
 
 def _descriptions():

@@ -1,0 +1,70 @@
+"""The learner's node configurations checked without ROS: each refusal names the parameter and what it needs (the
+nodes turn these into a one-line exit 2; tests/ starts a few nodes to show that end to end)."""
+import pytest
+
+from trl_common.task_types import TaskSpec
+from trl_learning.curriculum_config import CurriculumNodeConfig
+from trl_learning.policy_config import PolicyNodeConfig
+from trl_learning.tendency_config import TendencyNodeConfig
+
+
+@pytest.mark.parametrize('fields,needle', [
+    ({}, 'parameter goal_file: required'),
+    ({'goal_file': '/nonexistent.yaml'}, "goal_file = '/nonexistent.yaml': no such file"),
+    ({'goal_file': 'GOAL', 'keyframes_file': '/none.yaml'}, "keyframes_file = '/none.yaml': no such file"),
+    ({'goal_file': 'GOAL', 'num_actions': -1}, "num_actions = -1: must be >= 1 (or 0: the driver's task_spec's)"),
+    ({'goal_file': 'GOAL', 'final_window': 0}, 'parameter final_window = 0: must be >= 1'),
+    ({'goal_file': 'GOAL', 'service_retry_s': 40.0}, 'need 0 < service_retry_s <= service_timeout_s'),
+    ({'goal_file': 'GOAL', 'max_keyframes': -1}, 'parameter max_keyframes = -1: must be >= 0'),
+])
+def test_curriculum_config_refusals(tmp_path, fields, needle):
+    goal = tmp_path / 'goal.yaml'
+    goal.write_text('- name: goal\n')
+    fields = {k: (str(goal) if v == 'GOAL' else v) for k, v in fields.items()}
+    with pytest.raises(ValueError, match=needle.replace('(', r'\(').replace(')', r'\)')):
+        CurriculumNodeConfig(**fields).validate()
+    CurriculumNodeConfig(goal_file=str(goal)).validate()  # the defaults pass
+
+
+@pytest.mark.parametrize('fields,needle', [
+    ({'mode': 'fly'}, "parameter mode = 'fly': 'train' or 'eval'"),
+    ({'variant': 'ppo'}, "parameter variant = 'ppo'"),
+    ({'num_actions': -2}, 'parameter num_actions = -2'),
+    ({'eval_episodes': 0}, 'parameter eval_episodes = 0: must be >= 1'),
+    ({'max_env_steps': -1}, 'parameter max_env_steps = -1'),
+    ({'sim_node_format': '/sim'}, 'must contain {worker}'),
+    ({'mode': 'eval'}, 'parameter run_dir: mode eval needs'),
+    ({'tendency_scale': -1.0}, 'parameter tendency_scale'),
+])
+def test_policy_config_refusals(fields, needle):
+    with pytest.raises(ValueError, match=needle.replace('{', r'\{').replace('}', r'\}')):
+        PolicyNodeConfig(**fields).validate()
+    assert PolicyNodeConfig().validate().endpoints().tendency == '/trl/tendency_node'
+    assert PolicyNodeConfig(variant='rcg').validate().endpoints().tendency == ''  # rcg gets no hints
+
+
+@pytest.mark.parametrize('fields,needle', [
+    ({'encoding': 'jpeg'}, "parameter encoding = 'jpeg'"),
+    ({'encoding': 'mono8', 'obs_shape': [9]}, r'parameter obs_shape = \[9\]: mono8 images need \[height, width\]'),
+    ({'encoding': 'rgb8', 'obs_shape': [9, 9, 4]}, r'rgb8 images need \[height, width, 3\]'),
+    ({'task_spec': ''}, 'parameters obs_shape and encoding: required when task_spec is empty'),
+    ({'task_spec': '', 'obs_shape': [9, 9], 'encoding': 'mono8', 'observation_encoding': 'rgb8'},
+     "parameter observation_encoding = 'rgb8'"),
+    ({'task_spec_timeout_s': 0.0}, 'parameter task_spec_timeout_s = 0.0'),
+    ({'hint_mapping': 'linear'}, "parameter hint_mapping = 'linear'"),
+    ({'epochs': 0}, 'epochs = 0'),
+    ({'max_train_observations': 0}, 'max_train_observations = 0'),
+])
+def test_tendency_config_refusals(fields, needle):
+    with pytest.raises(ValueError, match=needle):
+        TendencyNodeConfig(**fields).validate()
+
+
+def test_tendency_config_standalone_and_served_by_a_task_spec():
+    alone = TendencyNodeConfig(task_spec='', obs_shape=[9, 9], encoding='mono8').validate()
+    assert alone.observation_encoding == 'maze_codes'  # mono8 standalone: Maze codes, as before the task spec
+    spec = TaskSpec('grasp', 7, (), (64, 64), '32FC1', 'depth', 300)
+    served = TendencyNodeConfig().validate().serve(spec, '/w0/sim_node/task_spec')
+    assert (served.obs_shape, served.encoding, served.observation_encoding) == ([64, 64], '32FC1', 'depth')
+    with pytest.raises(ValueError, match=r'parameter obs_shape = \[9, 9\], but the task grasp'):
+        TendencyNodeConfig(obs_shape=[9, 9]).validate().serve(spec, '/w0/sim_node/task_spec')
