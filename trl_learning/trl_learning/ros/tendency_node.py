@@ -28,10 +28,8 @@ the classifier is trl_learning.tendency.TendencyClassifier.
 import dataclasses
 import pathlib
 import sys
-import threading
 
 import numpy as np
-import torch
 from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
@@ -42,11 +40,10 @@ from trl_msgs.action import TrainTendency
 from trl_msgs.msg import PhaseStatus
 from trl_msgs.srv import EvaluateTendency, SubmitEpisodes
 
-from trl_learning.checkpoint import atomic_torch_save
 from trl_learning.networks import MAZE_CODES, encode_observation
-from trl_learning.tendency import TendencyClassifier, UpdateCancelled, hint_from_probability
+from trl_learning.tendency import TendencyClassifier
 from trl_learning.tendency_config import TendencyNodeConfig
-from trl_learning.tendency_phases import PhaseGate
+from trl_learning.tendency_service import TendencyService
 from trl_common.ros.node_runtime import clip, guarded, run_node
 from trl_common.reply_cache import ReplyCache
 from trl_common.ros.convert import image_from_msg
@@ -85,14 +82,10 @@ class TendencyNode(Node):
             self.net_shape = (shape[2], shape[0], shape[1]) if len(shape) == 3 else shape
         self.classifier = TendencyClassifier(self.net_shape, cfg.hint_mapping, cfg.learning_rate, cfg.epochs,
                                              seed=cfg.seed, max_observations=cfg.max_train_observations)
-        self.model_path = pathlib.Path(cfg.run_dir) / 'tendency.pt' if cfg.run_dir else None
-        self.gate = PhaseGate(follow_curriculum=bool(cfg.curriculum))
-        self.previous = None  # (phase, classifier state) from before the last update: what a rollback restores
-        self.results = {}     # phase -> result of its update (a repeated goal gets it again)
-        self.lock = threading.Lock()        # the gate, the held data, the weights, the file
-        self.train_lock = threading.Lock()  # one update at a time
-        if self.model_path is not None and self.model_path.is_file():
-            self._load()
+        model_path = pathlib.Path(cfg.run_dir) / 'tendency.pt' if cfg.run_dir else None
+        self.core = TendencyService(self.classifier, cfg.hint_mapping, model_path, bool(cfg.curriculum),
+                                    self.get_logger())
+        self.core.load()
         hints, data = MutuallyExclusiveCallbackGroup(), MutuallyExclusiveCallbackGroup()
         log = self.get_logger()
         self.create_service(EvaluateTendency, '~/evaluate', guarded(log, self._evaluate), callback_group=hints)
@@ -108,18 +101,6 @@ class TendencyNode(Node):
                              reliability=ReliabilityPolicy.RELIABLE)
             self.create_subscription(PhaseStatus, f'{cfg.curriculum.rstrip("/")}/phase_status', self._on_status,
                                      qos, callback_group=data)
-
-    def _load(self) -> None:
-        try:
-            payload = torch.load(self.model_path, weights_only=True)
-            self.classifier.load_state_dict(payload)
-            self.gate.trained_phase = int(payload.get('trained_phase', 0))
-            if payload.get('previous') is not None:
-                self.previous = (int(payload['previous_phase']), payload['previous'])
-        except Exception as exc:
-            raise ValueError(f'{self.model_path}: cannot load the tendency model: {exc}') from exc
-        self.get_logger().info(f'loaded {self.model_path} ({self.classifier.updates} updates, trained through '
-                               f'phase {self.gate.trained_phase})')
 
     def _batch(self, observations) -> np.ndarray:
         """Observation messages -> one checked array in the classifier's layout."""
@@ -150,11 +131,8 @@ class TendencyNode(Node):
         return self.classifier.check_batch(np.stack(images))
 
     def _evaluate(self, request, response):
-        batch = self._batch(request.observations)
-        trained = self.classifier.trained  # read before the forward pass: new weights never give untrained hints
-        probs = self.classifier.probabilities(batch)  # one forward pass with one set of weights, old or new
+        probs, hints = self.core.hints(self._batch(request.observations))
         response.probabilities = [float(p) for p in probs]
-        hints = hint_from_probability(probs, self.config.hint_mapping) if trained else np.zeros_like(probs)
         response.hints = [float(h) for h in hints]
         response.success = True
         return response
@@ -169,94 +147,26 @@ class TendencyNode(Node):
         phases = {int(e.phase_index) for e in request.episodes}
         if len(phases) != 1:
             raise ValueError(f'episodes of phases {sorted(phases)[:5]} in one request: one phase at a time')
-        phase = phases.pop()
-        batches = [self._batch(e.observations) for e in request.episodes]  # all checked before any is stored
-        with self.lock:
-            self.gate.check_submit(phase)
-            for episode, batch in zip(request.episodes, batches):
-                self.classifier.add_episode(batch, bool(episode.success))
-            self.gate.stored(phase)
-            response.stored_observations = self.classifier.held_observations
+        episodes = [(self._batch(e.observations), bool(e.success)) for e in request.episodes]  # all checked first
+        response.stored_observations = self.core.submit(phases.pop(), episodes)
         response.success = True
         return response
 
     def _on_status(self, msg) -> None:
-        with self.lock:
-            if self.gate.on_status(int(msg.phase_index), msg.state) != 'rollback':
-                return
-            phase = int(msg.phase_index)
-            log = self.get_logger()
-            if self.previous is None or self.previous[0] != phase - 1:
-                log.error(f'the curriculum trains phase {phase} again, but the model was updated through phase '
-                          f'{self.gate.trained_phase} and keeps no weights from before phase {phase}: going on '
-                          f'with the newer weights')
-                self.gate.rolled_back(phase - 1)
-                return
-            self.classifier.load_state_dict(self.previous[1])
-            self.gate.rolled_back(phase - 1)
-            self.previous = None
-            self.results = {p: r for p, r in self.results.items() if p < phase}
-            self._save()
-            log.warning(f'the curriculum resumed before phase {phase}: rolled the model back to its weights after '
-                        f'phase {phase - 1}, so phase {phase} is redone as in an uninterrupted run')
+        self.core.on_status(int(msg.phase_index), msg.state)
 
     def _train(self, goal_handle):
-        phase = int(goal_handle.request.phase_index)
-        result = TrainTendency.Result()
-        with self.train_lock:
-            with self.lock:
-                if phase in self.results:  # a goal sent again (its first answer was lost): the same result
-                    goal_handle.succeed()
-                    return self.results[phase]
-                try:
-                    self.gate.check_train(phase, self.classifier.held_observations)
-                except ValueError as exc:
-                    result.success, result.message = False, clip(exc)
-                    goal_handle.abort()
-                    return result
-                data = self.classifier.take_data()
-                self.gate.begin_training(phase)
-            feedback = TrainTendency.Feedback()
+        feedback = TrainTendency.Feedback()
 
-            def on_epoch(epoch, epochs, loss):
-                feedback.epoch, feedback.epochs, feedback.loss = epoch, epochs, float(loss)
-                goal_handle.publish_feedback(feedback)
-                return not goal_handle.is_cancel_requested
+        def on_epoch(epoch, epochs, loss):
+            feedback.epoch, feedback.epochs, feedback.loss = epoch, epochs, float(loss)
+            goal_handle.publish_feedback(feedback)
+            return not goal_handle.is_cancel_requested
 
-            try:
-                net, report = self.classifier.fit(data, on_epoch)
-            except UpdateCancelled as exc:
-                with self.lock:
-                    self.gate.end_training(False)
-                    if not self.classifier.held_observations:
-                        self.classifier.restore_data(data)
-                        self.gate.stored(phase)
-                result.success, result.message = False, str(exc)
-                goal_handle.canceled()
-                return result
-            except Exception:
-                with self.lock:
-                    self.gate.end_training(False)
-                raise
-            with self.lock:
-                self.previous = (self.gate.trained_phase, self.classifier.state_dict())
-                self.classifier.install(net)
-                self.gate.end_training(True)
-                self._save()
-                result.success = True
-                result.loss, result.accuracy = report.loss, report.accuracy
-                result.samples, result.held = report.samples, report.held
-                result.message = f'phase {phase}: {report.samples} of {report.held} observations'
-                self.results = {phase: result}
-            goal_handle.succeed()
-            return result
-
-    def _save(self):
-        if self.model_path is not None:
-            payload = dict(self.classifier.state_dict(), trained_phase=self.gate.trained_phase)
-            if self.previous is not None:
-                payload.update(previous=self.previous[1], previous_phase=self.previous[0])
-            atomic_torch_save(payload, self.model_path)
+        r = self.core.train(int(goal_handle.request.phase_index), on_epoch)
+        {'succeeded': goal_handle.succeed, 'aborted': goal_handle.abort, 'canceled': goal_handle.canceled}[r.outcome]()
+        return TrainTendency.Result(success=r.success, message=clip(r.message), loss=float(r.loss),
+                                    accuracy=float(r.accuracy), samples=int(r.samples), held=int(r.held))
 
 
 def main(args=None):
