@@ -211,11 +211,12 @@ class WideChain(CountdownChain):
         return np.full(3, float(state))
 
 
-def _loop(countdown, keyframes=None, iterations=(), rate_fn=None, resume=None, updates=None, tendency=None, **kw):
+def _loop(countdown, keyframes=None, iterations=(), rate_fn=None, resume=None, updates=None, tendency=None, env=None,
+          **kw):
     cfg = TRLConfig(phase_size=K, max_walk_steps=X_MAX, seed=0, **{'variant': 'plain', 'max_phases': 50, **kw})
     trainer = RecordingTrainer(iterations, rate_fn=rate_fn)
     starts, records, points = [], [], []
-    result = run_curriculum(WideChain(countdown), trainer, cfg, tendency=tendency, keyframes=keyframes,
+    result = run_curriculum(env or WideChain(countdown), trainer, cfg, tendency=tendency, keyframes=keyframes,
                             record_states=True,
                             on_phase=records.append, on_phase_start=starts.append, on_checkpoint=points.append,
                             resume=resume, keyframe_updates=updates)
@@ -262,8 +263,9 @@ def test_phase_starts_records_and_checkpoints_of_a_run_with_a_keyframe_jump():
     """By hand: P_1 = [1001 .. 1004]; P_2 = the walks 15 .. 12 (x = ceil(100 / 2) = 50, every N = 1); P_2 shares
     12, 13 with Q_1 = [10 .. 13]: jump (J = 2 + 2 e^-3 > 1.2); then walks 11 .. 0 in three extensions; P_6 holds 0.
     Every field of every PhaseStart, PhaseRecord, ResumePoint and of the result. Kills run_curriculum mutants
-    96-101, 103-109, 112 (PhaseStart fields), 135 (mastered None), 168 (on_phase(None)), 171 (used keyframe sets
-    inverted), 285, 291 (a keyframe phase's x not 0), 294 (the loop ends after a jump), 382, 387 (done message)."""
+    96-101, 103-109, 112 (PhaseStart fields), 135 (mastered None), 155 (tendency_held 1 without a classifier),
+    168 (on_phase(None)), 171 (used keyframe sets inverted), 285, 291 (a keyframe phase's x not 0), 294 (the loop
+    ends after a jump), 382, 387 (the 'done' message)."""
     result, starts, records, points = _loop(15, keyframes=FAR)
     sets = [[1001, 1002, 1003, 1004], [15, 14, 13, 12], [10, 11, 12, 13], [11, 10, 9, 8], [7, 6, 5, 4], [3, 2, 1, 0]]
     sources = ['goal', 'extension', 'keyframe', 'extension', 'extension', 'extension']
@@ -304,8 +306,8 @@ def test_failed_extensions_count_in_a_row_and_reach_the_checkpoints():
     (the count starts again), fail, retry, fail: the second failure in a row ends the run. N = 10, 12, 3, 9, 4, so
     N_2 = 12 + 3 = 15 after its retry, N_3 = 9 + 4 = 13; x by Eq. 4: 50, 12 (N = 12 after 10), 1 (15 after 10),
     98 (9 after mean(10, 15)). Kills run_curriculum mutants 178, 184 (ResumePoint.failures lost), 334, 335, 339
-    (a retry's x and extension), 342, 343 (N_i not summed), 345, 346 (the count not reset to 0), 315-330 (fields
-    of the 'failed' result)."""
+    (a retry's x and extension), 342, 343 (N_i not summed), 345, 346 (the count not reset to 0), 315-326, 328-330
+    (fields of the 'failed' result)."""
     def rate(trainer, state):
         return 0.5 if len(trainer.calls) in (1, 3) else 0.0
     result, starts, records, points = _loop(500, iterations=[10, 12, 3, 9, 4], rate_fn=rate,
@@ -380,10 +382,26 @@ def test_a_resumed_run_draws_from_the_stream_of_seed_and_phases_done():
 def test_keyframe_sets_replaced_during_a_run_keep_the_jump_count():
     """keyframe_updates (curriculum_node's ~/set_keyframes), asked before every extension: [999] (covered by P_1:
     jump to [1000 .. 1003]), nothing new, [9, 5] (P_3 = [15 .. 12] covers Q = [10 .. 13]: second jump, one set
-    left), [] (off: P_5 = [11 .. 8] would cover Q(5) = [6 .. 9], but no jump). Kills run_curriculum mutants
-    250-273 (updates ignored, the count not carried, the new scheme or id list mis-built)."""
+    left), [] (off: P_5 = [11 .. 8] would cover Q(5) = [6 .. 9], but no jump). The new sets are drawn, like every
+    walk, from the curriculum's one seeded generator. Kills run_curriculum mutants 250-273 (updates ignored, the
+    count not carried, the new scheme or id list mis-built; 264: the new sets drawn without the generator)."""
+    class RngSpyChain(WideChain):
+        def __init__(self, countdown):
+            super().__init__(countdown)
+            self.rngs = []
+
+        def sample_nearby(self, state, count, rng):
+            self.rngs.append(rng)
+            return super().sample_nearby(state, count, rng)
+
+        def random_walk(self, state, steps, rng):
+            self.rngs.append(rng)
+            return super().random_walk(state, steps, rng)
     plan = iter([[999], None, [9, 5], []])
-    result, starts, _, points = _loop(15, updates=lambda: next(plan, None))
+    env = RngSpyChain(15)
+    result, starts, _, points = _loop(15, updates=lambda: next(plan, None), env=env)
+    assert isinstance(env.rngs[0], np.random.Generator) and all(rng is env.rngs[0] for rng in env.rngs)
+    assert len(env.rngs) == 1 + 3 + 4 * 4  # SampleNearby for P_1, for the 3 keyframe sets; 16 walks
     assert [p.source for p in result.phases] == ['goal', 'keyframe', 'extension', 'keyframe', 'extension',
                                                  'extension', 'extension']
     assert _starts(starts)[:4] == [(1, 'goal', 0, K, 0, 0, [1001, 1002, 1003, 1004]),
@@ -446,3 +464,4 @@ def test_a_phase_record_reports_what_the_tendency_holds():
             return np.zeros(len(observations))
     result = _loop(15, variant='trl', tendency=HoldingTendency())[0]
     assert result.status == 'done' and [p.tendency_held for p in result.phases] == [3, 6, 9, 12, 15]
+    assert result.keyframe_jumps == 0  # no keyframes: kills run_curriculum mutant 395 (1 in the 'done' result)
