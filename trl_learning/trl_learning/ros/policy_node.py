@@ -22,12 +22,11 @@ import threading
 import time
 
 from trl_learning.a3c import A3C, A3CConfig
-from trl_learning.checkpoint import atomic_json_save, load_checkpoint, save_checkpoint
 from trl_learning.networks import encode_observation
 from trl_learning.policy_config import LEARNER_ENCODINGS, PolicyNodeConfig
 from trl_learning.ros.workers import (CurriculumStartSource, HookFactory, ShaperFactory, SimEnvFactory,
                                       SimServiceEnv, WorkerLink)
-from trl_learning.training_stats import MetricsCsv, StatsWindow
+from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
 from trl_learning.trl_config import TRLConfig
 from trl_common.ros.node_runtime import declare_config, field_docs
 from trl_common.ros.task_spec import receive_task_spec
@@ -64,7 +63,7 @@ class PolicyNode:
         self.stop = threading.Event()
         self.stats = None
         self.last_publish = 0.0
-        self.metrics = None
+        self.run = None
 
     @property
     def encoding(self) -> str:
@@ -112,74 +111,47 @@ class PolicyNode:
         self.stats_pub.publish(msg)
 
     def on_outcome(self, outcome) -> None:
-        self.stats.add(outcome)
-        if self.metrics is not None:
-            self.metrics.append(outcome)
+        self.run.on_outcome(outcome)
         self.publish()
 
     # ------------------------------------------------------------------ train
     def train(self) -> int:
-        cfg, log = self.config, self.node.get_logger()
+        cfg = self.config
         probe = self._probe()
         try:
             a3c = self._make_a3c(SimServiceEnv(probe))
         finally:
             probe.close()
-        checkpoint = self.run_dir / 'policy.pt' if self.run_dir else None
-        if checkpoint is not None and checkpoint.exists():
-            load_checkpoint(checkpoint, a3c)  # ValueError names the file when it is corrupt
-            log.info(f'resumed from {checkpoint} at {a3c.global_steps} env steps')
-        if self.run_dir is not None:
-            self.metrics = MetricsCsv(self.run_dir / 'metrics.csv')
-            if self.metrics.last_env_steps > a3c.global_steps:
-                # killed after its last checkpoint: the steps taken since were spent all the same, so the count
-                # goes on from the last episode row (metrics.csv never runs backwards), the weights from policy.pt
-                log.info(f'metrics.csv counts {self.metrics.last_env_steps} env steps, the checkpoint '
-                         f'{a3c.global_steps}: counting on from {self.metrics.last_env_steps}')
-                a3c.global_steps = self.metrics.last_env_steps
-        self.stats = StatsWindow(cfg.stats_window, a3c.global_steps, a3c.episodes)
+        self.run = PolicyRun(a3c, self.run_dir, cfg.variant, cfg.stats_window, self.node.get_logger())
+        self.stats = self.run.stats
         endpoints = cfg.endpoints()
-        log.info(f'training: {self.a3c_config.workers} workers, variant {cfg.variant}, input {a3c.model.input_shape}')
+        self.node.get_logger().info(f'training: {self.a3c_config.workers} workers, variant {cfg.variant}, '
+                                    f'input {a3c.model.input_shape}')
+
+        def chunk(steps):
+            a3c.train(SimEnvFactory(endpoints), steps,
+                      ShaperFactory(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.encoding,
+                                    self.a3c_config.observation_encoding),
+                      CurriculumStartSource(endpoints), outcome_sink=self.on_outcome, timeout_s=7 * 24 * 3600.0,
+                      hook_factory=HookFactory(endpoints, self.encoding), should_stop=self.should_stop)
         try:
-            while not self.should_stop() and (not cfg.max_env_steps or a3c.global_steps < cfg.max_env_steps):
-                chunk = cfg.checkpoint_every_steps
-                if cfg.max_env_steps:
-                    chunk = min(chunk, cfg.max_env_steps - a3c.global_steps)
-                a3c.train(SimEnvFactory(endpoints), chunk,
-                          ShaperFactory(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.encoding,
-                                        self.a3c_config.observation_encoding),
-                          CurriculumStartSource(endpoints), outcome_sink=self.on_outcome,
-                          timeout_s=7 * 24 * 3600.0, hook_factory=HookFactory(endpoints, self.encoding),
-                          should_stop=self.should_stop)
-                if checkpoint is not None:
-                    save_checkpoint(checkpoint, a3c, extra={'variant': cfg.variant})
+            self.run.train(chunk, cfg.checkpoint_every_steps, cfg.max_env_steps, self.should_stop)
         finally:
-            if checkpoint is not None and a3c.global_steps:
-                save_checkpoint(checkpoint, a3c, extra={'variant': cfg.variant})
             self.publish(force=True)
-            if self.metrics is not None:
-                self.metrics.close()
-        log.info(f'stopped at {a3c.global_steps} env steps, {a3c.episodes} episodes')
         return 0
 
     # ------------------------------------------------------------------ eval
     def evaluate(self) -> int:
         cfg = self.config
-        checkpoint = self.run_dir / 'policy.pt'
-        if not checkpoint.is_file():
-            raise ValueError(f'{checkpoint}: no policy checkpoint in run_dir')
+        if not (self.run_dir / 'policy.pt').is_file():
+            raise ValueError(f'{self.run_dir / "policy.pt"}: no policy checkpoint in run_dir')
         worker_link = self._probe()
         try:
             env = SimServiceEnv(worker_link)
-            a3c = self._make_a3c(env)
-            load_checkpoint(checkpoint, a3c, restore_rng=False)
-            result = a3c.evaluate(env, cfg.eval_episodes, self.should_stop)
+            result = evaluate_checkpoint(self._make_a3c(env), env, self.run_dir, cfg.eval_episodes, self.should_stop)
         finally:
             worker_link.close()
-        successes = result['successes']
-        result.update(checkpoint=str(checkpoint), env_steps_trained=a3c.global_steps)
-        atomic_json_save(result, self.run_dir / 'eval.json')
-        print(f'eval: {successes}/{result["episodes"]} episodes from the task start succeeded '
+        print(f'eval: {result["successes"]}/{result["episodes"]} episodes from the task start succeeded '
               f'({100 * result["success_rate"]:.0f} %), mean {result["mean_steps"]:.1f} steps', flush=True)
         return 0
 

@@ -1,0 +1,60 @@
+"""A policy training run in its folder without ROS (trl_learning.policy_run), on the real A3C and Maze: chunks with
+a checkpoint after each, metrics.csv per episode, a resume that counts on (never backwards), a save however the run
+ends, and eval.json from the checkpoint."""
+import json
+import logging
+
+import pytest
+
+from trl_learning.a3c import A3C, A3CConfig
+from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
+from trl_learning.training_stats import read_metrics
+from trl_sim.maze import Maze, MazeFactory
+
+SHAPE, LOG = (5, 9, 9), logging.getLogger('test')
+
+
+def _a3c():
+    return A3C(A3CConfig(workers=1, seed=0), SHAPE, 4)
+
+
+def _chunk(a3c, run):
+    return lambda steps: a3c.train(MazeFactory(7, 20, layout_seed=3), steps, outcome_sink=run.on_outcome)
+
+
+def test_chunks_checkpoints_metrics_and_a_resume_that_counts_on(tmp_path):
+    a3c = _a3c()
+    run = PolicyRun(a3c, tmp_path, 'plain', 10, LOG)
+    saves = []
+    original = run.save
+    run.save = lambda: (saves.append(a3c.global_steps), original())
+    run.train(_chunk(a3c, run), checkpoint_every_steps=100, max_env_steps=250)
+    assert a3c.global_steps >= 250 and len(saves) >= 3 + 1  # after each of >= 3 chunks, and at the end
+    rows = read_metrics(tmp_path / 'metrics.csv')
+    assert rows and rows[-1]['env_steps'] <= a3c.global_steps and run.stats.snapshot(0.0).episodes == len(rows)
+
+    # killed after its last checkpoint: metrics.csv counts more steps than policy.pt
+    with open(tmp_path / 'metrics.csv', 'a') as f:
+        last = dict(rows[-1], env_steps=a3c.global_steps + 500)
+        f.write(','.join(str(last[k]) for k in rows[-1]) + '\n')
+    resumed = _a3c()
+    PolicyRun(resumed, tmp_path, 'plain', 10, LOG)
+    assert resumed.global_steps == a3c.global_steps + 500  # counts on from metrics.csv, the weights from policy.pt
+
+
+def test_a_run_that_fails_still_saves_and_eval_writes_its_file(tmp_path):
+    a3c = _a3c()
+    run = PolicyRun(a3c, tmp_path, 'plain', 10, LOG)
+
+    def chunk(steps):
+        _chunk(a3c, run)(steps)
+        raise RuntimeError('worker 0: the driver is gone')
+    with pytest.raises(RuntimeError, match='the driver is gone'):
+        run.train(chunk, checkpoint_every_steps=50)
+    assert (tmp_path / 'policy.pt').is_file()
+    result = evaluate_checkpoint(_a3c(), Maze(7, max_steps=20, layout_seed=3), tmp_path, 3)
+    assert result['episodes'] == 3 and result['env_steps_trained'] == a3c.global_steps
+    assert json.loads((tmp_path / 'eval.json').read_text())['episodes'] == 3
+    (tmp_path / 'policy.pt').write_bytes(b'garbage')
+    with pytest.raises(ValueError, match='policy.pt'):
+        PolicyRun(_a3c(), tmp_path, 'plain', 10, LOG)

@@ -1,0 +1,70 @@
+"""A training run of the policy in its run folder (no rclpy): what policy_node does between its start and its
+exit, apart from talking to the other nodes.
+
+- resume: policy.pt is loaded when there is one (a corrupt one is a ValueError naming it); when metrics.csv counts
+  more env steps than the checkpoint (killed after its last save), the count goes on from metrics.csv, so it
+  never runs backwards, and the weights come from policy.pt;
+- train in chunks of checkpoint_every_steps, policy.pt saved (atomically) after each and at the end, however the
+  run ends; every episode goes into metrics.csv and the statistics window;
+- evaluate: the checkpoint from the task start, eval.json written.
+"""
+import pathlib
+from typing import Callable, Optional
+
+from trl_learning.a3c import A3C
+from trl_learning.checkpoint import atomic_json_save, load_checkpoint, save_checkpoint
+from trl_learning.training_stats import MetricsCsv, StatsWindow
+
+
+class PolicyRun:
+    def __init__(self, a3c: A3C, run_dir: Optional[pathlib.Path], variant: str, stats_window: int, logger):
+        self.a3c, self.run_dir, self.variant, self.log = a3c, run_dir, variant, logger
+        self.checkpoint = run_dir / 'policy.pt' if run_dir else None
+        if self.checkpoint is not None and self.checkpoint.exists():
+            load_checkpoint(self.checkpoint, a3c)  # ValueError names the file when it is corrupt
+            logger.info(f'resumed from {self.checkpoint} at {a3c.global_steps} env steps')
+        self.metrics = MetricsCsv(run_dir / 'metrics.csv') if run_dir is not None else None
+        if self.metrics is not None and self.metrics.last_env_steps > a3c.global_steps:
+            logger.info(f'metrics.csv counts {self.metrics.last_env_steps} env steps, the checkpoint '
+                        f'{a3c.global_steps}: counting on from {self.metrics.last_env_steps}')
+            a3c.global_steps = self.metrics.last_env_steps
+        self.stats = StatsWindow(stats_window, a3c.global_steps, a3c.episodes)
+
+    def on_outcome(self, outcome) -> None:
+        self.stats.add(outcome)
+        if self.metrics is not None:
+            self.metrics.append(outcome)
+
+    def save(self) -> None:
+        if self.checkpoint is not None and self.a3c.global_steps:
+            save_checkpoint(self.checkpoint, self.a3c, extra={'variant': self.variant})
+
+    def train(self, train_chunk: Callable[[int], None], checkpoint_every_steps: int, max_env_steps: int = 0,
+              should_stop: Callable[[], bool] = lambda: False) -> None:
+        """`train_chunk(steps)` trains that many env steps (A3C.train with the run's factories); 0 max_env_steps:
+        until should_stop()."""
+        a3c = self.a3c
+        try:
+            while not should_stop() and (not max_env_steps or a3c.global_steps < max_env_steps):
+                chunk = checkpoint_every_steps
+                if max_env_steps:
+                    chunk = min(chunk, max_env_steps - a3c.global_steps)
+                train_chunk(chunk)
+                self.save()
+        finally:
+            self.save()
+            if self.metrics is not None:
+                self.metrics.close()
+        self.log.info(f'stopped at {a3c.global_steps} env steps, {a3c.episodes} episodes')
+
+
+def evaluate_checkpoint(a3c: A3C, env, run_dir: pathlib.Path, episodes: int,
+                        should_stop: Optional[Callable[[], bool]] = None) -> dict:
+    """Load run_dir/policy.pt into `a3c` (its rng left alone), run `episodes` episodes from the task start
+    (A3C.evaluate), write run_dir/eval.json and return what it holds."""
+    checkpoint = run_dir / 'policy.pt'
+    load_checkpoint(checkpoint, a3c, restore_rng=False)
+    result = a3c.evaluate(env, episodes, should_stop)
+    result.update(checkpoint=str(checkpoint), env_steps_trained=a3c.global_steps)
+    atomic_json_save(result, run_dir / 'eval.json')
+    return result
