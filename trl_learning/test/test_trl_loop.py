@@ -213,3 +213,31 @@ def test_the_task_start_probe_accepts_a_rate_of_exactly_beta(task_rate, ends_on_
     result = run_curriculum(ChainMDP(length=LENGTH, max_steps=5 * LENGTH), trainer, cfg, record_states=True)
     assert result.status == 'done'
     assert ([p.source for p in result.phases] == ['goal', 'task']) == ends_on_task
+
+
+def test_keyframe_jumps_are_still_counted_after_the_keyframes_are_turned_off():
+    """~/set_keyframes with an empty set turns keyframes off from the next phase on: the jumps made before
+    stay in the count (they were dropped with the scheme object)."""
+    calls = []
+
+    def updates():
+        calls.append(1)
+        return [] if len(calls) == 2 else None  # off just after the first jump
+    cfg = TRLConfig(variant='plain', phase_size=8, max_walk_steps=8, seed=0, max_phases=60)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+    trainer = TabularQTrainer(env, cfg, seed=0, max_episodes_per_phase=500)
+    result = run_curriculum(env, trainer, cfg, keyframes=[12], keyframe_updates=updates)
+    jumped = [p.source for p in result.phases].count('keyframe')
+    assert result.status == 'done' and jumped == 1 and result.keyframe_jumps == 1
+
+
+def test_a_resumed_run_names_the_phase_it_ended_with_counting_the_earlier_ones():
+    cfg = TRLConfig(variant='plain', phase_size=8, max_walk_steps=8, seed=0, max_phases=60)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+    trainer = TabularQTrainer(env, cfg, seed=0, max_episodes_per_phase=500)
+    points = []
+    run_curriculum(env, trainer, cfg, on_checkpoint=points.append)
+    point = points[2]
+    resumed = run_curriculum(env, trainer, cfg, resume=point)
+    assert resumed.status == 'done'
+    assert resumed.message == f'P_{point.phases_done + len(resumed.phases)} meets P_task'

@@ -105,6 +105,10 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
     rng = np.random.default_rng([config.seed, resume.phases_done] if resume else config.seed)
     administrator = PhaseAdministrator(config)
     scheme = KeyframeScheme(keyframes, env, config, rng) if keyframes is not None else None
+    off_jumps = 0  # jumps made while keyframes were on, when ~/set_keyframes has turned them off since
+
+    def jumps_now() -> int:
+        return scheme.jumps if scheme else off_jumps
     keyframe_ids = list(range(len(keyframes))) if keyframes is not None else []  # ids of scheme.remaining
     if resume is not None and scheme is not None:
         for j in sorted(resume.keyframes_used, reverse=True):
@@ -131,7 +135,7 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
         index = len(phases) + 1 + offset
         hint_fn = tendency.hints if (config.uses_tendency and index > 1) else None
         if on_phase_start:
-            on_phase_start(PhaseStart(index, source, x, len(states), scheme.jumps if scheme else 0,
+            on_phase_start(PhaseStart(index, source, x, len(states), jumps_now(),
                                       len(scheme.remaining) if scheme else 0, list(states)))
         result = trainer.train_phase(starts, hint_fn, config.mastery_threshold)
         if config.uses_tendency:
@@ -173,13 +177,15 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
     while not meets(_vectors(env, current), task_vectors, config):
         if len(phases) + offset >= config.max_phases:
             return CurriculumResult('failed', f'max_phases = {config.max_phases} reached before P_task',
-                                    phases, scheme.jumps if scheme else 0, list(current))
+                                    phases, jumps_now(), list(current))
         new_keyframes = keyframe_updates() if keyframe_updates else None
         if new_keyframes is not None:  # replaced from outside (curriculum_node's ~/set_keyframes); [] = off
-            jumps = scheme.jumps if scheme else 0
+            jumps = jumps_now()  # the count goes on across replaced (or switched-off) keyframe sets
             scheme = KeyframeScheme(new_keyframes, env, config, rng) if len(new_keyframes) else None
             if scheme:
                 scheme.jumps = jumps
+            else:
+                off_jumps = jumps
             keyframes, keyframe_ids = list(new_keyframes), list(range(len(new_keyframes)))
         jump = scheme.jump(current) if scheme else None
         if jump is not None:
@@ -195,7 +201,7 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
             failures += 1
             if failures >= config.max_failed_extensions:
                 return CurriculumResult('failed', f'{failures} extensions in a row failed the alpha/beta filter; '
-                                        f'last: {ext.message}', phases, scheme.jumps if scheme else 0,
+                                        f'last: {ext.message}', phases, jumps_now(),
                                         list(current))
             record = train(current, 'retry', ext.step_size, ext)  # same phase again; N_i grows
             n_i += record.iterations
@@ -216,5 +222,5 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
         record = train(current, source, ext.step_size, ext)
         n_i = float(record.iterations)
         checkpoint()
-    return CurriculumResult('done', f'P_{len(phases)} meets P_task', phases, scheme.jumps if scheme else 0,
+    return CurriculumResult('done', f'P_{len(phases) + offset} meets P_task', phases, jumps_now(),
                             list(current))
