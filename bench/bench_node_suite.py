@@ -139,7 +139,8 @@ def main() -> int:
         latency = tendency_latency(tmp)
         train = None if args.skip_train else default_train(tmp)
     print(f'# node suite vs in-process, A3C 2 workers, maze7 (layout seed 3), t_max 20, {args.steps} env steps each')
-    print(f'# reproduce: python bench/bench_node_suite.py --steps {args.steps}{" --skip-train" if args.skip_train else ""}')
+    print(f'# reproduce: python bench/bench_node_suite.py --steps {args.steps}'
+          f'{" --skip-train" if args.skip_train else ""}')
     print(f'in-process A3C                     {local:8.1f} env steps/s')
     print(f'node suite, task starts (plain)    {plain:8.1f} env steps/s   ratio {plain / local:.2f} (goal >= 0.5)')
     print(f'node suite, full TRL (curriculum,  {full:8.1f} env steps/s   ratio {full / local:.2f}')
@@ -150,7 +151,8 @@ def main() -> int:
         if 'error' in train:
             print(f'default trl train maze7 FAILED: {train["error"]}')
         else:
-            print(f'default trl train maze7: curriculum done in {train["wall_s"]:.0f} s ({train["launcher_wall_s"]:.0f} s '
+            print(f'default trl train maze7: curriculum done in {train["wall_s"]:.0f} s '
+                  f'({train["launcher_wall_s"]:.0f} s '
                   f'with start-up and evaluation), {train["env_steps"]:,} env steps, '
                   f'{100 * train["eval_success_rate"]:.0f} % success from the task start')
     return 0

@@ -63,7 +63,8 @@ def test_records_topics_and_finalises_on_sigterm(tmp_path):
         stop_process(sim)
     info = bag_info(bag)
     counts = {t.name: (t.msgtype, t.count) for t in info.topics}
-    assert counts['/rec/sim_node/image_raw'][0] == 'sensor_msgs/msg/Image' and counts['/rec/sim_node/image_raw'][1] >= 10
+    assert (counts['/rec/sim_node/image_raw'][0] == 'sensor_msgs/msg/Image'
+            and counts['/rec/sim_node/image_raw'][1] >= 10)
     assert counts['/rec/status'][0] == 'trl_msgs/msg/PhaseStatus' and counts['/rec/status'][1] >= 10
 
     from rosbags.rosbag2 import Reader

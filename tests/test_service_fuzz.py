@@ -4,13 +4,13 @@ sizes and data lengths, 10 kB names, NaN and inf, unknown and duplicate names, n
 out of range or of the wrong kind, made-up start_ids and phase indices, more observations or keyframes than the
 caps, empty requests, request ids replayed or reused on another service; tests/helpers/fuzz_requests.py).
 
-Each gets an answer with success = false and a message of 1 to 300 characters (trl_common.ros.node_runtime.MESSAGE_LIMIT), or,
-where the request is valid by the interface (GetState, SampleStart's free-form worker_id) or replays a request_id,
-the answer the classification says. Afterwards every node is up and nothing changed: sim_node's TaskState is the
-one from before the fuzz (checked after every sim request too), the tendency node's probabilities are the same
-and it holds nothing (a valid episode afterwards is all it holds), and the curriculum counted no fuzz outcome
-while its refused_outcomes grew by exactly the refused reports. TRL_FUZZ_SEED=<n> runs another stream,
-TRL_FUZZ_VERBOSE=1 prints every answer (with -s)."""
+Each gets an answer with success = false and a message of 1 to 300 characters
+(trl_common.ros.node_runtime.MESSAGE_LIMIT), or, where the request is valid by the interface (GetState,
+SampleStart's free-form worker_id) or replays a request_id, the answer the classification says. Afterwards every
+node is up and nothing changed: sim_node's TaskState is the one from before the fuzz (checked after every sim
+request too), the tendency node's probabilities are the same and it holds nothing (a valid episode afterwards is all
+it holds), and the curriculum counted no fuzz outcome while its refused_outcomes grew by exactly the refused
+reports. TRL_FUZZ_SEED=<n> runs another stream, TRL_FUZZ_VERBOSE=1 prints every answer (with -s)."""
 import os
 import time
 

@@ -9,9 +9,10 @@ import pytest
 
 from helpers.ros_proc import REPO
 
+
 def _run(args=(), env=None, cwd=REPO, timeout=600):
-    return subprocess.run([str(cwd / 'scripts' / 'setup.sh'), *args], capture_output=True, text=True, timeout=timeout, cwd=cwd,
-                          env=env or os.environ.copy())
+    return subprocess.run([str(cwd / 'scripts' / 'setup.sh'), *args], capture_output=True, text=True, timeout=timeout,
+                          cwd=cwd, env=env or os.environ.copy())
 
 
 def _mtimes(*paths):

@@ -54,7 +54,7 @@ def test_sim_node_latches_its_tasks_spec(sim):
      'parameter max_episode_steps = 100, but the task maze7 of /ts/w0/sim_node/task_spec has max_steps = 77'),
 ])
 def test_a_node_that_cannot_serve_the_drivers_task_refuses_to_start_naming_the_field(sim, tmp_path, node, params,
-                                                                                  needle):
+                                                                                     needle):
     params = [f'goal_file:={_goal(tmp_path)}' if p == 'GOAL' else p for p in params]
     out = subprocess.run([NODES[node], '--ros-args', '-r', '__ns:=/ts', *params], capture_output=True, text=True,
                          timeout=90)

@@ -1,5 +1,5 @@
-"""tendency_node as its own process, driven by the project's own client (trl_learning.ros.workers.WorkerLink): hints before
-and after training, the TrainTendency action (feedback, cancel, a repeated goal trains once, hints served while
+"""tendency_node as its own process, driven by the project's own client (trl_learning.ros.workers.WorkerLink): hints
+before and after training, the TrainTendency action (feedback, cancel, a repeated goal trains once, hints served while
 it trains), the phase rules (it follows the curriculum's phase_status), the model saved and reloaded, the
 rollback when a resumed curriculum redoes a phase, and malformed requests answered while the node stays up."""
 import subprocess

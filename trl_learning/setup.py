@@ -17,7 +17,8 @@ setup(
     zip_safe=True,
     maintainer='trl-ros maintainers',
     maintainer_email='maintainers@trl-ros.org',
-    description='Tendency RL: tendency reward, phase administrator, keyframes and the A3C learner, with the policy, tendency and curriculum nodes.',
+    description=('Tendency RL: tendency reward, phase administrator, keyframes and the A3C learner, '
+                 'with the policy, tendency and curriculum nodes.'),
     license='Apache-2.0',
     # colcon test runs pytest when the 'test' extra names it (tests_require is gone from setuptools).
     extras_require={'test': ['pytest']},

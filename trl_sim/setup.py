@@ -20,7 +20,8 @@ setup(
     zip_safe=True,
     maintainer='trl-ros maintainers',
     maintainer_email='maintainers@trl-ros.org',
-    description='MuJoCo tasks of the Tendency RL paper (Maze, grasp, conveyance, pick-and-place) with reset-to-arbitrary-state, and the sim node that serves them over ROS 2.',
+    description=('MuJoCo tasks of the Tendency RL paper (Maze, grasp, conveyance, pick-and-place) with '
+                 'reset-to-arbitrary-state, and the sim node that serves them over ROS 2.'),
     license='Apache-2.0',
     # colcon test runs pytest when the 'test' extra names it (tests_require is gone from setuptools).
     extras_require={'test': ['pytest']},

@@ -2,8 +2,8 @@
 
     python tests/helpers/episode_client.py --sim /loss/sim_node --seconds 20 --client 0
 
-Runs episodes through the project's own client (trl_learning.ros.workers: WorkerLink + SimServiceEnv: retries with request ids)
-for `--seconds`: a reset, then random steps until terminated or truncated. Several clients on one sim node
+Runs episodes through the project's own client (trl_learning.ros.workers: WorkerLink + SimServiceEnv: retries with
+request ids) for `--seconds`: a reset, then random steps until terminated or truncated. Several clients on one sim node
 interleave their steps (one task state): that is fine here, the test is about the service losing replies
 (ros2/rmw#372), not the episodes' meaning. Protocol on stdout: `ready` once the service answered, then it waits
 for a line on stdin (the test's barrier, so all clients run at once), then one JSON line at the end:

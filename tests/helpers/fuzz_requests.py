@@ -223,7 +223,7 @@ def sim_cases(rng, ctx: Context, n_step=35, n_set=45, n_get=10, n_reset=10) -> L
             cases.append(Case('sim/step', f'discrete {a}', Step.Request(action=Action(discrete=a))))
         elif kind in (2, 3):
             values = rng.cover('continuous', [[math.nan], [math.inf, -math.inf], [rng.uniform(-1, 1)],
-                                 [rng.uniform(-1e6, 1e6)] * rng.randint(2, 6), [0.0] * 1000, [1e308]])
+                                              [rng.uniform(-1e6, 1e6)] * rng.randint(2, 6), [0.0] * 1000, [1e308]])
             discrete = -1 if kind == 2 else rng.randrange(4)  # a valid index with a continuous command too
             cases.append(Case('sim/step', f'continuous {len(values)} values, discrete {discrete}',
                               Step.Request(action=Action(discrete=discrete, continuous=values))))

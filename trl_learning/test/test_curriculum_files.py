@@ -28,7 +28,7 @@ def test_the_resume_point_round_trips_and_a_corrupt_file_is_named(tmp_path):
     assert data['format'] == RESUME_FORMAT and data['status'] == 'training'
     back = resume_point(data, env.task_start_states()[0], env.fresh)
     assert (back.phases_done, back.n_i, back.earlier_n, back.keyframes_used, back.failures) == (3, 17.0, [4.0, 9.0],
-                                                                                             [1], 2)
+                                                                                                [1], 2)
     assert [s.extra_values[:2] for s in back.current] == [[5.0, 3.0], [6.0, 3.0]]
     assert resume_to_dict(point, 'done')['status'] == 'done'
     assert read_resume(tmp_path / 'none.json') is None

@@ -137,7 +137,7 @@ def test_the_mean_excludes_the_phase_s_own_n():
 def test_the_administrator_passes_n_i_and_the_earlier_ns_to_eq4():
     env = ScriptedEnv([1])
     ext = _admin(phase_size=1, max_walk_steps=100).extend([0], 12, [10], env, lambda s, m: 0.5,
-                                                           np.random.default_rng(0))
+                                                          np.random.default_rng(0))
     assert ext.step_size == 12 and env.walks == [12]
 
 

@@ -258,7 +258,7 @@ def test_a_retry_adds_its_iterations_to_n_i_and_not_to_the_earlier_ns():
         return 0.0 if len(trainer.calls) == 2 else 0.5
     budget = 10 * K
     result, trainer, _, _, env, points = _run('plain', iterations=[10, 12, 1, 9], rate_fn=rate,
-                                               countdown=K * 3 - 1 + budget)
+                                              countdown=K * 3 - 1 + budget)
     assert [p.source for p in result.phases] == ['goal', 'extension', 'retry', 'extension', 'extension']
     assert result.phases[2].step_size == 12                                   # the failed extension's x
     assert result.phases[3].step_size == _eq4(13, [10]) == 5                  # ceil(100 / (1 + e^3))

@@ -68,7 +68,7 @@ class Status:
     keyframes_left: int
     message: str
     episodes_reported: int    # all outcomes acknowledged, counted or not
-    refused_outcomes: int = 0 # reports of start_ids never handed out, or reported already
+    refused_outcomes: int = 0  # reports of start_ids never handed out, or reported already
 
 
 @dataclasses.dataclass

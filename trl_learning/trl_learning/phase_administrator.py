@@ -41,8 +41,8 @@ class Extension:
     too_hard: int             # rejected with SuccessRate <= alpha
     too_easy: int             # rejected with SuccessRate >= beta
     duplicates: int           # rejected as already in P_{i+1}
-    status: str               # 'full' (K states), 'partial' (budget ran out, >= min fraction), 'easy'
-                              # (TRLConfig.accept_easy_extension), 'failed'
+    # 'full' (K states), 'partial' (budget ran out, >= min fraction), 'easy' (TRLConfig.accept_easy_extension), 'failed'
+    status: str
     message: str = ''
 
 

@@ -4,9 +4,9 @@ States 0 .. length-1, goal at length-1, task start at 0. Actions: 0 = left, 1 = 
 the agent in place); with probability `slip` a step moves left whatever the action (a slippery slope). Reward 1
 on reaching the goal, else 0; max_steps per episode. The slip is what makes the toy a curriculum problem: random
 behaviour drifts away from the goal, so the success rate falls off with distance from what the policy has learned
-(with no slip, diffusion alone solves every state near the frontier and no candidate is ever "hard enough"). The observation of a state is
-its one-hot vector (what the tendency classifier and the revisit kernel see). Under uniformly random actions all
-states communicate (Assumption 3).
+(with no slip, diffusion alone solves every state near the frontier and no candidate is ever "hard enough"). The
+observation of a state is its one-hot vector (what the tendency classifier and the revisit kernel see). Under
+uniformly random actions all states communicate (Assumption 3).
 
 `state_padding` appends that many zeros to each state vector: the memory benchmark uses it to give states the
 size of a real simulator snapshot, so a curriculum that keeps its history (RCG) shows it in resident memory.

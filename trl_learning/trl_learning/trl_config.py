@@ -50,10 +50,11 @@ class TRLConfig:
     """x_i when step_size_mode == 'fixed'."""
     candidate_budget: int = 10
     """Our choice (the paper is silent on candidates that keep failing the alpha/beta filter): at most
-    candidate_budget * K random walks (measured candidates and duplicates together) make one new phase. Every K rejections in a row the walk length
-    is adapted (halved when most rejected candidates were too hard, doubled up to x_max when too easy). When
-    the budget runs out the phase is returned partial if it holds at least min_phase_fraction * K states, and
-    the extension fails with a clear status otherwise (the curriculum then trains on P_i again and retries)."""
+    candidate_budget * K random walks (measured candidates and duplicates together) make one new phase. Every K
+    rejections in a row the walk length is adapted (halved when most rejected candidates were too hard, doubled up
+    to x_max when too easy). When the budget runs out the phase is returned partial if it holds at least
+    min_phase_fraction * K states, and the extension fails with a clear status otherwise (the curriculum then trains
+    on P_i again and retries)."""
     min_phase_fraction: float = 0.25
     """See candidate_budget."""
     accept_easy_extension: bool = True

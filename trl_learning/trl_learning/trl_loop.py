@@ -68,7 +68,7 @@ class ResumePoint:
     current: List[State]      # P_i
     n_i: float                # N_i
     earlier_n: List[float]    # N_1 .. N_{i-1} (Eq. 4's mean)
-    keyframes_used: List[int] # indices (in the given keyframe order) of the sets already jumped to
+    keyframes_used: List[int]  # indices (in the given keyframe order) of the sets already jumped to
     failures: int = 0         # failed extensions in a row
 
 

@@ -35,6 +35,7 @@ import pytest
 
 from trl_sim.task_api import Step, Task, TaskState
 
+
 # A bug in the contract, shared by every task: get_state at a truncated episode's end holds steps = max_steps,
 # and set_state refuses steps >= max_steps (Maze.set_state, MujocoTask.check_extras; test_mujoco_set_state's
 # _steps_past_the_limit wants that refusal), although state_checks says set_state must take back whatever get_state
@@ -45,7 +46,7 @@ def _same_state(a: TaskState, b: TaskState, atol: float) -> bool:
     names = [(s.joint_names, s.object_names, s.extra_names) for s in (a, b)]
     va, vb = a.vector(), b.vector()
     return names[0] == names[1] and va.shape == vb.shape and bool(np.allclose(va, vb, rtol=0.0, atol=atol)
-                                                                    if atol else np.array_equal(va, vb))
+                                                                  if atol else np.array_equal(va, vb))
 
 
 def _same_image(a: np.ndarray, b: np.ndarray, atol: float) -> bool:

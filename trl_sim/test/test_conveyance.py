@@ -102,7 +102,9 @@ def test_bad_keyframe_files_name_the_problem(tmp_path):
     from trl_sim.keyframe_files import load_keyframes
     task = Conveyance()
     bad = tmp_path / 'k.yaml'
-    for text, needle in (('[]', 'non-empty list'), ('- {name: a, joints: {crane_x: 9.0}}', r'keyframe 0 \(a\): state: joint crane_x = 9.0000 outside'),
+    for text, needle in (('[]', 'non-empty list'),
+                         ('- {name: a, joints: {crane_x: 9.0}}',
+                          r'keyframe 0 \(a\): state: joint crane_x = 9.0000 outside'),
                          ('- {name: a, wings: 2}', 'must be a mapping'), (': :', 'cannot read')):
         bad.write_text(text)
         with pytest.raises(ValueError, match=needle):

@@ -24,7 +24,7 @@ def test_home_pose_puts_the_tool_where_ur5e_kinematics_say(task):
     # UR5e: upper arm 0.425 m, forearm 0.392 m, shoulder height 0.163 m, tool pointing down at "home"
     task.reset(seed=0)
     task.set_state(task.state_with(dict(zip(ARM, HOME)), {}, {'target_x': 0.4919, 'target_y': 0.1333,
-                                                               'target_z': 0.3879}))
+                                                              'target_z': 0.3879}))
     tcp = task.data.site('tcp')
     assert tcp.xmat.reshape(3, 3)[:, 2] == pytest.approx([0, 0, -1], abs=1e-4)
     assert tcp.xpos == pytest.approx([0.4919, 0.1333, 0.3879], abs=2e-3)

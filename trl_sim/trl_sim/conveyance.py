@@ -121,6 +121,7 @@ class Conveyance(MujocoTask):
             return basket is not None, 1.0 if basket == self.green else 0.0
         return self.advance(outcome)
 
+
 def scripted_action(task: Conveyance) -> int:
     """A closed-loop solver over observable state: over the ball, down, close, up, over the green basket, open."""
     d = task.data

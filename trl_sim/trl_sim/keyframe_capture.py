@@ -1,6 +1,7 @@
 """Write a task's keyframes.yaml from a run of its scripted solver: the states where the solver's action first
 changes to each of the given actions (None: the first step; 'end': the state the solver finishes in), named;
-or, for a plan ('evenly', n), n states evenly spaced over the solver's run. Real states, so every shipped keyframe is physically valid.
+or, for a plan ('evenly', n), n states evenly spaced over the solver's run. Real states, so every shipped keyframe
+is physically valid.
 
     python -m trl_sim.keyframe_capture grasp       (rewrites models/grasp/keyframes.yaml)
 """

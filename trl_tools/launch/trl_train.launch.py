@@ -2,8 +2,9 @@
 
 The node suite of `trl train` for a full ROS 2 Jazzy install (launch and launch_ros are not on PyPI, so the
 `trl train` launcher starts the same processes itself there). Make the params file first, e.g. with
-`trl train maze7 --dry-run`, which writes <run>/params.yaml, params.session.yaml (its paths made absolute) and goal.yaml and starts nothing, or write your own from
-trl_tools/config/<task>.yaml. Every node gets the same params file; namespaces are those of trl_tools.launch_plan.
+`trl train maze7 --dry-run`, which writes <run>/params.yaml, params.session.yaml (its paths made absolute) and
+goal.yaml and starts nothing, or write your own from trl_tools/config/<task>.yaml. Every node gets the same params
+file; namespaces are those of trl_tools.launch_plan.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -31,7 +32,8 @@ def _nodes(context):
 
 def generate_launch_description():
     return LaunchDescription([
-        DeclareLaunchArgument('params_file', description='a resolved params file (<run>/params.session.yaml: absolute paths)'),
+        DeclareLaunchArgument('params_file',
+                              description='a resolved params file (<run>/params.session.yaml: absolute paths)'),
         DeclareLaunchArgument('workers', default_value='2', description='A3C workers, one sim node each'),
         DeclareLaunchArgument('variant', default_value='trl', description='trl, rcg or plain'),
         OpaqueFunction(function=_nodes),

@@ -194,7 +194,6 @@ def test_a3c_workers_die_with_their_parent(tmp_path):
         _kill_all(workers)
 
 
-
 def _kill_all(pids):
     """Leave nothing behind, whatever the test got to."""
     for pid in pids:

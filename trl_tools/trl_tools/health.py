@@ -17,7 +17,9 @@ _RENDER_PROBE_XML = """
   <worldbody>
     <light name="sun" pos="0 0 3"/>
     <geom name="floor" type="plane" size="1 1 0.1" rgba="0.8 0.8 0.8 1"/>
-    <body name="box" pos="0 0 0.2"><freejoint name="box_free"/><geom name="box_geom" type="box" size="0.1 0.1 0.1"/></body>
+    <body name="box" pos="0 0 0.2">
+      <freejoint name="box_free"/><geom name="box_geom" type="box" size="0.1 0.1 0.1"/>
+    </body>
     <camera name="probe_cam" pos="0 -1 0.6" xyaxes="1 0 0 0 0.5 1"/>
   </worldbody>
 </mujoco>
@@ -65,7 +67,7 @@ def check_packages() -> Check:
     for name in names:
         import_interface(name)
     return Check('trl packages', True, f'{", ".join(TRL_PACKAGES)} import; trl_msgs has {len(names)} '
-                                      f'interfaces, all import')
+                                       f'interfaces, all import')
 
 
 def measure_render_fps(width: int = 64, height: int = 64, seconds: float = 0.5) -> float:

@@ -33,6 +33,8 @@ from trl_learning.ros.remote_tendency import RemoteTendency
 from trl_learning.ros.state_driver import RosStateDriver
 from trl_learning.ros.workers import Endpoints, WorkerLink
 from trl_learning.trl_config import TRLConfig
+
+
 class CurriculumNode:
     def __init__(self):
         import rclpy
@@ -168,7 +170,7 @@ class CurriculumNode:
             keyframes = None
             if cfg.keyframes_file:
                 keyframes = [self.env.fresh(s) for _, s in load_states(cfg.keyframes_file, self.template,
-                                                                         'keyframe')]
+                                                                       'keyframe')]
             tendency = RemoteTendency(link, cfg.tendency, self.service, log) if self.trl.uses_tendency else None
         except Exception as exc:  # a refused goal, a dead driver: the status says why, the node stays up
             log.error(f'curriculum failed: {type(exc).__name__}: {exc}')

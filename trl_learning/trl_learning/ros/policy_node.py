@@ -32,7 +32,6 @@ from trl_common.ros.node_runtime import declare_config, field_docs
 from trl_common.ros.task_spec import receive_task_spec
 
 
-
 def _descriptions():
     docs = field_docs(TRLConfig)
     docs.update(field_docs(PolicyNodeConfig))

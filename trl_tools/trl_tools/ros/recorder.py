@@ -30,6 +30,7 @@ class Recorder(Node):
     def __init__(self):
         super().__init__('recorder')
         p = self.declare_parameter
+
         def desc(text):  # read-only: read once, at start; `ros2 param set` is refused, not silently ignored
             return ParameterDescriptor(description=text, read_only=True)
         self.topics = list(p('topics', [''], desc('topics to record (absolute names)')).value)
