@@ -65,6 +65,7 @@ class Case:
 @dataclasses.dataclass
 class Context:
     """What the generator must know of the nodes under test."""
+
     walls: List[tuple]             # wall cells of the fuzzed maze
     free: List[tuple]              # free cells of the fuzzed maze
     maze_size: int

@@ -50,6 +50,7 @@ class ActionSpec:
 @dataclasses.dataclass
 class TaskState:
     """Pure-Python mirror of trl_msgs/TaskState."""
+
     joint_names: List[str] = dataclasses.field(default_factory=list)
     joint_positions: List[float] = dataclasses.field(default_factory=list)
     joint_velocities: List[float] = dataclasses.field(default_factory=list)
@@ -129,6 +130,7 @@ class TaskSpec:
     """What a driver's task is, declared once by the task (trl_sim's registry, or a robot driver) and published
     on the driver's latched `~/task_spec` topic (trl_msgs/TaskSpec): the learner's nodes read their action
     count, observation shape and encodings there instead of repeating them in their configs."""
+
     name: str
     num_actions: int
     action_names: Tuple[str, ...]

@@ -18,6 +18,7 @@ LENGTH = 12
 
 class RemoteTendency:
     """Stands in for the tendency node's train service: counts the updates the loop asks for."""
+
     held_observations = 0
 
     def __init__(self):

@@ -117,6 +117,7 @@ class TaskStartSource:
 @dataclasses.dataclass
 class FixedStartSet:
     """Start states drawn uniformly from a list (a curriculum phase); start_id = index + 1."""
+
     states: Sequence[Any]
 
     def sample(self, rng: np.random.Generator):
@@ -127,6 +128,7 @@ class FixedStartSet:
 @dataclasses.dataclass
 class Rollout:
     """Up to t_max steps of one episode: enough to replay them through the network for the update."""
+
     inputs: List[torch.Tensor]           # encoded observations the actions were chosen from
     actions: List[int]
     initial_state: Any                   # LSTM state before the first step (detached)
@@ -140,6 +142,7 @@ class Rollout:
 class EpisodeHook:
     """Told about every finished episode, in the worker process. `needs_observations`: keep the episode's
     observations (first = after reset) for it; False spares the memory."""
+
     needs_observations = False
 
     def on_episode(self, outcome: EpisodeOutcome, observations: Optional[List[np.ndarray]]) -> None:

@@ -5,6 +5,7 @@ import dataclasses
 @dataclasses.dataclass
 class Endpoints:
     """Where a worker finds the other nodes (fully qualified service prefixes)."""
+
     sim_node_format: str = '/trl/worker{worker}/sim_node'
     curriculum: str = '/trl/curriculum_node'   # '' = no curriculum: every episode starts at the task start
     tendency: str = '/trl/tendency_node'       # '' = no tendency hints, no submitted episodes

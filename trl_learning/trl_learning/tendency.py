@@ -73,6 +73,7 @@ class UpdateReport:
 @dataclasses.dataclass
 class PhaseData:
     """One phase's labelled observations, handed out for training (uniformly subsampled to the cap)."""
+
     x: np.ndarray             # float observations
     y: np.ndarray             # 1.0 success, 0.0 failure
     held: int                 # observations seen in the phase

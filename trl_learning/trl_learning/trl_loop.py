@@ -53,6 +53,7 @@ class PhaseRecord:
 @dataclasses.dataclass
 class PhaseStart:
     """Announced before a phase trains (the node suite publishes it as PhaseStatus)."""
+
     index: int
     source: str
     step_size: int

@@ -11,6 +11,7 @@ from task_contract import TaskContract
 
 class _MazeContract(TaskContract):
     """The Maze: reset is the fixed task start (the seed is only "kept for the common API")."""
+
     size, layout_seed = 7, None
     randomised_reset = False
     hold_action = 1  # S: the exit is on the south edge, so S keeps the agent on it

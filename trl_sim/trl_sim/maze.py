@@ -192,6 +192,7 @@ class Maze(Task):
 @dataclasses.dataclass
 class MazeFactory:
     """A picklable maker of Maze instances, one per A3C worker process."""
+
     size: int = 7
     max_steps: int = 100
     layout_seed: Optional[int] = None

@@ -77,7 +77,7 @@ class MujocoTask(Task):
 
     # ------------------------------------------------------------------ task-specific hooks
     def extras(self) -> Dict[str, float]:
-        """Task extras (targets, flags, counters) in TaskState order."""
+        """Task extras in TaskState order: targets, flags, counters."""
         return {'steps': float(self.steps)}
 
     def apply_extras(self, values: Dict[str, float]) -> None:

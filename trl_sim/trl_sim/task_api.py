@@ -21,7 +21,7 @@ class Task(abc.ABC):
     observation_encoding: str  # how the learner encodes a frame: maze_codes | mono8 | rgb8 | depth
 
     def spec(self) -> TaskSpec:
-        """This task's facts, as the sim node publishes them on ~/task_spec (the learner reads them there)."""
+        """This task's facts, as the sim node latches them for the learner, on its task spec topic."""
         return TaskSpec(self.name, self.action_spec.num_actions, tuple(self.action_spec.names),
                         tuple(int(v) for v in self.observation_spec.shape), self.observation_spec.encoding,
                         self.observation_encoding, int(self.max_steps)).check()

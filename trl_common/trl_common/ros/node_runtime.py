@@ -92,8 +92,8 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
 
 
 def field_docs(cls) -> dict:
-    """The docstrings under a dataclass's fields (`x: int = 1` then `\"\"\"what x is\"\"\"`), by field name: the typed
-    configs document each value once, and the nodes reuse that text as the ROS parameter description."""
+    """The docstrings under a dataclass's fields (a string literal on the line after `x: int = 1`), by field name:
+    the typed configs document each value once, and the nodes reuse that text as the ROS parameter description."""
     import ast
     import inspect
     import textwrap

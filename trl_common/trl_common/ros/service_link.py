@@ -23,6 +23,7 @@ def new_request_id() -> int:
 @dataclasses.dataclass
 class _Attempt:
     """A call in flight: what to send again if its reply does not come."""
+
     name: str
     client: object
     request: object

@@ -34,7 +34,7 @@ _LINK: Optional[WorkerLink] = None
 
 
 def link(worker_id: Optional[int] = None, endpoints: Optional[Endpoints] = None) -> WorkerLink:
-    """This process's link (opened by the env factory, the first thing a worker makes)."""
+    """This process's link, which the env factory opens (the first thing a worker makes)."""
     global _LINK
     if _LINK is None:
         if worker_id is None or endpoints is None:
@@ -79,6 +79,7 @@ class SimEnvFactory:
 @dataclasses.dataclass
 class CurriculumStartSource:
     """Start states from the curriculum node; (0, None) = the task start when there is no curriculum."""
+
     endpoints: Endpoints
 
     def sample(self, rng):
@@ -114,6 +115,7 @@ class ServiceHints:
 @dataclasses.dataclass
 class ShaperFactory:
     """A HybridReward per worker; hints from the tendency node when the variant uses them."""
+
     endpoints: Endpoints
     trl_config: object
     max_episode_steps: int
