@@ -86,3 +86,19 @@ class PolicyNodeConfig:
         return Endpoints(self.sim_node_format, self.curriculum, self.tendency if uses else '',
                          submit_episodes=uses, timeout_s=self.service_timeout_s,
                          retry_after_s=self.service_retry_s)
+
+    def serve(self, spec, a3c_config, source: str) -> None:
+        """Take the driver's task (a TaskSpec read from `source`): the action count, step limit and observation
+        encoding not set here come from it; one set here that differs is a ValueError naming the parameter."""
+        got = spec.served({'num_actions': self.num_actions, 'max_steps': self.max_episode_steps,
+                           'observation_encoding': a3c_config.observation_encoding}, source,
+                          names={'max_steps': 'max_episode_steps', 'observation_encoding': 'a3c.observation_encoding'})
+        self.num_actions, self.max_episode_steps = got['num_actions'], got['max_steps']
+        a3c_config.observation_encoding = got['observation_encoding']
+
+
+def check_a3c_encoding(a3c_config) -> None:
+    """a3c.observation_encoding: one the networks take, or empty (the driver's task_spec's)."""
+    if a3c_config.observation_encoding not in ('', *LEARNER_ENCODINGS):
+        raise ValueError(f'parameter a3c.observation_encoding = {a3c_config.observation_encoding!r}: one of '
+                         f"{list(LEARNER_ENCODINGS)} (or empty: the driver's task_spec's)")

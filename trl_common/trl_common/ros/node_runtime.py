@@ -91,6 +91,60 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
     return 0
 
 
+def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
+    """The life of an executable whose main thread works (a training loop) while a thread of its own serves the
+    node's parameter services: --help, init without rclpy's signal handlers, Ctrl-C and SIGTERM set `stop` (the
+    work then ends cleanly), exit 2 with one line on a refusal (ValueError), exit 1 with one line on anything
+    else (a dead peer), the spinner joined before the node is destroyed. `make_node()` returns an object with
+    `node` (its rclpy node) and `stop` (a threading.Event); `work(obj)` returns the exit code."""
+    import sys
+    from rclpy.signals import SignalHandlerOptions
+    if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
+        print(usage)
+        return 0
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    obj = spinner = None
+    try:
+        obj = make_node()
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: obj.stop.set())
+        spinner = threading.Thread(target=_spin_until, args=(obj.node, obj.stop), daemon=True)
+        spinner.start()
+        return work(obj)
+    except ValueError as exc:
+        print(f'{name}: {exc}', file=sys.stderr)
+        return 2
+    except Exception as exc:  # a dead service or worker: one line for the launcher, then non-zero
+        print(f'{name}: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ""}', file=sys.stderr)
+        return 1
+    finally:
+        if obj is not None:
+            obj.stop.set()
+            # The spinner leaves its spin_once within 0.1 s; destroying the node (or exiting) while it is still
+            # inside rclpy's C++ wait aborts the process ("terminate called without an active exception", seen
+            # under load in the policy node's corrupt-resume test).
+            if spinner is not None:
+                spinner.join(timeout=5.0)
+            obj.node.destroy_node()
+        rclpy.try_shutdown()
+
+
+def _spin_until(node, stop: threading.Event) -> None:
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        while not stop.is_set():
+            executor.spin_once(timeout_sec=0.1)
+    except Exception:  # the context was shut down under us: nothing left to serve
+        pass
+    finally:
+        try:
+            executor.remove_node(node)
+            executor.shutdown()
+        except Exception:  # a context already shut down has nothing left to release here
+            pass
+
+
 def field_docs(cls) -> dict:
     """The docstrings under a dataclass's fields (a string literal on the line after `x: int = 1`), by field name:
     the typed configs document each value once, and the nodes reuse that text as the ROS parameter description."""

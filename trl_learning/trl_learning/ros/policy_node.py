@@ -16,19 +16,18 @@ without learning, print and save the success rate, exit.
 Ctrl-C or SIGTERM: the workers finish their update, the checkpoint is saved, exit 0.
 """
 import pathlib
-import signal
 import sys
 import threading
 import time
 
 from trl_learning.a3c import A3C, A3CConfig
 from trl_learning.networks import encode_observation
-from trl_learning.policy_config import LEARNER_ENCODINGS, PolicyNodeConfig
+from trl_learning.policy_config import PolicyNodeConfig, check_a3c_encoding
 from trl_learning.ros.workers import (CurriculumStartSource, HookFactory, ShaperFactory, SimEnvFactory,
                                       SimServiceEnv, WorkerLink)
 from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
 from trl_learning.trl_config import TRLConfig
-from trl_common.ros.node_runtime import declare_config, field_docs
+from trl_common.ros.node_runtime import declare_config, field_docs, run_working_node
 from trl_common.ros.task_spec import receive_task_spec
 
 
@@ -52,9 +51,7 @@ class PolicyNode:
                                              defaults=A3CConfig(observation_encoding='')).validate()
         except ValueError as exc:
             raise ValueError(str(exc).replace('A3CConfig.', 'parameter a3c.')) from exc
-        if self.a3c_config.observation_encoding not in ('', *LEARNER_ENCODINGS):
-            raise ValueError(f'parameter a3c.observation_encoding = {self.a3c_config.observation_encoding!r}: '
-                             f'one of {list(LEARNER_ENCODINGS)} (or empty: the driver\'s task_spec\'s)')
+        check_a3c_encoding(self.a3c_config)
         self.spec = None  # the driver's task, read from its task_spec at the start of train / evaluate
         self.run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None
         self.stats_pub = self.node.create_publisher(TrainingStats, '~/stats', 10)
@@ -73,15 +70,9 @@ class PolicyNode:
     def _read_task_spec(self, link: WorkerLink) -> None:
         """The driver's task (worker 0's driver's ~/task_spec): the action count, step limit and observation
         encoding not set here come from it; one set here that differs ends the node (exit 2, naming it)."""
-        cfg = self.config
-        topic = f'{cfg.sim_node_format.format(worker=0)}/task_spec'
-        self.spec = receive_task_spec(link.node, link.executor, topic, cfg.service_timeout_s)
-        got = self.spec.served({'num_actions': cfg.num_actions, 'max_steps': cfg.max_episode_steps,
-                                'observation_encoding': self.a3c_config.observation_encoding}, topic,
-                               names={'max_steps': 'max_episode_steps',
-                                      'observation_encoding': 'a3c.observation_encoding'})
-        cfg.num_actions, cfg.max_episode_steps = got['num_actions'], got['max_steps']
-        self.a3c_config.observation_encoding = got['observation_encoding']
+        topic = f'{self.config.sim_node_format.format(worker=0)}/task_spec'
+        self.spec = receive_task_spec(link.node, link.executor, topic, self.config.service_timeout_s)
+        self.config.serve(self.spec, self.a3c_config, topic)
 
     def _make_a3c(self, probe: SimServiceEnv) -> A3C:
         self._read_task_spec(probe.link)
@@ -156,56 +147,11 @@ class PolicyNode:
 
 
 def main(args=None) -> int:
-    import rclpy
-    from rclpy.signals import SignalHandlerOptions
-    if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
-        print('usage: policy_node [--ros-args --params-file FILE -p run_dir:=DIR -p mode:=train|eval ...]\n'
-              + __doc__.split('\n\n', 1)[1])
-        return 0
-    # Ctrl-C and SIGTERM set a flag: the workers finish their update and the checkpoint is saved
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    holder = spinner = None
-    try:
-        holder = PolicyNode()
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: holder.stop.set())
-        spinner = threading.Thread(target=_spin, args=(holder,), daemon=True)  # parameter services
-        spinner.start()
-        return holder.evaluate() if holder.config.mode == 'eval' else holder.train()
-    except ValueError as exc:
-        print(f'policy_node: {exc}', file=sys.stderr)
-        return 2
-    except Exception as exc:  # a dead service or worker: one line for the launcher, then non-zero
-        print(f'policy_node: {type(exc).__name__}: {str(exc).splitlines()[0] if str(exc) else ""}',
-              file=sys.stderr)
-        return 1
-    finally:
-        if holder is not None:
-            holder.stop.set()
-            # The spinner leaves its spin_once within 0.1 s; destroying the node (or exiting) while it is still
-            # inside rclpy's C++ wait aborts the process ("terminate called without an active exception", seen
-            # under load in the corrupt-resume test).
-            if spinner is not None:
-                spinner.join(timeout=5.0)
-            holder.node.destroy_node()
-        rclpy.try_shutdown()
-
-
-def _spin(holder) -> None:
-    from rclpy.executors import SingleThreadedExecutor
-    executor = SingleThreadedExecutor(context=holder.node.context)
-    executor.add_node(holder.node)
-    try:
-        while not holder.stop.is_set():
-            executor.spin_once(timeout_sec=0.1)
-    except Exception:  # the context was shut down under us: nothing left to serve
-        pass
-    finally:
-        try:
-            executor.remove_node(holder.node)
-            executor.shutdown()
-        except Exception:  # a context already shut down has nothing left to release here
-            pass
+    usage = ('usage: policy_node [--ros-args --params-file FILE -p run_dir:=DIR -p mode:=train|eval ...]\n'
+             + __doc__.split('\n\n', 1)[1])
+    # the main thread trains; Ctrl-C and SIGTERM set `stop`: the workers finish their update, the checkpoint is saved
+    return run_working_node('policy_node', PolicyNode, lambda p: p.evaluate() if p.config.mode == 'eval' else p.train(),
+                            usage, args)
 
 
 if __name__ == '__main__':
