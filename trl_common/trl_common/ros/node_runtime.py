@@ -208,8 +208,12 @@ def declare_config(node, cls, prefix: str = '', descriptions: dict = None, skip=
         name, default = prefix + field.name, getattr(defaults, field.name)
         # read-only: a node reads its parameters once, at start; `ros2 param set` is refused, not silently ignored
         desc = ParameterDescriptor(description=docs.get(field.name, ''), dynamic_typing=True, read_only=True)
-        if isinstance(default, list) and not default:
-            declared = node.declare_parameter(name, Parameter.Type.STRING_ARRAY, desc).value
+        if isinstance(default, list) and not default:  # no value to infer the type from: the annotation's
+            item = getattr(field.type, '__args__', (str,))[0]
+            kind = {int: Parameter.Type.INTEGER_ARRAY, float: Parameter.Type.DOUBLE_ARRAY}.get(
+                item, Parameter.Type.STRING_ARRAY)
+            desc.dynamic_typing = False  # rclpy refuses a declared type together with dynamic typing
+            declared = node.declare_parameter(name, kind, desc).value
         else:
             declared = node.declare_parameter(name, default, desc).value
         values[field.name] = _coerce(name, declared, default)

@@ -56,3 +56,15 @@ def receive_task_spec(node, executor, topic: str, timeout_s: float) -> TaskSpec:
         return spec_from_msg(got[-1])
     except ValueError as exc:
         raise ValueError(f'{topic}: {exc}') from exc
+
+
+def receive_task_spec_on(node, topic: str, timeout_s: float) -> TaskSpec:
+    """receive_task_spec for a node not spun yet (in its constructor), with an executor of its own meanwhile."""
+    from rclpy.executors import SingleThreadedExecutor
+    executor = SingleThreadedExecutor(context=node.context)
+    executor.add_node(node)
+    try:
+        return receive_task_spec(node, executor, topic, timeout_s)
+    finally:
+        executor.remove_node(node)
+        executor.shutdown()

@@ -25,15 +25,12 @@ Executor: multi-threaded; hints, submissions and training run in callback groups
 At start the model is loaded from <run_dir>/tendency.pt when there is one. The node only translates messages;
 the classifier is trl_learning.tendency.TendencyClassifier.
 """
-import dataclasses
 import pathlib
 import sys
 
 import numpy as np
-from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
-from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from trl_msgs.action import TrainTendency
@@ -44,34 +41,18 @@ from trl_learning.networks import MAZE_CODES, encode_observation
 from trl_learning.tendency import TendencyClassifier
 from trl_learning.tendency_config import TendencyNodeConfig
 from trl_learning.tendency_service import TendencyService
-from trl_common.ros.node_runtime import clip, guarded, run_node
+from trl_common.ros.node_runtime import clip, declare_config, guarded, run_node
 from trl_common.reply_cache import ReplyCache
 from trl_common.ros.convert import image_from_msg
-from trl_common.ros.task_spec import receive_task_spec
+from trl_common.ros.task_spec import receive_task_spec_on
 
 
 class TendencyNode(Node):
     def __init__(self):
         super().__init__('tendency_node')
-        defaults, values = TendencyNodeConfig(), {}
-        for field in dataclasses.fields(TendencyNodeConfig):
-            # read-only: read once, at start; `ros2 param set` is refused, not silently ignored
-            desc = ParameterDescriptor(description=TendencyNodeConfig.DESCRIPTIONS[field.name], read_only=True)
-            default = getattr(defaults, field.name)
-            if field.name == 'obs_shape':  # an empty default has no type to infer: declare it as integers
-                from rclpy.parameter import Parameter
-                default = Parameter.Type.INTEGER_ARRAY
-            values[field.name] = self.declare_parameter(field.name, default, desc).value
-        values['obs_shape'] = [int(v) for v in values['obs_shape'] or []]
-        self.config = cfg = TendencyNodeConfig(**values).validate()
+        self.config = cfg = declare_config(self, TendencyNodeConfig).validate()  # read-only, described
         if cfg.task_spec:
-            executor = SingleThreadedExecutor(context=self.context)
-            executor.add_node(self)
-            try:
-                cfg.serve(receive_task_spec(self, executor, cfg.task_spec, cfg.task_spec_timeout_s), cfg.task_spec)
-            finally:
-                executor.remove_node(self)
-                executor.shutdown()
+            cfg.serve(receive_task_spec_on(self, cfg.task_spec, cfg.task_spec_timeout_s), cfg.task_spec)
         shape = tuple(cfg.obs_shape)
         # what the classifier sees: (H, W, 3) -> (3, H, W); Maze codes -> 5 one-hot channels (scaled by 1/255 as
         # grey levels, codes 0..4 would be near-zero inputs that a few updates cannot separate)
