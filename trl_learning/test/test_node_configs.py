@@ -68,3 +68,13 @@ def test_tendency_config_standalone_and_served_by_a_task_spec():
     assert (served.obs_shape, served.encoding, served.observation_encoding) == ([64, 64], '32FC1', 'depth')
     with pytest.raises(ValueError, match=r'parameter obs_shape = \[9, 9\], but the task grasp'):
         TendencyNodeConfig(obs_shape=[9, 9]).validate().serve(spec, '/w0/sim_node/task_spec')
+
+
+def test_the_node_suite_refuses_several_environments_per_worker_for_now():
+    from trl_learning.a3c import A3CConfig
+    from trl_learning.policy_config import check_a3c
+    check_a3c(A3CConfig(observation_encoding=''))
+    with pytest.raises(ValueError, match='parameter a3c.envs_per_worker = 4: the node suite runs one environment'):
+        check_a3c(A3CConfig(envs_per_worker=4))
+    with pytest.raises(ValueError, match="parameter a3c.observation_encoding = 'jpeg'"):
+        check_a3c(A3CConfig(observation_encoding='jpeg'))

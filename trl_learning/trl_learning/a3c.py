@@ -36,6 +36,9 @@ class A3CConfig:
     """How raw observations become network input (networks.encode_observation)."""
     workers: int = 2
     """Asynchronous workers (processes). The paper ran 8 or 12 threads on a GPU; this machine has 2 cores."""
+    envs_per_worker: int = 1
+    """Environments each worker acts for, with one batched forward pass per step for all of them (each with
+    its own LSTM state) and one update from their rollouts (issue: fast learner). 1 is the paper's A3C."""
     t_max: int = 20
     """Steps per rollout before an update (A3C's t_max; 20 as in ikostrikov/pytorch-a3c and the LSTM agents of
     universe-starter-agent)."""
@@ -57,6 +60,7 @@ class A3CConfig:
     def validate(self) -> 'A3CConfig':
         checks = [
             (self.workers >= 1, 'workers', 'an integer >= 1'),
+            (self.envs_per_worker >= 1, 'envs_per_worker', 'an integer >= 1'),
             (self.t_max >= 1, 't_max', 'an integer >= 1'),
             (0 <= self.gamma <= 1, 'gamma', 'in [0, 1]'),
             (0 <= self.gae_lambda <= 1, 'gae_lambda', 'in [0, 1]'),
@@ -258,6 +262,10 @@ class Worker:
         r = self.rollout()
         rewards = self.rewards(r)
         self.apply(self.loss(r, rewards))
+        return self.finish_rollout(r, rewards)
+
+    def finish_rollout(self, r: Rollout, rewards: np.ndarray) -> Optional[EpisodeOutcome]:
+        """Count the rollout into the episode; at the episode's end, its outcome (and the hook told)."""
         self.episode_task_return += float(np.sum(r.task_rewards))
         self.episode_total_return += float(np.sum(rewards))
         if r.terminated or r.truncated:
@@ -270,6 +278,84 @@ class Worker:
             self.episode_observations = None
             return outcome
         return None
+
+
+class BatchedWorker:
+    """A worker that acts for E environments at once (the PAAC / GA3C way to use a batch): E lanes, each a
+    Worker with its own environment, shaper, hook, LSTM state and episode, sharing one local network. A step is
+    one batched forward pass for the lanes still in their rollout; a lane's rollout ends at t_max steps or at
+    its episode's end (then it waits for the others); the update is one gradient of the sum of the E lanes' A3C
+    losses, handed to the shared model as one Hogwild step. Workers stay asynchronous among themselves. With E
+    = 1 the worker is a plain Worker (A3C.train never builds a BatchedWorker for 1)."""
+
+    def __init__(self, lanes: List[Worker]):
+        if not lanes:
+            raise ValueError('BatchedWorker: no lanes')
+        self.lanes, self.local = lanes, lanes[0].local
+        for lane in lanes:
+            lane.local = self.local  # one network acts for all of them
+        self.shared, self.optimizer, self.config = lanes[0].shared, lanes[0].optimizer, lanes[0].config
+
+    @property
+    def total_steps(self) -> int:
+        return sum(lane.total_steps for lane in self.lanes)
+
+    def rollouts(self) -> List[Rollout]:
+        """Each lane's rollout of up to t_max steps, acting with one forward pass per step for all lanes still
+        in theirs (no graph kept, as Worker.rollout)."""
+        lanes = self.lanes
+        for lane in lanes:
+            if lane.obs is None:
+                lane.begin_episode()
+            lane.lstm_state = tuple(s.detach() for s in lane.lstm_state)
+        out = [Rollout([], [], lane.lstm_state, [], [], False, False, 0.0) for lane in lanes]
+        active = list(range(len(lanes)))
+        with torch.no_grad():
+            for _ in range(self.config.t_max):
+                if not active:
+                    break
+                xs = [lanes[i].encode(lanes[i].obs) for i in active]
+                h = torch.cat([lanes[i].lstm_state[0] for i in active])
+                c = torch.cat([lanes[i].lstm_state[1] for i in active])
+                logits, _, (h, c) = self.local(torch.cat(xs), (h, c))
+                actions = torch.distributions.Categorical(logits=logits).sample().tolist()
+                still = []
+                for k, i in enumerate(active):
+                    lane, r = lanes[i], out[i]
+                    lane.lstm_state = (h[k:k + 1], c[k:k + 1])
+                    step = lane.env.step(int(actions[k]))
+                    r.inputs.append(xs[k])
+                    r.actions.append(int(actions[k]))
+                    r.task_rewards.append(float(step.reward_terms.get('task', step.reward)))
+                    r.next_observations.append(step.observation)
+                    if lane.episode_observations is not None:
+                        lane.episode_observations.append(step.observation)
+                    lane.obs = step.observation
+                    lane.episode_steps += 1
+                    lane.total_steps += 1
+                    if step.terminated or step.truncated:
+                        r.terminated, r.truncated = step.terminated, step.truncated
+                    else:
+                        still.append(i)
+                active = still
+            going = [i for i in range(len(lanes)) if not out[i].terminated]
+            if going:  # one batched pass for every bootstrap value V(s_T)
+                h = torch.cat([lanes[i].lstm_state[0] for i in going])
+                c = torch.cat([lanes[i].lstm_state[1] for i in going])
+                _, v, _ = self.local(torch.cat([lanes[i].encode(lanes[i].obs) for i in going]), (h, c))
+                for k, i in enumerate(going):
+                    out[i].bootstrap = float(v[k])
+        return out
+
+    def run_update(self) -> List[EpisodeOutcome]:
+        """Sync from the shared model, the lanes' rollouts, one update from the sum of their losses. Returns the
+        outcomes of the episodes that ended."""
+        self.local.load_state_dict(self.shared.state_dict())
+        rs = self.rollouts()
+        rewards = [lane.rewards(r) for lane, r in zip(self.lanes, rs)]
+        loss = sum(lane.loss(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards))
+        self.lanes[0].apply(loss)
+        return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards)) if o]
 
 
 def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper_factory, start_source,
@@ -286,17 +372,21 @@ def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper
     torch.set_num_threads(1)
     torch.manual_seed(config.seed + worker_id)
     try:
-        worker = Worker(worker_id, config, shared_model, optimizer, env_factory(worker_id),
-                        shaper_factory() if shaper_factory else None, start_source,
-                        hook_factory(worker_id) if hook_factory else None)
+        def lane(lane_id):
+            return Worker(lane_id, config, shared_model, optimizer, env_factory(lane_id),
+                          shaper_factory() if shaper_factory else None, start_source,
+                          hook_factory(lane_id) if hook_factory else None)
+        e = config.envs_per_worker
+        # E = 1: the paper's worker; E > 1: lanes worker_id * E .. worker_id * E + E - 1 (their env and rng ids)
+        worker = lane(worker_id) if e == 1 else BatchedWorker([lane(worker_id * e + k) for k in range(e)])
         # a parent that died (SIGKILL) cannot set `stop`: a worker re-parented to init stops by itself
         while counter.value < stop_at and not stop.is_set() and os.getppid() == parent:
             before = worker.total_steps
-            outcome = worker.run_update()
+            ended = worker.run_update()
             with lock:
                 counter.value += worker.total_steps - before
                 total = counter.value
-            if outcome:
+            for outcome in (ended if isinstance(ended, list) else [ended] if ended else []):
                 outcome.global_steps, outcome.wall_time = total, time.time()
                 outcomes.put(outcome)
     except BaseException as exc:  # noqa: B902 - reported to the parent, which raises it

@@ -97,8 +97,12 @@ class PolicyNodeConfig:
         a3c_config.observation_encoding = got['observation_encoding']
 
 
-def check_a3c_encoding(a3c_config) -> None:
-    """a3c.observation_encoding: one the networks take, or empty (the driver's task_spec's)."""
+def check_a3c(a3c_config) -> None:
+    """a3c.observation_encoding: one the networks take, or empty (the driver's task_spec's); a3c.envs_per_worker:
+    1 (the node suite serves one environment, one sim node or robot driver, per worker so far)."""
+    if a3c_config.envs_per_worker != 1:
+        raise ValueError(f'parameter a3c.envs_per_worker = {a3c_config.envs_per_worker}: the node suite runs one '
+                         f'environment per worker so far (several per worker run in-process, A3C.train)')
     if a3c_config.observation_encoding not in ('', *LEARNER_ENCODINGS):
         raise ValueError(f'parameter a3c.observation_encoding = {a3c_config.observation_encoding!r}: one of '
                          f"{list(LEARNER_ENCODINGS)} (or empty: the driver's task_spec's)")

@@ -22,7 +22,7 @@ import time
 
 from trl_learning.a3c import A3C, A3CConfig
 from trl_learning.networks import encode_observation
-from trl_learning.policy_config import PolicyNodeConfig, check_a3c_encoding
+from trl_learning.policy_config import PolicyNodeConfig, check_a3c
 from trl_learning.ros.workers import (CurriculumStartSource, HookFactory, ShaperFactory, SimEnvFactory,
                                       SimServiceEnv, WorkerLink)
 from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
@@ -51,7 +51,7 @@ class PolicyNode:
                                              defaults=A3CConfig(observation_encoding='')).validate()
         except ValueError as exc:
             raise ValueError(str(exc).replace('A3CConfig.', 'parameter a3c.')) from exc
-        check_a3c_encoding(self.a3c_config)
+        check_a3c(self.a3c_config)
         self.spec = None  # the driver's task, read from its task_spec at the start of train / evaluate
         self.run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None
         self.stats_pub = self.node.create_publisher(TrainingStats, '~/stats', 10)

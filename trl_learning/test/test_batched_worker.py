@@ -1,0 +1,98 @@
+"""A worker acting for E environments (a3c.BatchedWorker): one batched forward pass gives every lane exactly what
+its own batch-1 pass would (LSTM states never mix), a lane whose episode ends resets only its own state, the
+update is the gradient of the sum of the lanes' A3C losses, and A3C.train runs with envs_per_worker > 1."""
+import copy
+
+import numpy as np
+import pytest
+import torch
+
+from trl_learning.a3c import A3C, A3CConfig, BatchedWorker, SharedAdam, Worker
+from trl_learning.networks import build_network
+from trl_sim.maze import Maze, MazeFactory
+
+SHAPE = (5, 9, 9)
+
+
+def _lanes(n, max_steps=(50, 50, 50), config=None):
+    config = config or A3CConfig(workers=1, t_max=5, seed=0)
+    torch.manual_seed(0)
+    shared = build_network(config.network, SHAPE, 4)
+    optimizer = SharedAdam(shared.parameters(), lr=config.learning_rate)
+    return [Worker(k, config, shared, optimizer, Maze(7, max_steps=max_steps[k], layout_seed=3)) for k in range(n)]
+
+
+def test_the_batched_pass_gives_each_lane_its_own_batch_1_result():
+    worker = BatchedWorker(_lanes(3))
+    for lane in worker.lanes:  # three different LSTM states and observations
+        lane.begin_episode()
+    for k, lane in enumerate(worker.lanes):
+        for _ in range(k + 1):
+            lane.obs = lane.env.step(k % 4).observation
+        lane.lstm_state = tuple(torch.randn_like(s) for s in lane.lstm_state)
+    x = torch.cat([lane.encode(lane.obs) for lane in worker.lanes])
+    h = torch.cat([lane.lstm_state[0] for lane in worker.lanes])
+    c = torch.cat([lane.lstm_state[1] for lane in worker.lanes])
+    with torch.no_grad():
+        logits, values, (h2, c2) = worker.local(x, (h, c))
+        for k, lane in enumerate(worker.lanes):
+            l1, v1, (h1, c1) = worker.local(lane.encode(lane.obs), lane.lstm_state)
+            assert torch.allclose(logits[k], l1[0], atol=1e-6) and torch.allclose(values[k], v1[0], atol=1e-6)
+            assert torch.allclose(h2[k], h1[0], atol=1e-6) and torch.allclose(c2[k], c1[0], atol=1e-6)
+
+
+def test_a_lane_whose_episode_ends_resets_only_its_own_state():
+    worker = BatchedWorker(_lanes(2, max_steps=(3, 50)))  # lane 0 is truncated after 3 steps, lane 1 goes on
+    first = worker.rollouts()
+    assert len(first[0].actions) == 3 and first[0].truncated and len(first[1].actions) == 5
+    for lane, r in zip(worker.lanes, first):
+        lane.finish_rollout(r, np.array(r.task_rewards))
+    carried = worker.lanes[1].lstm_state
+    assert worker.lanes[0].obs is None and carried[0].abs().sum() > 0  # lane 1 kept its LSTM state
+    second = worker.rollouts()
+    assert torch.equal(second[1].initial_state[0], carried[0])            # ... and starts from it
+    assert not second[0].initial_state[0].any()                           # lane 0 began afresh (zeros)
+    assert worker.lanes[0].episode_steps == len(second[0].actions)
+
+
+def test_the_update_is_the_gradient_of_the_sum_of_the_lanes_losses():
+    worker = BatchedWorker(_lanes(2))
+    rs = worker.rollouts()
+    rewards = [np.array(r.task_rewards) + 0.5 for r in rs]
+    reference = copy.deepcopy(worker.local)
+    total = sum(lane.loss(r, rw, model=reference) for lane, r, rw in zip(worker.lanes, rs, rewards))
+    total.backward()
+    expected = [p.grad.clone() for p in reference.parameters()]
+    worker.local.zero_grad()
+    sum(lane.loss(r, rw) for lane, r, rw in zip(worker.lanes, rs, rewards)).backward()
+    for p, g in zip(worker.local.parameters(), expected):
+        assert torch.allclose(p.grad, g, atol=1e-6)
+    one = worker.lanes[0].loss(rs[0], rewards[0], model=reference)
+    assert not torch.isclose(one, total)  # the second lane's loss is in the sum
+
+
+def test_a3c_trains_with_several_environments_per_worker():
+    a3c = A3C(A3CConfig(workers=2, envs_per_worker=3, t_max=10, seed=0), SHAPE, 4)
+    outcomes = a3c.train(MazeFactory(7, 30, layout_seed=3), 600, timeout_s=300)
+    assert a3c.global_steps >= 600 and outcomes
+    assert {o.worker for o in outcomes} <= set(range(6)) and len({o.worker for o in outcomes}) >= 4  # lanes 0..5
+    with pytest.raises(ValueError, match='envs_per_worker = 0'):
+        A3CConfig(envs_per_worker=0).validate()
+
+
+def test_each_lanes_state_after_a_rollout_is_its_own_inputs_replayed():
+    """Replaying a lane's inputs from its initial state through the network gives the LSTM state the batched
+    rollout left it with: no lane's state was computed from another's inputs or state."""
+    worker = BatchedWorker(_lanes(3, max_steps=(4, 50, 50)))
+    for _ in range(2):
+        rs = worker.rollouts()
+        for lane, r in zip(worker.lanes, rs):
+            if not (r.terminated or r.truncated):
+                with torch.no_grad():
+                    _, _, state = worker.local.forward_sequence(torch.cat(r.inputs), r.initial_state)
+                assert torch.allclose(state[0], lane.lstm_state[0], atol=1e-5)
+                assert torch.allclose(state[1], lane.lstm_state[1], atol=1e-5)
+                with torch.no_grad():  # the bootstrap is V(s_T) from this lane's own state
+                    _, v, _ = worker.local(lane.encode(lane.obs), lane.lstm_state)
+                assert r.bootstrap == pytest.approx(float(v[0]), abs=1e-5)
+            lane.finish_rollout(r, np.array(r.task_rewards))
