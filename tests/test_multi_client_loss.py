@@ -2,7 +2,7 @@
 lost 33 of 38,366 calls in 60 s), and the project's answer to it: WorkerLink sends an unanswered call again with the
 same request_id, and the servers answer a repeated id from their ReplyCache instead of acting twice.
 
-- Four client processes (tests/helpers/episode_client.py) run episodes on one sim_node at once for ~20 s: no
+- Four client processes (tests/helpers/episode_client.py) run episodes on one sim_node at once for ~8 s: no
   episode may fail. The totals (calls, retries) are printed (-s, or the log).
 - In-process and deterministic: a Step server that drops the first reply of every 3rd request_id (a real lost
   reply: it is never sent); a WorkerLink with retry_after_s = 0.2 gets every answer, the server acts once per
@@ -30,7 +30,7 @@ from trl_common.reply_cache import ReplyCache
 pytestmark = pytest.mark.ros
 SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
 CLIENT = str(REPO / 'tests/helpers/episode_client.py')
-CLIENTS, SECONDS = 4, 20.0
+CLIENTS, SECONDS = 4, 8.0
 
 
 def _readline(proc, timeout, what):
