@@ -81,8 +81,11 @@ def test_interrupted_build_is_not_trusted_by_the_next_run(repo_copy, tmp_path):
     hang = _stand_in_colcon(tmp_path / 'hang', 'touch "$TRL_TEST_MARK"; exec sleep 120')
     mark = tmp_path / 'colcon-started'
     env = dict(os.environ, TRL_COLCON=hang, TRL_TEST_MARK=str(mark))
+    # SIGINT at its default, as under a terminal's Ctrl-C (a test run started as a background job hands it ignored,
+    # and a shell cannot undo that)
     proc = subprocess.Popen([str(repo_copy / 'scripts' / 'setup.sh')], cwd=repo_copy, stderr=subprocess.PIPE,
-                            text=True, start_new_session=True, env=env)
+                            text=True, start_new_session=True, env=env,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         for line in proc.stderr:  # wait until "colcon" is running, then Ctrl-C the whole group
             if 'building ros2_ws' in line:

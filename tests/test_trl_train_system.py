@@ -36,9 +36,13 @@ def _only_run(root):
     return runs[0]
 
 
-def _start_train(tmp_path, *extra):
+def _start_train(tmp_path, *extra, sigint_ignored=False):
+    """`sigint_ignored`: start it as a script's background job would (SIGINT ignored on entry): Ctrl-C / kill -INT
+    must stop it all the same (trl resets it, and so does the supervisor for the nodes)."""
     return subprocess.Popen([TRL, 'train', str(CONFIG), '--runs', str(tmp_path), *extra], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, start_new_session=True)
+                            stderr=subprocess.STDOUT, text=True, start_new_session=True,
+                            preexec_fn=(lambda: signal.signal(signal.SIGINT, signal.SIG_IGN)) if sigint_ignored
+                            else None)
 
 
 def _kill_each_node_once(run, tmp_path):
@@ -81,7 +85,7 @@ def _kill_each_node_once(run, tmp_path):
 
 @pytest.mark.timeout(1800)  # an end-to-end run: minutes under load
 def test_one_run_ctrl_c_each_node_sigkilled_then_resumed_to_the_task_start(tmp_path):
-    proc = _start_train(tmp_path, '--record')
+    proc = _start_train(tmp_path, '--record', sigint_ignored=True)
     try:
         deadline = time.monotonic() + 240
         run = None

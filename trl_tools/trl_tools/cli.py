@@ -1,5 +1,6 @@
 """`trl`: the trl-ros command line."""
 import argparse
+import signal
 import sys
 
 
@@ -81,6 +82,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(args=None) -> int:
+    # Ctrl-C (or kill -INT) stops every command cleanly, also when this process was started from a script's
+    # background job, which hands it SIGINT ignored (Python then installs no KeyboardInterrupt handler).
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     parser = build_parser()
     ns = parser.parse_args(args)
     if not getattr(ns, 'func', None):

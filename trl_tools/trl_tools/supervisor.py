@@ -105,7 +105,9 @@ for group in live(groups):
 
 def _die_with_parent(launcher_pid: int) -> None:
     """In the child before exec: SIGTERM when the launcher dies (Linux prctl; elsewhere a no-op), at once when it
-    died before this line."""
+    died before this line. And SIGINT back to its default: a launcher started from a script's background job
+    inherits SIGINT ignored, and a node that inherited that would never hear the launcher's stop."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
     die_with_parent(signal.SIGTERM, launcher_pid)
 
 
