@@ -8,17 +8,20 @@ from trl_sim.maze import Maze
 from trl_sim.task_api import TaskState, run_policy
 
 
-def goal_state(task, seed: int = 0, budget: int = 2000) -> TaskState:
+def goal_state(task) -> TaskState:
     """The goal of any registered task (its registry entry says which function below gives it)."""
     from trl_sim.tasks import goal_of
     return goal_of(task)
 
 
 def maze_goal(task: Maze) -> TaskState:
+    """The agent on the exit cell."""
     return task.cell_state(*task.exit)
 
 
 def scripted_goal(task, seed: int = 0, budget: int = 2000) -> TaskState:
+    """Where the task module's scripted_action takes the task from its start reset with `seed`, in `budget`
+    steps (ValueError when it does not get there)."""
     import importlib
     module = importlib.import_module(f'trl_sim.{task.scene}')
     task.reset(seed)
