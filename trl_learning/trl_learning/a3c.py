@@ -199,23 +199,30 @@ class Worker:
                 x = self.encode(self.obs)
                 logits, _, self.lstm_state = self.local(x, self.lstm_state)
                 action = int(torch.distributions.Categorical(logits=logits).sample().item())
-                step = self.env.step(action)
-                r.inputs.append(x)
-                r.actions.append(action)
-                r.task_rewards.append(float(step.reward_terms.get('task', step.reward)))
-                r.next_observations.append(step.observation)
-                if self.episode_observations is not None:
-                    self.episode_observations.append(step.observation)
-                self.obs = step.observation
-                self.episode_steps += 1
-                self.total_steps += 1
-                if step.terminated or step.truncated:
-                    r.terminated, r.truncated = step.terminated, step.truncated
+                if self.act(r, x, action):
                     break
             if not r.terminated:
                 _, v, _ = self.local(self.encode(self.obs), self.lstm_state)
                 r.bootstrap = float(v[0])
         return r
+
+    def act(self, r: Rollout, x: torch.Tensor, action: int) -> bool:
+        """Step the environment with `action` (chosen from input `x`), record the step in rollout `r` and the
+        episode; True when the episode ended (then `r` says how)."""
+        step = self.env.step(action)
+        r.inputs.append(x)
+        r.actions.append(action)
+        r.task_rewards.append(float(step.reward_terms.get('task', step.reward)))
+        r.next_observations.append(step.observation)
+        if self.episode_observations is not None:
+            self.episode_observations.append(step.observation)
+        self.obs = step.observation
+        self.episode_steps += 1
+        self.total_steps += 1
+        if step.terminated or step.truncated:
+            r.terminated, r.truncated = step.terminated, step.truncated
+            return True
+        return False
 
     def rewards(self, r: Rollout) -> np.ndarray:
         task = np.array(r.task_rewards)
@@ -321,21 +328,8 @@ class BatchedWorker:
                 actions = torch.distributions.Categorical(logits=logits).sample().tolist()
                 still = []
                 for k, i in enumerate(active):
-                    lane, r = lanes[i], out[i]
-                    lane.lstm_state = (h[k:k + 1], c[k:k + 1])
-                    step = lane.env.step(int(actions[k]))
-                    r.inputs.append(xs[k])
-                    r.actions.append(int(actions[k]))
-                    r.task_rewards.append(float(step.reward_terms.get('task', step.reward)))
-                    r.next_observations.append(step.observation)
-                    if lane.episode_observations is not None:
-                        lane.episode_observations.append(step.observation)
-                    lane.obs = step.observation
-                    lane.episode_steps += 1
-                    lane.total_steps += 1
-                    if step.terminated or step.truncated:
-                        r.terminated, r.truncated = step.terminated, step.truncated
-                    else:
+                    lanes[i].lstm_state = (h[k:k + 1], c[k:k + 1])
+                    if not lanes[i].act(out[i], xs[k], int(actions[k])):
                         still.append(i)
                 active = still
             going = [i for i in range(len(lanes)) if not out[i].terminated]
