@@ -2,6 +2,7 @@
 tendency and curriculum nodes take their action count, step limit, observation shape and encodings from it, and
 each refuses to start (exit 2, one line naming the parameter and both values) when one set by hand differs."""
 import subprocess
+import time
 
 import pytest
 
@@ -68,3 +69,23 @@ def test_without_a_driver_the_wait_for_the_spec_ends_naming_the_topic(tmp_path):
                           '-p', 'service_retry_s:=0.5'], capture_output=True, text=True, timeout=60)
     assert out.returncode == 1, out.stderr
     assert '/nobody/sim_node/task_spec: no task spec within 1.0 s' in out.stderr
+
+
+def test_a_malformed_spec_from_a_driver_is_refused_naming_the_topic_and_the_field(tmp_path):
+    """A driver's spec is input like any other: one whose fields disagree stops the node at start (exit 2)."""
+    from trl_common.ros.task_spec import qos
+    from trl_msgs.msg import TaskSpec as TaskSpecMsg
+    with ros_client('bad_driver') as (node, executor):
+        pub = node.create_publisher(TaskSpecMsg, '/bad/sim_node/task_spec', qos())
+        pub.publish(TaskSpecMsg(name='robot', num_actions=0, observation_shape=[9, 9], image_encoding='mono8',
+                                observation_encoding='maze_codes', max_steps=10))
+        proc = subprocess.Popen([NODES['curriculum_node'], '--ros-args', '-p', 'driver:=/bad/sim_node',
+                                 '-p', f'goal_file:={_goal(tmp_path)}'], stderr=subprocess.PIPE, text=True)
+        deadline = time.monotonic() + 60
+        while proc.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.1)  # the publisher answers the late subscriber
+        if proc.poll() is None:
+            proc.kill()
+        err = proc.communicate()[1]
+    assert proc.returncode == 2, err
+    assert '/bad/sim_node/task_spec: task spec robot: num_actions = 0 with 0 action names' in err
