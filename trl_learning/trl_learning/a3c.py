@@ -24,6 +24,7 @@ import numpy as np
 import torch
 from torch import nn
 
+from trl_common.task_types import Step
 from trl_learning.networks import ActorCritic, build_network, encode_observation
 from trl_learning.returns import gae, n_step_returns
 
@@ -209,7 +210,22 @@ class Worker:
     def act(self, r: Rollout, x: torch.Tensor, action: int) -> bool:
         """Step the environment with `action` (chosen from input `x`), record the step in rollout `r` and the
         episode; True when the episode ended (then `r` says how)."""
-        step = self.env.step(action)
+        return self.record(r, x, action, self.env.step(action))
+
+    def send(self, action: int) -> None:
+        """The first half of a step that overlaps with other lanes' steps: an env with `step_async(action)` /
+        `step_wait()` (SB3's VecEnv names; the node suite's driver client) gets its request now, and the worker
+        waits for all of them afterwards (`receive`); any other env is stepped in `receive`."""
+        if hasattr(self.env, 'step_async'):
+            self.env.step_async(action)
+        else:
+            self._action = action
+
+    def receive(self) -> Step:
+        return self.env.step_wait() if hasattr(self.env, 'step_async') else self.env.step(self._action)
+
+    def record(self, r: Rollout, x: torch.Tensor, action: int, step: Step) -> bool:
+        """Record a step the environment took in rollout `r` and the episode; True when the episode ended."""
         r.inputs.append(x)
         r.actions.append(action)
         r.task_rewards.append(float(step.reward_terms.get('task', step.reward)))
@@ -326,10 +342,12 @@ class BatchedWorker:
                 c = torch.cat([lanes[i].lstm_state[1] for i in active])
                 logits, _, (h, c) = self.local(torch.cat(xs), (h, c))
                 actions = torch.distributions.Categorical(logits=logits).sample().tolist()
+                for k, i in enumerate(active):  # every lane's step is sent before any answer is awaited
+                    lanes[i].lstm_state = (h[k:k + 1], c[k:k + 1])
+                    lanes[i].send(int(actions[k]))
                 still = []
                 for k, i in enumerate(active):
-                    lanes[i].lstm_state = (h[k:k + 1], c[k:k + 1])
-                    if not lanes[i].act(out[i], xs[k], int(actions[k])):
+                    if not lanes[i].record(out[i], xs[k], int(actions[k]), lanes[i].receive()):
                         still.append(i)
                 active = still
             going = [i for i in range(len(lanes)) if not out[i].terminated]
