@@ -61,13 +61,13 @@ class TableNet(nn.Module):
         h = state[0] + 1
         return self.logits[k], self.values[k] + self.state_coef * h.reshape(-1), (h, state[1])
 
-    def forward_sequence(self, x, state):
+    def forward_lanes(self, x, state):  # (T, E, ...): step by step, as the worker acted
         logits, values = [], []
         for t in range(x.shape[0]):
-            lg, v, state = self.forward(x[t:t + 1], state)
+            lg, v, state = self.forward(x[t], state)
             logits.append(lg)
             values.append(v)
-        return torch.cat(logits), torch.cat(values), state
+        return torch.stack(logits), torch.stack(values), state
 
 
 class ScriptedEnv:

@@ -8,6 +8,7 @@ import pytest
 import torch
 
 from trl_learning.a3c import A3C, A3CConfig, BatchedWorker, SharedAdam, Worker
+from trl_learning.a3c_loss import lanes_loss
 from trl_learning.networks import build_network
 from trl_sim.maze import Maze, MazeFactory
 
@@ -55,20 +56,39 @@ def test_a_lane_whose_episode_ends_resets_only_its_own_state():
     assert worker.lanes[0].episode_steps == len(second[0].actions)
 
 
-def test_the_update_is_the_gradient_of_the_sum_of_the_lanes_losses():
-    worker = BatchedWorker(_lanes(2))
-    rs = worker.rollouts()
-    rewards = [np.array(r.task_rewards) + 0.5 for r in rs]
-    reference = copy.deepcopy(worker.local)
-    total = sum(lane.loss(r, rw, model=reference) for lane, r, rw in zip(worker.lanes, rs, rewards))
+class RecordingOptimizer:
+    """Stands in for the shared Adam: records the gradient the worker hands to the shared model."""
+
+    def __init__(self, shared):
+        self.shared, self.grads = shared, None
+
+    def step(self):
+        self.grads = [p.grad.clone() for p in self.shared.parameters()]
+
+
+def test_the_update_is_the_clipped_gradient_of_the_sum_of_the_lanes_own_losses():
+    """run_update replays all lanes in one padded batch (a3c_loss.lanes_loss); the gradient it hands to the
+    shared model must be that of the sum of each lane's own loss, replayed alone (lane 0 ends after 3 of 5 steps,
+    so padding and the mask matter)."""
+    lanes = _lanes(2, max_steps=(3, 50), config=A3CConfig(workers=1, t_max=5, seed=0, max_grad_norm=0.5))
+    worker = BatchedWorker(lanes)
+    recorder = RecordingOptimizer(worker.shared)
+    for lane in lanes:
+        lane.optimizer = recorder
+    taken = []
+    rollouts = worker.rollouts
+    worker.rollouts = lambda: taken.append(rollouts()) or taken[-1]
+    reference = copy.deepcopy(worker.shared)
+    worker.run_update()
+    rs = taken[0]
+    assert [len(r.actions) for r in rs] == [3, 5] and rs[0].truncated
+    total = sum(lanes_loss(reference, [r], [np.array(r.task_rewards)], lanes[0].config) for r in rs)
     total.backward()
-    expected = [p.grad.clone() for p in reference.parameters()]
-    worker.local.zero_grad()
-    sum(lane.loss(r, rw) for lane, r, rw in zip(worker.lanes, rs, rewards)).backward()
-    for p, g in zip(worker.local.parameters(), expected):
-        assert torch.allclose(p.grad, g, atol=1e-6)
-    one = worker.lanes[0].loss(rs[0], rewards[0], model=reference)
-    assert not torch.isclose(one, total)  # the second lane's loss is in the sum
+    torch.nn.utils.clip_grad_norm_(reference.parameters(), 0.5)
+    for got, p in zip(recorder.grads, reference.parameters()):
+        assert torch.allclose(got, p.grad, atol=1e-6)
+    alone = lanes_loss(reference, rs[1:], [np.array(rs[1].task_rewards)], lanes[0].config)
+    assert not torch.isclose(alone, total)  # the first lane's loss is in the sum
 
 
 def test_a3c_trains_with_several_environments_per_worker():

@@ -72,3 +72,24 @@ def test_sequence_forward_equals_step_by_step():
         lt, vt, s = model(x[t:t + 1], s)
         assert torch.allclose(lt[0], logits[t], atol=1e-6) and torch.allclose(vt[0], values[t], atol=1e-6)
     assert torch.allclose(s[0], final[0], atol=1e-6)
+
+
+@pytest.mark.parametrize('preset, shape', [('maze', (5, 9, 9)), ('mujoco', (1, 64, 64))])
+def test_lane_replay_equals_each_lanes_step_by_step_passes(preset, shape):
+    """forward_lanes (one torch.lstm call for E lanes, input projection batched) against T x E batch-1
+    forward calls through the LSTM cell the worker acts with: logits, values and final states."""
+    torch.manual_seed(1)
+    model = build_network(preset, shape, 4)
+    steps, lanes = 4, 3
+    x = torch.rand((steps, lanes) + shape)
+    state = (torch.rand(lanes, model.spec.lstm), torch.rand(lanes, model.spec.lstm))
+    logits, values, (h, c) = model.forward_lanes(x, state)
+    assert logits.shape == (steps, lanes, 4) and values.shape == (steps, lanes)
+    for k in range(lanes):
+        s = (state[0][k:k + 1], state[1][k:k + 1])
+        for t in range(steps):
+            lt, vt, s = model(x[t, k:k + 1], s)
+            assert torch.allclose(lt[0], logits[t, k], atol=1e-5) and torch.allclose(vt[0], values[t, k], atol=1e-5)
+        assert torch.allclose(s[0][0], h[k], atol=1e-5) and torch.allclose(s[1][0], c[k], atol=1e-5)
+    with pytest.raises(ValueError, match=r'lane sequences of shape \(4, 5, 9, 9\)'):
+        model.forward_lanes(torch.rand(4, 5, 9, 9), state)

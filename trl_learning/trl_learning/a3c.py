@@ -25,8 +25,8 @@ import torch
 from torch import nn
 
 from trl_common.task_types import Step
+from trl_learning.a3c_loss import lanes_loss
 from trl_learning.networks import ActorCritic, build_network, encode_observation
-from trl_learning.returns import gae, n_step_returns
 
 
 @dataclasses.dataclass
@@ -250,26 +250,9 @@ class Worker:
         return terms.total
 
     def loss(self, r: Rollout, rewards: np.ndarray, model: Optional[ActorCritic] = None) -> torch.Tensor:
-        """A3C loss: policy gradient with the n-step (or GAE) advantage, critic MSE, entropy bonus."""
-        model = model or self.local
-        logits, values_t, _ = model.forward_sequence(torch.cat(r.inputs), r.initial_state)
-        dist = torch.distributions.Categorical(logits=logits)
-        log_probs = dist.log_prob(torch.tensor(r.actions))
-        entropy = dist.entropy().sum()
-        v = values_t.detach().numpy().astype(np.float64)
-        next_values = np.append(v[1:], r.bootstrap)
-        n = len(rewards)
-        terminated, truncated = np.zeros(n, bool), np.zeros(n, bool)
-        terminated[-1], truncated[-1] = r.terminated, r.truncated
-        cfg = self.config
-        returns = n_step_returns(rewards, v, next_values, terminated, truncated, cfg.gamma)
-        if cfg.gae_lambda < 1.0:
-            advantages = gae(rewards, v, next_values, terminated, truncated, cfg.gamma, cfg.gae_lambda)
-        else:
-            advantages = returns - v
-        policy_loss = -(log_probs * torch.as_tensor(advantages, dtype=torch.float32)).sum()
-        value_loss = 0.5 * ((torch.as_tensor(returns, dtype=torch.float32) - values_t) ** 2).sum()
-        return policy_loss + cfg.value_loss_coef * value_loss - cfg.entropy_coef * entropy
+        """A3C loss: policy gradient with the n-step (or GAE) advantage, critic MSE, entropy bonus
+        (trl_learning.a3c_loss, here for one lane)."""
+        return lanes_loss(model or self.local, [r], [rewards], self.config)
 
     def apply(self, loss: torch.Tensor) -> None:
         self.local.zero_grad()
@@ -365,8 +348,7 @@ class BatchedWorker:
         self.local.load_state_dict(self.shared.state_dict())
         rs = self.rollouts()
         rewards = [lane.rewards(r) for lane, r in zip(self.lanes, rs)]
-        loss = sum(lane.loss(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards))
-        self.lanes[0].apply(loss)
+        self.lanes[0].apply(lanes_loss(self.local, rs, rewards, self.config))  # one replay for all E lanes
         return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards)) if o]
 
 

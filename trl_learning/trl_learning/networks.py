@@ -110,19 +110,33 @@ class ActorCritic(nn.Module):
         return self.actor(features), self.critic(features).squeeze(-1), (h, c)
 
     def forward_sequence(self, x: torch.Tensor, state: Tuple[torch.Tensor, torch.Tensor]):
-        """One episode's steps x: (T, C, H, W) from LSTM state `state` (batch 1). The convolutions and heads run
-        as one batch (they are not recurrent); only the LSTM cell steps through time. Same result as T forward
-        calls (tested), much cheaper to backpropagate."""
+        """One episode's steps x: (T, C, H, W) from LSTM state `state` (batch 1): forward_lanes with one lane.
+        Same result as T forward calls (tested), much cheaper to backpropagate."""
         if x.dim() != 4 or tuple(x.shape[1:]) != self.input_shape:
             raise ValueError(f'ActorCritic: observation sequence of shape {tuple(x.shape)}, the network takes '
                              f'(T, {", ".join(map(str, self.input_shape))})')
-        features = self.convs(x)
-        hs = []
-        for t in range(features.shape[0]):
-            state = self.lstm(features[t:t + 1], state)
-            hs.append(state[0])
-        out = self.fc(torch.cat(hs))
-        return self.actor(out), self.critic(out).squeeze(-1), state
+        logits, values, state = self.forward_lanes(x.unsqueeze(1), state)
+        return logits[:, 0], values[:, 0], state
+
+    def forward_lanes(self, x: torch.Tensor, state: Tuple[torch.Tensor, torch.Tensor]):
+        """E lanes' steps x: (T, E, C, H, W) from LSTM states `state` ((E, hidden) each): logits (T, E, A),
+        values (T, E), the states after step T. The convolutions, the LSTM's input projection and the heads run
+        as one batch of T * E (none of them is recurrent); only the hidden-to-hidden product steps through time,
+        for all E at once, inside one torch.lstm call (no Python loop over steps). A lane shorter than T is
+        padded; its outputs past its length are not to be used (the worker masks them), nor is its last state.
+        Same result as T * E forward calls (tested)."""
+        if x.dim() != 5 or tuple(x.shape[2:]) != self.input_shape:
+            raise ValueError(f'ActorCritic: lane sequences of shape {tuple(x.shape)}, the network takes '
+                             f'(T, E, {", ".join(map(str, self.input_shape))})')
+        steps, lanes = x.shape[:2]
+        features = self.convs(x.reshape(steps * lanes, *self.input_shape)).view(steps, lanes, -1)
+        cell = self.lstm
+        out, h, c = torch.lstm(features, (state[0].unsqueeze(0), state[1].unsqueeze(0)),
+                               [cell.weight_ih, cell.weight_hh, cell.bias_ih, cell.bias_hh],
+                               True, 1, 0.0, self.training, False, False)
+        out = self.fc(out.reshape(steps * lanes, -1))
+        return (self.actor(out).view(steps, lanes, -1), self.critic(out).view(steps, lanes),
+                (h.squeeze(0), c.squeeze(0)))
 
 
 def build_network(preset: str, input_shape: Sequence[int], num_actions: int) -> ActorCritic:

@@ -1,0 +1,53 @@
+"""The A3C loss (Mnih et al. 2016) of one or more rollouts, computed in one batched replay through the network.
+
+Each rollout (trl_learning.a3c.Rollout) is up to t_max steps of one episode of one environment (a lane). They are
+replayed together: padded to the longest, (T, E, ...) through ActorCritic.forward_lanes, and every sum below
+runs over a mask of the real steps. The loss is the sum of the lanes' own A3C losses, each exactly the paper's
+per-worker loss: policy gradient with the n-step (or GAE) advantage, critic squared error, entropy bonus.
+Returns and advantages come from trl_learning.returns, per lane (they are short numpy loops).
+"""
+from typing import Sequence
+
+import numpy as np
+import torch
+
+from trl_learning.returns import gae, n_step_returns
+
+
+def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config) -> torch.Tensor:
+    """Sum of the A3C losses of `rollouts` (each with its shaped `rewards`), replayed through `model`."""
+    lengths = [len(r.actions) for r in rollouts]
+    steps, lanes = max(lengths), len(rollouts)
+    x = torch.zeros((steps, lanes) + tuple(model.input_shape))
+    actions = torch.zeros((steps, lanes), dtype=torch.long)
+    for k, r in enumerate(rollouts):
+        x[:lengths[k], k] = torch.cat(r.inputs)
+        actions[:lengths[k], k] = torch.as_tensor(r.actions)
+    h0 = torch.cat([r.initial_state[0] for r in rollouts])
+    c0 = torch.cat([r.initial_state[1] for r in rollouts])
+    logits, values, _ = model.forward_lanes(x.to(h0.device), (h0, c0))
+    log_p = torch.log_softmax(logits, dim=-1)
+    log_probs = log_p.gather(-1, actions.to(h0.device).unsqueeze(-1)).squeeze(-1)
+    entropy = -(log_p.exp() * log_p).sum(-1)
+    v_all = values.detach().cpu().numpy().astype(np.float64)
+    returns, advantages = np.zeros((steps, lanes)), np.zeros((steps, lanes))
+    mask = np.zeros((steps, lanes), bool)
+    for k, (r, rw) in enumerate(zip(rollouts, rewards)):
+        n = lengths[k]
+        v = v_all[:n, k]
+        next_values = np.append(v[1:], r.bootstrap)
+        terminated, truncated = np.zeros(n, bool), np.zeros(n, bool)
+        terminated[-1], truncated[-1] = r.terminated, r.truncated
+        returns[:n, k] = n_step_returns(rw, v, next_values, terminated, truncated, config.gamma)
+        if config.gae_lambda < 1.0:
+            advantages[:n, k] = gae(rw, v, next_values, terminated, truncated, config.gamma, config.gae_lambda)
+        else:
+            advantages[:n, k] = returns[:n, k] - v
+        mask[:n, k] = True
+
+    def tensor(a):
+        return torch.as_tensor(a, dtype=torch.float32, device=h0.device)
+    m = tensor(mask)
+    policy_loss = -(log_probs * tensor(advantages) * m).sum()
+    value_loss = 0.5 * (((tensor(returns) - values) ** 2) * m).sum()
+    return policy_loss + config.value_loss_coef * value_loss - config.entropy_coef * (entropy * m).sum()
