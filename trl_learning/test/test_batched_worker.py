@@ -116,3 +116,45 @@ def test_each_lanes_state_after_a_rollout_is_its_own_inputs_replayed():
                     _, v, _ = worker.local(lane.encode(lane.obs), lane.lstm_state)
                 assert r.bootstrap == pytest.approx(float(v[0]), abs=1e-5)
             lane.finish_rollout(r, np.array(r.task_rewards))
+
+
+@pytest.mark.parametrize('lanes', [1, 3])
+def test_each_frame_is_encoded_once_for_the_network_and_the_revisit_kernel(monkeypatch, lanes):
+    """The worker hands its encoded frames to the hybrid reward's kernel, which would otherwise encode each
+    frame again; and the kernel judges revisits as it does from raw frames."""
+    from trl_learning import a3c, networks
+    from trl_learning.hybrid_reward import HybridReward
+    from trl_learning.trl_config import TRLConfig
+    encoded, starts = [], []
+    one, many, begin = networks.encode_observation, networks.encode_observations, Worker.begin_episode
+
+    def count_one(obs, encoding):
+        encoded.append(1)
+        return one(obs, encoding)
+
+    def count_many(obs, encoding):
+        encoded.append(len(obs))
+        return many(obs, encoding)
+
+    def count_begin(worker):
+        starts.append(1)
+        begin(worker)
+    monkeypatch.setattr(networks, 'encode_observation', count_one)  # the kernel's import
+    monkeypatch.setattr(a3c, 'encode_observation', count_one)
+    monkeypatch.setattr(a3c, 'encode_observations', count_many)
+    monkeypatch.setattr(Worker, 'begin_episode', count_begin)
+
+    def shaper():
+        return HybridReward(TRLConfig(variant='rcg'), 50, observation_encoding='maze_codes')
+    ws = _lanes(lanes, max_steps=(8, 50, 50))  # lane 0 is truncated after 8 steps: a new episode, a new frame
+    for w in ws:
+        w.shaper = shaper()
+    worker = ws[0] if lanes == 1 else BatchedWorker(ws)
+    for _ in range(3):
+        worker.run_update()
+    assert len(starts) > len(ws)
+    assert sum(encoded) == sum(w.total_steps for w in ws) + len(starts)  # every frame once, reset frames too
+    r = ws[-1].rollout() if lanes == 1 else worker.rollouts()[-1]
+    obs = np.stack(r.next_observations)
+    assert np.array_equal(shaper().shape(obs, np.zeros(len(obs)), torch.cat(r.next_inputs).numpy()).revisited,
+                          shaper().shape(obs, np.zeros(len(obs))).revisited)

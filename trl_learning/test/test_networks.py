@@ -4,7 +4,7 @@ import pytest
 import torch
 from torch import nn
 
-from trl_learning.networks import PRESETS, build_network, encode_observation
+from trl_learning.networks import PRESETS, build_network, encode_observation, encode_observations
 
 
 def _convs(model):
@@ -93,3 +93,23 @@ def test_lane_replay_equals_each_lanes_step_by_step_passes(preset, shape):
         assert torch.allclose(s[0][0], h[k], atol=1e-5) and torch.allclose(s[1][0], c[k], atol=1e-5)
     with pytest.raises(ValueError, match=r'lane sequences of shape \(4, 5, 9, 9\)'):
         model.forward_lanes(torch.rand(4, 5, 9, 9), state)
+
+
+@pytest.mark.parametrize('encoding, frame', [
+    ('maze_codes', lambda rng: rng.integers(0, 5, (9, 9), dtype=np.uint8)),
+    ('rgb8', lambda rng: rng.integers(0, 256, (8, 6, 3), dtype=np.uint8)),
+    ('mono8', lambda rng: rng.integers(0, 256, (8, 6), dtype=np.uint8)),
+    ('depth', lambda rng: rng.random((8, 6), dtype=np.float32))])
+def test_a_batch_of_frames_is_encoded_as_each_frame_alone(encoding, frame):
+    rng = np.random.default_rng(0)
+    frames = [frame(rng) for _ in range(4)]
+    batch = encode_observations(frames, encoding)
+    assert batch.dtype == np.float32
+    assert np.array_equal(batch, np.stack([encode_observation(f, encoding) for f in frames]))
+    with pytest.raises(ValueError, match='no observations'):
+        encode_observations([], encoding)
+
+
+def test_a_batch_of_wrong_frames_is_refused_naming_the_shape():
+    with pytest.raises(ValueError, match=r'rgb8 observation of shape \(8, 6\)'):
+        encode_observations([np.zeros((8, 6), np.uint8)] * 2, 'rgb8')

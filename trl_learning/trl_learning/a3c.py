@@ -26,7 +26,7 @@ from torch import nn
 
 from trl_common.task_types import Step
 from trl_learning.a3c_loss import lanes_loss
-from trl_learning.networks import ActorCritic, build_network, encode_observation
+from trl_learning.networks import ActorCritic, build_network, encode_observation, encode_observations
 
 
 @dataclasses.dataclass
@@ -112,6 +112,20 @@ class EpisodeOutcome:
     phase_index: int = 0    # curriculum phase of the start state (set by the node suite's episode hook)
 
 
+def pull(local: nn.Module, shared: nn.Module) -> None:
+    """Copy the shared model's weights into a worker's network in place (load_state_dict builds a dict of every
+    tensor per update; the networks have no buffers)."""
+    with torch.no_grad():
+        for mine, theirs in zip(local.parameters(), shared.parameters()):
+            mine.copy_(theirs)
+
+
+def sample_actions(logits: torch.Tensor) -> torch.Tensor:
+    """One action per row of logits, drawn from softmax(logits) (what Categorical(logits=).sample() does,
+    without building a distribution object per step)."""
+    return torch.multinomial(torch.softmax(logits, dim=-1), 1).squeeze(-1)
+
+
 class TaskStartSource:
     """Every episode starts at the task start (reset())."""
 
@@ -142,6 +156,7 @@ class Rollout:
     terminated: bool
     truncated: bool
     bootstrap: float                     # V of the last next observation (0 when terminated)
+    next_inputs: List[torch.Tensor] = dataclasses.field(default_factory=list)  # next_observations encoded
 
 
 class EpisodeHook:
@@ -168,6 +183,7 @@ class Worker:
         self.local = build_network(config.network, shared_model.input_shape, shared_model.num_actions)
         self.lstm_state = None
         self.obs = None
+        self.x = None  # self.obs encoded: each frame is encoded once, for the network and the revisit kernel
         self.start_id = 0
         self.episode_steps = 0
         self.total_steps = 0
@@ -180,13 +196,17 @@ class Worker:
     def begin_episode(self) -> None:
         self.start_id, start = self.start_source.sample(self.rng)
         self.obs = self.env.reset_to(start)
+        self.x = self.encode(self.obs)
         self.lstm_state = self.local.initial_state()  # LSTM state reset at every episode start
         self.episode_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
         self.episode_hinted = 0
         self.episode_observations = [self.obs] if self.hook is not None and self.hook.needs_observations else None
         if self.shaper is not None:
-            self.shaper.start_episode(self.obs)
+            self.shaper.start_episode(self.obs, self.x[0].numpy() if self._kernel_shares_encoding() else None)
+
+    def _kernel_shares_encoding(self) -> bool:
+        return getattr(self.shaper, 'encoding', None) == self.config.observation_encoding
 
     def rollout(self) -> Rollout:
         """Act for up to t_max steps (no graph kept: the update replays the steps with gradients)."""
@@ -197,13 +217,13 @@ class Worker:
         r = Rollout([], [], self.lstm_state, [], [], False, False, 0.0)
         with torch.no_grad():
             for _ in range(self.config.t_max):
-                x = self.encode(self.obs)
+                x = self.x
                 logits, _, self.lstm_state = self.local(x, self.lstm_state)
-                action = int(torch.distributions.Categorical(logits=logits).sample().item())
+                action = int(sample_actions(logits)[0])
                 if self.act(r, x, action):
                     break
             if not r.terminated:
-                _, v, _ = self.local(self.encode(self.obs), self.lstm_state)
+                _, v, _ = self.local(self.x, self.lstm_state)
                 r.bootstrap = float(v[0])
         return r
 
@@ -224,8 +244,12 @@ class Worker:
     def receive(self) -> Step:
         return self.env.step_wait() if hasattr(self.env, 'step_async') else self.env.step(self._action)
 
-    def record(self, r: Rollout, x: torch.Tensor, action: int, step: Step) -> bool:
-        """Record a step the environment took in rollout `r` and the episode; True when the episode ended."""
+    def record(self, r: Rollout, x: torch.Tensor, action: int, step: Step,
+               next_x: Optional[torch.Tensor] = None) -> bool:
+        """Record a step the environment took in rollout `r` and the episode (`next_x`: its observation
+        encoded, if the caller did it); True when the episode ended."""
+        self.x = next_x if next_x is not None else self.encode(step.observation)
+        r.next_inputs.append(self.x)
         r.inputs.append(x)
         r.actions.append(action)
         r.task_rewards.append(float(step.reward_terms.get('task', step.reward)))
@@ -244,7 +268,8 @@ class Worker:
         task = np.array(r.task_rewards)
         if self.shaper is None:
             return task
-        terms = self.shaper.shape(np.stack(r.next_observations), task)  # one hint batch per rollout
+        encoded = torch.cat(r.next_inputs).numpy() if self._kernel_shares_encoding() else None
+        terms = self.shaper.shape(np.stack(r.next_observations), task, encoded)  # one hint batch per rollout
         if self.shaper.hint_fn is not None:
             self.episode_hinted += int((~terms.revisited).sum())
         return terms.total
@@ -264,7 +289,7 @@ class Worker:
 
     def run_update(self) -> Optional[EpisodeOutcome]:
         """Sync from the shared model, one rollout, one update. Returns the episode's outcome if it ended."""
-        self.local.load_state_dict(self.shared.state_dict())
+        pull(self.local, self.shared)
         r = self.rollout()
         rewards = self.rewards(r)
         self.apply(self.loss(r, rewards))
@@ -320,24 +345,28 @@ class BatchedWorker:
             for _ in range(self.config.t_max):
                 if not active:
                     break
-                xs = [lanes[i].encode(lanes[i].obs) for i in active]
+                xs = [lanes[i].x for i in active]
                 h = torch.cat([lanes[i].lstm_state[0] for i in active])
                 c = torch.cat([lanes[i].lstm_state[1] for i in active])
                 logits, _, (h, c) = self.local(torch.cat(xs), (h, c))
-                actions = torch.distributions.Categorical(logits=logits).sample().tolist()
+                actions = sample_actions(logits).tolist()
                 for k, i in enumerate(active):  # every lane's step is sent before any answer is awaited
                     lanes[i].lstm_state = (h[k:k + 1], c[k:k + 1])
                     lanes[i].send(int(actions[k]))
+                steps = [lanes[i].receive() for i in active]
+                # all new frames encoded in one call
+                nx = torch.from_numpy(encode_observations([st.observation for st in steps],
+                                                          self.config.observation_encoding))
                 still = []
                 for k, i in enumerate(active):
-                    if not lanes[i].record(out[i], xs[k], int(actions[k]), lanes[i].receive()):
+                    if not lanes[i].record(out[i], xs[k], int(actions[k]), steps[k], nx[k:k + 1]):
                         still.append(i)
                 active = still
             going = [i for i in range(len(lanes)) if not out[i].terminated]
             if going:  # one batched pass for every bootstrap value V(s_T)
                 h = torch.cat([lanes[i].lstm_state[0] for i in going])
                 c = torch.cat([lanes[i].lstm_state[1] for i in going])
-                _, v, _ = self.local(torch.cat([lanes[i].encode(lanes[i].obs) for i in going]), (h, c))
+                _, v, _ = self.local(torch.cat([lanes[i].x for i in going]), (h, c))
                 for k, i in enumerate(going):
                     out[i].bootstrap = float(v[k])
         return out
@@ -345,7 +374,7 @@ class BatchedWorker:
     def run_update(self) -> List[EpisodeOutcome]:
         """Sync from the shared model, the lanes' rollouts, one update from the sum of their losses. Returns the
         outcomes of the episodes that ended."""
-        self.local.load_state_dict(self.shared.state_dict())
+        pull(self.local, self.shared)
         rs = self.rollouts()
         rewards = [lane.rewards(r) for lane, r in zip(self.lanes, rs)]
         self.lanes[0].apply(lanes_loss(self.local, rs, rewards, self.config))  # one replay for all E lanes

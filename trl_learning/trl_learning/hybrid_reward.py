@@ -52,19 +52,25 @@ class HybridReward:
         from trl_learning.networks import encode_observation
         return encode_observation(obs, self.encoding)
 
-    def start_episode(self, first_observation=None) -> None:
-        """Clear the revisit window; the reset observation, if given, is the first frame of it."""
+    def start_episode(self, first_observation=None, kernel_input=None) -> None:
+        """Clear the revisit window; the reset observation, if given, is the first frame of it.
+        `kernel_input`: that frame already encoded with this shaper's encoding (the worker encodes each frame
+        once, for its network and for this kernel)."""
         self.detector.reset()
-        if first_observation is not None:
+        if kernel_input is not None:
+            self.detector.observe(kernel_input)
+        elif first_observation is not None:
             self.detector.observe(self._kernel_input(first_observation))
 
-    def shape(self, next_observations, task_rewards) -> RewardTerms:
-        """Terms for a rollout segment: next_observations[t] is the state reached by step t."""
+    def shape(self, next_observations, task_rewards, kernel_inputs=None) -> RewardTerms:
+        """Terms for a rollout segment: next_observations[t] is the state reached by step t; `kernel_inputs`,
+        if given, the same frames already encoded with this shaper's encoding."""
         task = np.asarray(task_rewards, dtype=np.float64)
         obs = np.asarray(next_observations)
-        if len(obs) != len(task):
+        if len(obs) != len(task) or (kernel_inputs is not None and len(kernel_inputs) != len(task)):
             raise ValueError(f'hybrid reward: {len(obs)} observations for {len(task)} task rewards')
-        revisited = np.array([self.detector.observe(self._kernel_input(o)) for o in obs], dtype=bool)
+        frames = kernel_inputs if kernel_inputs is not None else [self._kernel_input(o) for o in obs]
+        revisited = np.array([self.detector.observe(f) for f in frames], dtype=bool)
         tendency = np.zeros_like(task)
         if self.hint_fn is not None and len(obs):
             hints = np.asarray(self.hint_fn(obs), dtype=np.float64)

@@ -66,6 +66,25 @@ def encode_observation(obs: np.ndarray, encoding: str) -> np.ndarray:
     raise ValueError(f'observation encoding {encoding!r}: one of maze_codes, mono8, rgb8, depth')
 
 
+def encode_observations(observations, encoding: str) -> np.ndarray:
+    """Raw observations (a list, or an array with a leading batch axis) -> float32 (N, C, H, W), in one
+    vectorised pass (the batched worker encodes all its lanes' new frames at once)."""
+    if len(observations) == 0:
+        raise ValueError('encode_observations: no observations')
+    arr = np.stack([np.asarray(o) for o in observations]) if isinstance(observations, (list, tuple)) \
+        else np.asarray(observations)
+    if encoding == 'maze_codes' and arr.ndim == 3:
+        return (np.arange(MAZE_CODES)[None, :, None, None] == arr[:, None]).astype(np.float32)
+    if encoding == 'rgb8' and arr.ndim == 4 and arr.shape[3] == 3:
+        return np.ascontiguousarray(arr.transpose(0, 3, 1, 2), dtype=np.float32) / 255.0
+    if encoding == 'mono8' and arr.ndim == 3:
+        return arr[:, None].astype(np.float32) / 255.0
+    if encoding == 'depth' and arr.ndim == 3:
+        return arr[:, None].astype(np.float32)
+    encode_observation(arr[0], encoding)  # the one-frame check names what is wrong
+    raise ValueError(f'{encoding} observations of shape {arr.shape}: not a batch of frames')
+
+
 class ActorCritic(nn.Module):
     def __init__(self, input_shape: Sequence[int], num_actions: int, spec: NetworkSpec):
         super().__init__()
