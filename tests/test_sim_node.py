@@ -109,7 +109,8 @@ def test_images_are_published(ros):
 
 # the one-line exit 2 of a started node (the config's other refusals: trl_sim/test/test_sim_config.py)
 @pytest.mark.parametrize('param,needle', [('task:=mazy', "unknown task 'mazy'; known tasks: maze7"),
-                                          ('rate_hz:=-1.0', 'parameter rate_hz')])
+                                          ('rate_hz:=-1.0', 'parameter rate_hz'),
+                                          ('envs:=0', 'parameter envs = 0: must be >= 1')])
 def test_invalid_parameter_exits_at_once_naming_it(param, needle):
     out = subprocess.run([SIM, '--ros-args', '-p', param], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and needle in out.stderr
@@ -130,6 +131,48 @@ def test_free_run_steps_from_the_action_topic(tmp_path):
         assert len(got) >= 5, (tmp_path / 'fr.log').read_text()
     finally:
         assert stop_process(proc) == 0
+
+
+def test_a_sim_node_with_three_environments_serves_three_independent_drivers(tmp_path):
+    """-p envs:=3: environment k under /<ns>/sim_node/env<k>/ with its own four services, state, reply caches
+    and latched task spec (the node latches the spec too); stepping or setting one changes no other."""
+    from trl_common.ros.driver_client import DriverClient, DriverRefused
+    from trl_common.ros.service_link import ServiceLink
+    from trl_common.ros.task_spec import receive_task_spec
+    proc = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-p', 'envs:=3',
+                          '-r', '__ns:=/multi'], tmp_path / 'multi.log')
+    link = ServiceLink('multi_env_client', timeout_s=30.0)
+    try:
+        envs = [DriverClient(link, f'/multi/sim_node/env{k}') for k in range(3)]
+
+        def where(k):
+            return list(envs[k].get_state().state.extra_values)  # row, col, steps
+        starts = [env.reset() for env in envs]
+        assert [list(s.state.extra_values) for s in starts] == [[0.0, 3.0, 0.0]] * 3  # one task, one layout
+        for _ in range(3):
+            envs[1].step(2)
+        assert where(1)[2] == 3.0 and where(0) == where(2) == [0.0, 3.0, 0.0]
+        envs[2].set_state(envs[1].get_state().state)
+        assert where(2) == where(1) and where(0) == [0.0, 3.0, 0.0]
+        with pytest.raises(DriverRefused, match=r'^/multi/sim_node/env0/step refused: action 7 out of range'):
+            envs[0].step(7)
+        # one request_id sent to two environments: each acts on it (a reply cache per environment)
+        request = _step(2)
+        request.request_id = 12345
+        for k in (0, 2):
+            client = link.client(Step, f'/multi/sim_node/env{k}/step')
+            assert call_service(link.node, link.executor, client, request).success
+        assert where(0)[2] == 1.0 and where(2)[2] == 4.0 and where(1)[2] == 3.0
+        for topic in ('/multi/sim_node/env2/task_spec', '/multi/sim_node/task_spec'):
+            spec = receive_task_spec(link.node, link.executor, topic, 30.0)
+            assert (spec.name, spec.num_actions, spec.observation_shape) == ('maze7', 4, (9, 9)), topic
+        services = {name for name, _ in link.node.get_service_names_and_types() if name.startswith('/multi/')}
+        four = ('reset', 'step', 'set_state', 'get_state')
+        assert {f'/multi/sim_node/env{k}/{s}' for k in range(3) for s in four} <= services
+        assert '/multi/sim_node/step' not in services  # with envs > 1 the node's own name is no driver
+    finally:
+        link.close()
+        assert stop_process(proc) == 0, (tmp_path / 'multi.log').read_text()
 
 
 def test_sigterm_stops_the_node_cleanly(tmp_path):
