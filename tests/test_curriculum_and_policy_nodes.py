@@ -100,7 +100,7 @@ def test_curriculum_services_refuse_bad_requests_and_stay_up(tmp_path):
     (CURRICULUM, ['-p', 'GOAL', '-p', 'tendency_scale:=0.5'],
      'curriculum_node has no parameter tendency_scale (set it on the policy_node)'),
     (CURRICULUM, ['-p', 'GOAL', '-p', 'phase_sise:=4'], 'curriculum_node has no parameter phase_sise'),
-    (POLICY, ['-p', 'a3c.t_max:=0'], 'parameter a3c.t_max = 0'),
+    (POLICY, ['-p', 'a3c.device:=gpu'], "parameter a3c.device = 'gpu': must be 'auto', 'cpu', 'cuda' or 'cuda:N'"),
     (POLICY, ['-p', 'num_actions:=four'], 'parameter num_actions'),
     (POLICY, ['-p', 'mode:=eval'], 'parameter run_dir: mode eval needs'),
 ])

@@ -57,6 +57,10 @@ class A3CConfig:
     """Gradient-norm clip (ikostrikov/pytorch-a3c: 50)."""
     seed: int = 0
     """Worker w seeds torch and numpy with seed + w."""
+    device: str = 'auto'
+    """Where each worker's network acts and computes its update: 'cpu', 'cuda' (or 'cuda:N'), or 'auto' (CUDA
+    when torch sees a GPU, else the CPU). The shared model and its Adam stay in CPU shared memory (Hogwild across
+    processes): a worker on a GPU pulls the weights to it per update and hands its gradient back."""
 
     def validate(self) -> 'A3CConfig':
         checks = [
@@ -74,7 +78,24 @@ class A3CConfig:
             value = getattr(self, name)
             if not ok or (isinstance(value, float) and not math.isfinite(value)):
                 raise ValueError(f'A3CConfig.{name} = {value!r}: must be {allowed}')
+        resolve_device(self.device)
         return self
+
+
+def resolve_device(name: str) -> torch.device:
+    """'auto' | 'cpu' | 'cuda' | 'cuda:N' -> the torch device; a GPU that is not there is a ValueError."""
+    if name == 'auto':
+        return torch.device('cuda' if torch.cuda.is_available() else 'cpu')
+    if name == 'cpu':
+        return torch.device('cpu')
+    if name == 'cuda' or (name.startswith('cuda:') and name[5:].isdigit()):
+        if not torch.cuda.is_available():
+            raise ValueError(f'A3CConfig.device = {name!r}: torch sees no CUDA device here (use cpu or auto)')
+        index = int(name[5:]) if ':' in name else 0
+        if index >= torch.cuda.device_count():
+            raise ValueError(f'A3CConfig.device = {name!r}: there are {torch.cuda.device_count()} CUDA devices')
+        return torch.device(name)
+    raise ValueError(f"A3CConfig.device = {name!r}: must be 'auto', 'cpu', 'cuda' or 'cuda:N'")
 
 
 class SharedAdam(torch.optim.Adam):
@@ -180,7 +201,8 @@ class Worker:
         self.hook = episode_hook
         self.episode_observations: Optional[List[np.ndarray]] = None
         self.rng = np.random.default_rng(config.seed + worker_id)
-        self.local = build_network(config.network, shared_model.input_shape, shared_model.num_actions)
+        self.local = build_network(config.network, shared_model.input_shape,
+                                   shared_model.num_actions).to(resolve_device(config.device))
         self.lstm_state = None
         self.obs = None
         self.x = None  # self.obs encoded: each frame is encoded once, for the network and the revisit kernel
@@ -190,6 +212,11 @@ class Worker:
         self.episode_task_return = self.episode_total_return = 0.0
         self.episode_hinted = 0
 
+    @property
+    def device(self) -> torch.device:
+        """Where this worker's network is (A3C.evaluate acts with the shared model, on the CPU)."""
+        return next(self.local.parameters()).device
+
     def encode(self, obs) -> torch.Tensor:
         return torch.from_numpy(encode_observation(obs, self.config.observation_encoding)).unsqueeze(0)
 
@@ -197,7 +224,7 @@ class Worker:
         self.start_id, start = self.start_source.sample(self.rng)
         self.obs = self.env.reset_to(start)
         self.x = self.encode(self.obs)
-        self.lstm_state = self.local.initial_state()  # LSTM state reset at every episode start
+        self.lstm_state = tuple(s.to(self.device) for s in self.local.initial_state())  # reset per episode
         self.episode_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
         self.episode_hinted = 0
@@ -218,12 +245,12 @@ class Worker:
         with torch.no_grad():
             for _ in range(self.config.t_max):
                 x = self.x
-                logits, _, self.lstm_state = self.local(x, self.lstm_state)
+                logits, _, self.lstm_state = self.local(x.to(self.device), self.lstm_state)
                 action = int(sample_actions(logits)[0])
                 if self.act(r, x, action):
                     break
             if not r.terminated:
-                _, v, _ = self.local(self.x, self.lstm_state)
+                _, v, _ = self.local(self.x.to(self.device), self.lstm_state)
                 r.bootstrap = float(v[0])
         return r
 
@@ -284,7 +311,8 @@ class Worker:
         loss.backward()
         nn.utils.clip_grad_norm_(self.local.parameters(), self.config.max_grad_norm)
         for local_p, shared_p in zip(self.local.parameters(), self.shared.parameters()):
-            shared_p.grad = local_p.grad  # Hogwild: hand this worker's gradient to the shared model
+            # Hogwild: hand this worker's gradient to the shared model (in CPU shared memory)
+            shared_p.grad = local_p.grad if local_p.grad.device == shared_p.device else local_p.grad.to(shared_p.device)
         self.optimizer.step()
 
     def run_update(self) -> Optional[EpisodeOutcome]:
@@ -348,7 +376,7 @@ class BatchedWorker:
                 xs = [lanes[i].x for i in active]
                 h = torch.cat([lanes[i].lstm_state[0] for i in active])
                 c = torch.cat([lanes[i].lstm_state[1] for i in active])
-                logits, _, (h, c) = self.local(torch.cat(xs), (h, c))
+                logits, _, (h, c) = self.local(torch.cat(xs).to(h.device), (h, c))
                 actions = sample_actions(logits).tolist()
                 for k, i in enumerate(active):  # every lane's step is sent before any answer is awaited
                     lanes[i].lstm_state = (h[k:k + 1], c[k:k + 1])
@@ -366,7 +394,7 @@ class BatchedWorker:
             if going:  # one batched pass for every bootstrap value V(s_T)
                 h = torch.cat([lanes[i].lstm_state[0] for i in going])
                 c = torch.cat([lanes[i].lstm_state[1] for i in going])
-                _, v, _ = self.local(torch.cat([lanes[i].x for i in going]), (h, c))
+                _, v, _ = self.local(torch.cat([lanes[i].x for i in going]).to(h.device), (h, c))
                 for k, i in enumerate(going):
                     out[i].bootstrap = float(v[k])
         return out
