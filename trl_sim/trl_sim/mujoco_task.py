@@ -41,6 +41,9 @@ class MujocoTask(Task):
     max_linear_speed: float = state_checks.MAX_LINEAR_SPEED    # m/s, slide joints and objects
     max_angular_speed: float = state_checks.MAX_ANGULAR_SPEED  # rad/s, hinge joints and objects
     floor_tolerance: float = state_checks.FLOOR_TOLERANCE      # m an object's geoms may reach into the floor
+    # False: step() and set_state() return observation None and leave the drawing to the caller (a
+    # trl_sim.task_batch.TaskBatch draws E tasks' views at once); observe() always draws
+    render_observations: bool = True
 
     def __init__(self, image_size: int = 64, max_steps: int = 500, encoding: str = 'rgb8'):
         self.model = mujoco.MjModel.from_xml_path(str(MODELS / self.scene / 'scene.xml'))
@@ -95,6 +98,9 @@ class MujocoTask(Task):
         img = self.renderer.render()
         return img.astype(np.float32) if self.encoding == 'depth' else img
 
+    def _observation(self) -> Optional[np.ndarray]:
+        return self.observe() if self.render_observations else None
+
     def simulate(self) -> None:
         before = self.data.warning.number.copy()
         mujoco.mj_step(self.model, self.data, nstep=self.substeps)
@@ -110,7 +116,7 @@ class MujocoTask(Task):
         self.steps += 1
         terminated, reward = outcome()
         truncated = not terminated and self.steps >= self.max_steps
-        return Step(self.observe(), {'task': float(reward)}, bool(terminated), truncated)
+        return Step(self._observation(), {'task': float(reward)}, bool(terminated), truncated)
 
     # ------------------------------------------------------------------ state
     def get_state(self) -> TaskState:
@@ -134,7 +140,7 @@ class MujocoTask(Task):
         self.data.qpos[:], self.data.qvel[:] = qpos, qvel
         self.apply_extras(extras)
         mujoco.mj_forward(self.model, self.data)
-        return self.observe()
+        return self._observation()
 
     def reset(self, seed: Optional[int] = None) -> np.ndarray:
         seed = check_seed(seed)
