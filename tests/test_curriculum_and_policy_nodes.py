@@ -101,6 +101,7 @@ def test_curriculum_services_refuse_bad_requests_and_stay_up(tmp_path):
      'curriculum_node has no parameter tendency_scale (set it on the policy_node)'),
     (CURRICULUM, ['-p', 'GOAL', '-p', 'phase_sise:=4'], 'curriculum_node has no parameter phase_sise'),
     (POLICY, ['-p', 'a3c.device:=gpu'], "parameter a3c.device = 'gpu': must be 'auto', 'cpu', 'cuda' or 'cuda:N'"),
+    (POLICY, ['-p', 'a3c.envs_per_worker:=0'], 'parameter a3c.envs_per_worker = 0: must be an integer >= 1'),
     (POLICY, ['-p', 'num_actions:=four'], 'parameter num_actions'),
     (POLICY, ['-p', 'mode:=eval'], 'parameter run_dir: mode eval needs'),
 ])

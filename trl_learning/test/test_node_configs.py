@@ -33,6 +33,8 @@ def test_curriculum_config_refusals(tmp_path, fields, needle):
     ({'eval_episodes': 0}, 'parameter eval_episodes = 0: must be >= 1'),
     ({'max_env_steps': -1}, 'parameter max_env_steps = -1'),
     ({'sim_node_format': '/sim'}, 'must contain {worker}'),
+    ({'sim_node_format': '/sim/env{env}'}, 'must contain {worker}'),
+    ({'sim_node_format': '/robot{robot}/driver'}, 'placeholders are {worker}, {env} and {lane} only'),
     ({'mode': 'eval'}, 'parameter run_dir: mode eval needs'),
     ({'tendency_scale': -1.0}, 'parameter tendency_scale'),
 ])
@@ -70,11 +72,29 @@ def test_tendency_config_standalone_and_served_by_a_task_spec():
         TendencyNodeConfig(obs_shape=[9, 9]).validate().serve(spec, '/w0/sim_node/task_spec')
 
 
-def test_the_node_suite_refuses_several_environments_per_worker_for_now():
+def test_the_a3c_check_takes_several_environments_per_worker():
     from trl_learning.a3c import A3CConfig
     from trl_learning.policy_config import check_a3c
     check_a3c(A3CConfig(observation_encoding=''))
-    with pytest.raises(ValueError, match='parameter a3c.envs_per_worker = 4: the node suite runs one environment'):
-        check_a3c(A3CConfig(envs_per_worker=4))
+    check_a3c(A3CConfig(envs_per_worker=4))  # the node suite steps E drivers per worker
     with pytest.raises(ValueError, match="parameter a3c.observation_encoding = 'jpeg'"):
         check_a3c(A3CConfig(observation_encoding='jpeg'))
+    with pytest.raises(ValueError, match='envs_per_worker = 0'):
+        A3CConfig(envs_per_worker=0).validate()
+
+
+def test_each_lane_has_a_driver_of_its_own():
+    """Lane w * E + k of worker w: environment k of worker w's sim node (the default format), or the driver a
+    format with {env} or {lane} names (E robots); E = 1 is the worker's sim node itself, as before."""
+    from trl_learning.endpoints import Endpoints
+    assert [Endpoints().driver(w) for w in range(2)] == ['/trl/worker0/sim_node', '/trl/worker1/sim_node']
+    three = PolicyNodeConfig().validate().endpoints(3)
+    assert three.envs_per_worker == 3 and [three.worker_of(lane) for lane in (0, 2, 3, 5)] == [0, 0, 1, 1]
+    assert [three.driver(lane) for lane in range(6)] == [f'/trl/worker{w}/sim_node/env{k}'
+                                                         for w in range(2) for k in range(3)]
+    robots = Endpoints(sim_node_format='/robot{lane}/driver', envs_per_worker=2)
+    assert [robots.driver(lane) for lane in range(4)] == ['/robot0/driver', '/robot1/driver', '/robot2/driver',
+                                                          '/robot3/driver']
+    cells = Endpoints(sim_node_format='/cell{worker}/arm{env}/', envs_per_worker=2)
+    assert cells.driver(3) == '/cell1/arm1/'
+    assert len({Endpoints(envs_per_worker=4).driver(lane) for lane in range(12)}) == 12  # never shared

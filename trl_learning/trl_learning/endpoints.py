@@ -1,5 +1,34 @@
-"""Where an A3C worker finds the other nodes, and how long it waits for them (no rclpy)."""
+"""Where an A3C worker finds the other nodes, and how long it waits for them (no rclpy).
+
+Drivers by lane: with `envs_per_worker` E, worker w acts for lanes w * E + k (k = 0 .. E - 1), and lane k's
+driver is `sim_node_format` with {worker} = w, {env} = k and {lane} = w * E + k. A format that names neither
+{env} nor {lane} (the default, /trl/worker{worker}/sim_node) is worker w's sim node, and with E > 1 lane k is its
+environment k, the namespace env<k> under it (a sim_node started with -p envs:=E serves /trl/worker0/sim_node/env0/
+step ...). E robots, one driver each: a format with {lane} (/robot{lane}/driver) or {worker} and {env}.
+"""
 import dataclasses
+
+PLACEHOLDERS = ('worker', 'env', 'lane')
+
+
+def driver_prefix(sim_node_format: str, worker: int, env: int = 0, envs_per_worker: int = 1) -> str:
+    """The driver of worker `worker`'s lane `env` (see the module's text)."""
+    if envs_per_worker > 1 and '{env}' not in sim_node_format and '{lane}' not in sim_node_format:
+        sim_node_format = sim_node_format.rstrip('/') + '/env{env}'
+    return sim_node_format.format(worker=worker, env=env, lane=worker * envs_per_worker + env)
+
+
+def check_sim_node_format(sim_node_format: str) -> None:
+    """ValueError naming the parameter when the format would not give every lane a driver of its own: it needs
+    {worker} or {lane}, and no placeholder but {worker}, {env}, {lane}."""
+    try:
+        sim_node_format.format(worker=0, env=0, lane=0)
+    except (KeyError, IndexError, ValueError) as exc:
+        raise ValueError(f'parameter sim_node_format = {sim_node_format!r}: placeholders are {{worker}}, {{env}} '
+                         f'and {{lane}} only ({type(exc).__name__}: {exc})') from None
+    if '{worker}' not in sim_node_format and '{lane}' not in sim_node_format:
+        raise ValueError(f'parameter sim_node_format = {sim_node_format!r}: must contain {{worker}} (or {{lane}}: '
+                         f'one driver per environment)')
 
 
 @dataclasses.dataclass
@@ -16,3 +45,12 @@ class Endpoints:
     # timeout_s in all
     retry_after_s: float = 1.0
     sample_retry_s: float = 0.05               # wait between SampleStart calls while there is no start
+    envs_per_worker: int = 1                   # E: lanes per worker (a3c.envs_per_worker)
+
+    def driver(self, lane: int) -> str:
+        """The driver prefix of lane `lane` (= worker * E + k)."""
+        e = self.envs_per_worker
+        return driver_prefix(self.sim_node_format, lane // e, lane % e, e)
+
+    def worker_of(self, lane: int) -> int:
+        return lane // self.envs_per_worker

@@ -1,7 +1,7 @@
 """policy_node's typed configuration (its ROS parameters, with their descriptions), checked without ROS."""
 import dataclasses
 
-from trl_learning.endpoints import Endpoints
+from trl_learning.endpoints import Endpoints, check_sim_node_format
 from trl_learning.trl_config import VARIANTS, TRLConfig
 
 LEARNER_ENCODINGS = ('maze_codes', 'mono8', 'rgb8', 'depth')  # networks.encode_observation
@@ -21,7 +21,9 @@ class PolicyNodeConfig:
     """The driver's episode step limit (d of Eq. 2 is revisit_window_fraction of it); 0: the driver's
     task_spec's max_steps (set, it must agree with it)."""
     sim_node_format: str = '/trl/worker{worker}/sim_node'
-    """Service prefix of worker w's sim node or robot driver; {worker} is replaced by w."""
+    """Service prefix of worker w's sim node or robot driver; {worker} is replaced by w. With a3c.envs_per_worker
+    E > 1, lane k of worker w: {env} is k, {lane} is w * E + k; a format with neither gets /env{env} appended
+    (the environments of a sim_node started with -p envs:=E)."""
     curriculum: str = '/trl/curriculum_node'
     """Service prefix of the curriculum node; empty: every episode starts at the task start."""
     tendency: str = '/trl/tendency_node'
@@ -65,8 +67,7 @@ class PolicyNodeConfig:
         if not 0 < self.service_retry_s <= self.service_timeout_s:
             raise ValueError(f'parameters service_retry_s = {self.service_retry_s} and service_timeout_s = '
                              f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')
-        if '{worker}' not in self.sim_node_format:
-            raise ValueError(f'parameter sim_node_format = {self.sim_node_format!r}: must contain {{worker}}')
+        check_sim_node_format(self.sim_node_format)
         if self.mode == 'eval' and not self.run_dir:
             raise ValueError('parameter run_dir: mode eval needs the run folder holding policy.pt')
         self.trl_config()  # the reward constants, checked by TRLConfig
@@ -81,11 +82,11 @@ class PolicyNodeConfig:
         except ValueError as exc:
             raise ValueError(str(exc).replace('TRLConfig.', 'parameter ')) from exc
 
-    def endpoints(self) -> Endpoints:
+    def endpoints(self, envs_per_worker: int = 1) -> Endpoints:
         uses = self.variant == 'trl'
         return Endpoints(self.sim_node_format, self.curriculum, self.tendency if uses else '',
                          submit_episodes=uses, timeout_s=self.service_timeout_s,
-                         retry_after_s=self.service_retry_s)
+                         retry_after_s=self.service_retry_s, envs_per_worker=envs_per_worker)
 
     def serve(self, spec, a3c_config, source: str) -> None:
         """Take the driver's task (a TaskSpec read from `source`): the action count, step limit and observation
@@ -98,11 +99,9 @@ class PolicyNodeConfig:
 
 
 def check_a3c(a3c_config) -> None:
-    """a3c.observation_encoding: one the networks take, or empty (the driver's task_spec's); a3c.envs_per_worker:
-    1 (the node suite serves one environment, one sim node or robot driver, per worker so far)."""
-    if a3c_config.envs_per_worker != 1:
-        raise ValueError(f'parameter a3c.envs_per_worker = {a3c_config.envs_per_worker}: the node suite runs one '
-                         f'environment per worker so far (several per worker run in-process, A3C.train)')
+    """a3c.observation_encoding: one the networks take, or empty (the driver's task_spec's). (a3c.envs_per_worker
+    >= 1 is A3CConfig's check; that the drivers of all its lanes are there is checked at start,
+    trl_learning.ros.workers.check_drivers.)"""
     if a3c_config.observation_encoding not in ('', *LEARNER_ENCODINGS):
         raise ValueError(f'parameter a3c.observation_encoding = {a3c_config.observation_encoding!r}: one of '
                          f"{list(LEARNER_ENCODINGS)} (or empty: the driver's task_spec's)")

@@ -4,7 +4,8 @@ sim_node serves them; so must a robot driver that replaces it (docs/node_graph.m
 learner's workers (trl_learning.ros.workers.SimServiceEnv) and the curriculum's state driver
 (trl_learning.ros.state_driver) reach a driver only through this class, so what a driver has to offer is written
 in one place. Calls go through a ServiceLink (retries with request ids); an answer with success = false is a
-`DriverRefused` naming the service and quoting the driver's reason.
+`DriverRefused` naming the service and quoting the driver's reason. `step_async` / `step_wait` split a step in
+two (SB3 VecEnv's names), so a process stepping several drivers sends all their steps before it waits for any.
 """
 from trl_common.ros.service_link import ServiceLink
 
@@ -21,13 +22,23 @@ class DriverClient:
         if not self.prefix.startswith('/'):
             raise ValueError(f"driver prefix '{prefix}': must be a fully qualified name (/ns/node)")
         self.Reset, self.SetState, self.Step, self.GetState = Reset, SetState, Step, GetState
-        self._step = Step.Request()  # reused: the hot path builds no request per step
+        # reused: the hot path builds no request per step. One step in flight at a time (a retry sends this very
+        # object again), so step_async refuses a second one before its step_wait
+        self._step = Step.Request()
+        self._in_flight = None  # (link, handle) of the step sent by step_async
 
     def _call(self, srv, name: str, request, link=None):
-        response = (link or self.link).call(srv, f'{self.prefix}/{name}', request)
+        self._idle(name)
+        return self._answer(name, (link or self.link).call(srv, f'{self.prefix}/{name}', request))
+
+    def _answer(self, name: str, response):
         if not response.success:
             raise DriverRefused(f'{self.prefix}/{name} refused: {response.message}')
         return response
+
+    def _idle(self, name: str) -> None:
+        if self._in_flight is not None:
+            raise RuntimeError(f'{self.prefix}/{name}: called while a step is in flight (step_wait first)')
 
     def reset(self, link=None):
         """Reset to the task start. The response: observation, state."""
@@ -39,8 +50,25 @@ class DriverClient:
 
     def step(self, action: int, link=None):
         """One discrete action. The response: observation, reward terms, terminated, truncated."""
+        self._idle('step')  # before the shared request changes
         self._step.action.discrete = int(action)
         return self._call(self.Step, 'step', self._step, link)
+
+    def step_async(self, action: int, link=None) -> None:
+        """Send one discrete action and return at once; `step_wait` takes the answer. Other calls on the link
+        (other drivers' steps) may go meanwhile; this driver takes no other call until then."""
+        self._idle('step')
+        self._step.action.discrete = int(action)
+        link = link or self.link
+        self._in_flight = (link, link.start(self.Step, f'{self.prefix}/step', self._step))
+
+    def step_wait(self):
+        """The answer to the step of `step_async` (as `step`'s: DriverRefused, or ServiceError after the link's
+        timeout_s, naming this driver's step service)."""
+        if self._in_flight is None:
+            raise RuntimeError(f'{self.prefix}/step: step_wait without a step_async')
+        (link, handle), self._in_flight = self._in_flight, None
+        return self._answer('step', link.wait(handle))
 
     def get_state(self, link=None):
         """The driver's current state. The response: state."""

@@ -3,7 +3,8 @@
 Every call carries a fresh `request_id` (where the request has one) and is sent again with the same id when its
 reply does not come; servers answer a repeated id from their ReplyCache (trl_common.reply_cache), so nothing is
 done twice. All calls use call_async + spin_once (about 0.35 ms a call here; spin_until_future_complete costs
-6-19 ms).
+6-19 ms). Several calls can be in flight on one link at once (`start` several, then `wait` for each: an A3C
+worker stepping E drivers overlaps their E round trips); each keeps its own retries and its own deadline.
 """
 import dataclasses
 import random
@@ -20,9 +21,9 @@ def new_request_id() -> int:
     return random.getrandbits(63) | 1
 
 
-@dataclasses.dataclass
+@dataclasses.dataclass(eq=False)  # handles compare by identity
 class _Attempt:
-    """A call in flight: what to send again if its reply does not come."""
+    """A call in flight: what to send again if its reply does not come (the handle `ServiceLink.start` returns)."""
 
     name: str
     client: object
@@ -59,6 +60,7 @@ class ServiceLink:
         self.clients: Dict[str, object] = {}
         self.ready = set()  # services seen ready once
         self.pending: List[_Attempt] = []   # calls sent without waiting (see send)
+        self.started: List[_Attempt] = []   # calls started and not waited for yet (see start / wait)
         self.refused = 0    # answers with success = false to those calls (stale outcomes, mostly)
         self.retries = 0    # attempts sent again after a reply did not come
 
@@ -87,9 +89,10 @@ class ServiceLink:
         return _Attempt(name, client, request, client.call_async(request), deadline, min(now + wait, deadline),
                         wait)
 
-    def _check(self, a: _Attempt, now: float) -> None:
-        """An attempt past its wait: send it again, or give up past the call's deadline."""
-        if now < a.retry_at:
+    def _check(self, a: _Attempt, now: float, give_up: bool = True) -> None:
+        """An attempt past its wait: send it again, or give up past the call's deadline (`give_up` False: a call
+        someone else waits for; it is given up in its own wait, which names its service)."""
+        if now < a.retry_at or (now >= a.deadline and not give_up):
             return
         a.client.remove_pending_request(a.future)  # a reply to the old attempt, should it still come, is dropped
         if now >= a.deadline:
@@ -133,11 +136,39 @@ class ServiceLink:
             self._collect()
 
     def call(self, srv_type, name: str, request):
+        """Send `request` and wait for its answer (sent again with the same request_id while it does not come;
+        ServiceError naming the service after timeout_s)."""
+        return self._wait(self._start(srv_type, name, request))
+
+    def start(self, srv_type, name: str, request) -> _Attempt:
+        """Send `request` and return at once: a handle for `wait`. Start several calls (to one service or many),
+        then wait for each; while the link waits for one, the others' answers are taken in and their unanswered
+        attempts sent again, each call on its own schedule and deadline. The request object must not change
+        until its call is waited for (a retry sends it again). The first call to a service waits for it to be
+        there, as `call` does."""
         a = self._start(srv_type, name, request)
+        self.started.append(a)
+        return a
+
+    def wait(self, handle: _Attempt):
+        """The answer of a call begun with `start` (ServiceError naming its service when no attempt is answered
+        within timeout_s of its start). Handles can be waited for in any order, each once."""
+        if handle not in self.started:
+            raise ValueError(f'{handle.name}: that call was not started on this link, or was waited for already')
+        try:
+            return self._wait(handle)
+        finally:
+            self.started.remove(handle)
+
+    def _wait(self, a: _Attempt):
         while not a.future.done():
             self.executor.spin_once(timeout_sec=0.05)
+            now = time.monotonic()
+            for other in self.started:
+                if other is not a and not other.future.done():
+                    self._check(other, now, give_up=False)
             if not a.future.done():
-                self._check(a, time.monotonic())
+                self._check(a, now)
         if self.pending:
             self._collect()
         return a.future.result()

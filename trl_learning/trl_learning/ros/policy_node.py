@@ -3,10 +3,11 @@
     ros2 run trl_learning policy_node --ros-args --params-file config/maze7.yaml -p run_dir:=runs/r1
 
 Worker w steps its own sim node (or robot driver) at `sim_node_format.format(worker=w)` (~/reset, ~/set_state,
-~/step), takes start states from the curriculum node (~/sample_start), reports every episode (~/report_outcome)
-and hands labelled episodes to the tendency node (~/submit), whose hints it fetches once per rollout
-(~/evaluate) for the hybrid reward of Eq. 3. The node itself only spawns the workers, publishes statistics and
-keeps the checkpoint.
+~/step; with a3c.envs_per_worker E > 1, lane k steps environment k of it, or the driver a format with {env} or
+{lane} names: trl_learning.endpoints), takes start states from the curriculum node (~/sample_start), reports
+every episode (~/report_outcome) and hands labelled episodes to the tendency node (~/submit), whose hints it
+fetches once per rollout (~/evaluate) for the hybrid reward of Eq. 3. The node itself only spawns the workers,
+publishes statistics and keeps the checkpoint.
 
 Topic: ~/stats (trl_msgs/TrainingStats), once a second.
 Files in run_dir: policy.pt (checkpoint every checkpoint_every_steps and at the end, atomic; a run with one
@@ -24,7 +25,7 @@ from trl_learning.a3c import A3C, A3CConfig
 from trl_learning.networks import encode_observation
 from trl_learning.policy_config import PolicyNodeConfig, check_a3c
 from trl_learning.ros.workers import (CurriculumStartSource, HookFactory, ShaperFactory, SimEnvFactory,
-                                      SimServiceEnv, WorkerLink)
+                                      SimServiceEnv, WorkerLink, check_drivers)
 from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
 from trl_learning.trl_config import TRLConfig
 from trl_common.ros.node_runtime import declare_config, field_docs, run_working_node
@@ -68,9 +69,9 @@ class PolicyNode:
 
     # ------------------------------------------------------------------ shared
     def _read_task_spec(self, link: WorkerLink) -> None:
-        """The driver's task (worker 0's driver's ~/task_spec): the action count, step limit and observation
+        """The driver's task (lane 0's driver's ~/task_spec): the action count, step limit and observation
         encoding not set here come from it; one set here that differs ends the node (exit 2, naming it)."""
-        topic = f'{self.config.sim_node_format.format(worker=0)}/task_spec'
+        topic = f'{link.endpoints.driver(0)}/task_spec'
         self.spec = receive_task_spec(link.node, link.executor, topic, self.config.service_timeout_s)
         self.config.serve(self.spec, self.a3c_config, topic)
 
@@ -80,7 +81,7 @@ class PolicyNode:
         return A3C(self.a3c_config, shape, self.config.num_actions)
 
     def _probe(self):
-        return WorkerLink(0, self.config.endpoints())
+        return WorkerLink(0, self.config.endpoints(self.a3c_config.envs_per_worker))
 
     def should_stop(self) -> bool:
         import rclpy
@@ -110,12 +111,14 @@ class PolicyNode:
         probe = self._probe()
         try:
             a3c = self._make_a3c(SimServiceEnv(probe))
+            check_drivers(probe, probe.endpoints, self.a3c_config.workers)  # every lane's, before any worker starts
         finally:
             probe.close()
         self.run = PolicyRun(a3c, self.run_dir, cfg.variant, cfg.stats_window, self.node.get_logger())
         self.stats = self.run.stats
-        endpoints = cfg.endpoints()
-        self.node.get_logger().info(f'training: {self.a3c_config.workers} workers, variant {cfg.variant}, '
+        endpoints = cfg.endpoints(self.a3c_config.envs_per_worker)
+        self.node.get_logger().info(f'training: {self.a3c_config.workers} workers x '
+                                    f'{self.a3c_config.envs_per_worker} environments, variant {cfg.variant}, '
                                     f'input {a3c.model.input_shape}')
 
         def chunk(steps):

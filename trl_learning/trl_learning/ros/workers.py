@@ -1,7 +1,9 @@
 """What an A3C worker process of policy_node uses to reach the other nodes: only trl_msgs services.
 
 Each worker process opens one rclpy context and one node (`WorkerLink`) and, through it:
-- steps its own sim node (or robot driver): `SimServiceEnv` is the `env` of trl_learning.a3c (reset_to / step);
+- steps its own sim node (or robot driver): `SimServiceEnv` is the `env` of trl_learning.a3c (reset_to / step,
+  and step_async / step_wait: a worker with E lanes, a3c.envs_per_worker, sends its E steps before it waits for
+  any, so their round trips overlap); lane k of worker w steps the driver `Endpoints.driver(w * E + k)`;
 - asks the curriculum node for start states: `CurriculumStartSource` (SampleStart);
 - fetches tendency hints once per rollout: `ServiceHints` (EvaluateTendency), inside the hybrid reward;
 - reports each episode: `OutcomeHook` (ReportOutcome to the curriculum, SubmitEpisodes to the tendency node).
@@ -44,12 +46,16 @@ def link(worker_id: Optional[int] = None, endpoints: Optional[Endpoints] = None)
 
 
 class SimServiceEnv:
-    """A sim node (or a robot driver) as the A3C worker's environment, through the driver's four services."""
+    """A sim node (or a robot driver) as the A3C worker's environment, through the driver's four services. One
+    per lane, each with its own DriverClient (whose one Step request is reused: one step in flight per env)."""
 
-    def __init__(self, worker_link: WorkerLink):
+    def __init__(self, worker_link: WorkerLink, lane: Optional[int] = None):
         from trl_common.ros.driver_client import DriverClient
         self.link = worker_link
-        self.prefix = worker_link.endpoints.sim_node_format.format(worker=worker_link.worker_id)
+        endpoints = worker_link.endpoints
+        # lane None: the worker's first lane (E = 1: the worker itself)
+        self.lane = worker_link.worker_id * endpoints.envs_per_worker if lane is None else lane
+        self.prefix = endpoints.driver(self.lane)
         self.driver = DriverClient(worker_link, self.prefix)
 
     @staticmethod
@@ -62,18 +68,63 @@ class SimServiceEnv:
         response = self.driver.reset() if start is None else self.driver.set_state(start)
         return self._image(response.observation)
 
-    def step(self, action: int) -> Step:
-        r = self.driver.step(action)
+    def _as_step(self, r) -> Step:
         terms = dict(zip(r.reward.names, r.reward.values)) or {'task': r.reward.total}
         return Step(self._image(r.observation), terms, bool(r.terminated), bool(r.truncated))
+
+    def step(self, action: int) -> Step:
+        return self._as_step(self.driver.step(action))
+
+    def step_async(self, action: int) -> None:
+        """Send the step; `step_wait` takes its answer (other lanes' steps are sent in between)."""
+        self.driver.step_async(action)
+
+    def step_wait(self) -> Step:
+        """The answer to step_async: DriverRefused or ServiceError naming this driver's step service."""
+        return self._as_step(self.driver.step_wait())
 
 
 @dataclasses.dataclass
 class SimEnvFactory:
+    """env_factory of A3C.train: lane `lane`'s SimServiceEnv, on the process's link (of worker lane // E)."""
+
     endpoints: Endpoints
 
-    def __call__(self, worker_id: int) -> SimServiceEnv:
-        return SimServiceEnv(link(worker_id, self.endpoints))
+    def __call__(self, lane: int) -> SimServiceEnv:
+        return SimServiceEnv(link(self.endpoints.worker_of(lane), self.endpoints), lane)
+
+
+def check_drivers(worker_link: ServiceLink, endpoints: Endpoints, workers: int,
+                  services=('reset', 'set_state', 'step')) -> None:
+    """Before training: every lane's driver serves `services` (all waited for at once, up to the link's
+    timeout_s). A driver missing while another lane of its worker has one (a sim_node started with fewer
+    environments than a3c.envs_per_worker) is a ValueError naming the parameter and the service (the node exits
+    2); a worker none of whose drivers is up is a ServiceError naming the service, as for any peer not there."""
+    from trl_msgs.srv import Reset, SetState, Step
+    types = {'reset': Reset, 'set_state': SetState, 'step': Step}
+    e = endpoints.envs_per_worker
+    wanted = {}
+    for lane in range(workers * e):
+        for name in services:
+            service = f'{endpoints.driver(lane)}/{name}'
+            wanted[lane, service] = worker_link.client(types[name], service)
+    deadline = time.monotonic() + worker_link.timeout_s
+    while True:
+        missing = [key for key, client in wanted.items() if not client.service_is_ready()]
+        if not missing or time.monotonic() > deadline:
+            break
+        worker_link.executor.spin_once(timeout_sec=0.05)
+    if not missing:
+        return
+    lane, name = missing[0]
+    w = endpoints.worker_of(lane)
+    found = sorted({ln for ln, _ in set(wanted) - set(missing) if endpoints.worker_of(ln) == w})
+    if not found:
+        raise ServiceError(f'{name}: no such service after {worker_link.timeout_s} s (is the node up?)')
+    raise ValueError(f'parameter a3c.envs_per_worker = {e}: lane {lane - w * e} of worker {w} has no driver (no '
+                     f'service {name} after {worker_link.timeout_s} s; lane {found[0] - w * e} has '
+                     f'{endpoints.driver(found[0])}): start its sim_node with -p envs:={e} or more, or point '
+                     f'sim_node_format = {endpoints.sim_node_format!r} at a driver per lane')
 
 
 @dataclasses.dataclass

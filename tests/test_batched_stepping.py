@@ -1,0 +1,165 @@
+"""Batched stepping through ROS (issue 12, item 2): a worker with E environments sends its E step calls before it
+waits for any, over one ServiceLink, so the round trips overlap; each environment is a driver of its own (a
+sim_node with -p envs:=E hosts E of them under ~/env<k>/).
+
+- ServiceLink: calls in flight at once keep their own retries and deadlines (a silent peer is a ServiceError
+  naming it after timeout_s; a lost reply of another call is resent and answered meanwhile).
+- A worker (A3C.train, E = 3) whose third driver refuses a step, or never answers it, reports an error naming
+  that driver's step service and does not hang; the other lanes' steps were answered.
+- A policy_node whose workers have more lanes than their sim node hosts environments exits 2 at start, one line
+  naming a3c.envs_per_worker and the missing service.
+- The node suite end to end with envs_per_worker 2: `trl train`'s plan (2 sim nodes with envs:=2, curriculum,
+  tendency, policy) trains, and every lane's episodes come from its own environment.
+"""
+import os
+import subprocess
+import time
+
+import pytest
+from trl_msgs.msg import Action
+from trl_msgs.srv import Step
+
+from helpers.ros_proc import REPO, start_process, stop_process
+from helpers.stub_driver import StubDriver
+from trl_common.ros import convert
+from trl_common.ros.driver_client import DriverClient
+from trl_common.ros.service_link import ServiceError, ServiceLink
+
+pytestmark = pytest.mark.ros
+SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
+POLICY = str(REPO / 'ros2_ws/install/trl_learning/lib/trl_learning/policy_node')
+
+
+def _step(action=1):
+    return Step.Request(action=Action(discrete=action))
+
+
+def test_calls_in_flight_on_one_link_keep_their_own_retries_and_deadlines():
+    base = f'/inflight{os.getpid()}'
+    drivers = {mode: StubDriver(f'{base}/{mode}', mode) for mode in ('silent', 'lossy', 'ok')}
+    link = ServiceLink('inflight_client', timeout_s=2.0, retry_after_s=0.3)
+    try:
+        for mode in drivers:  # the first call to a service waits for it: find them all before the clock runs
+            assert link.client(Step, f'{base}/{mode}/step').wait_for_service(timeout_sec=30.0), mode
+        started = time.monotonic()
+        silent = link.start(Step, f'{base}/silent/step', _step())
+        lossy = link.start(Step, f'{base}/lossy/step', _step(2))
+        ok = link.start(Step, f'{base}/ok/step', _step(3))
+        with pytest.raises(ServiceError, match=rf'^{base}/silent/step: no answer to \d+ attempts within 2.0 s'):
+            link.wait(silent)
+        waited = time.monotonic() - started
+        assert 1.9 < waited < 6.0, waited
+        # both answered while the link waited for the silent one; the lossy one's lost reply was sent again then,
+        # though its own deadline has passed by now
+        assert link.wait(ok).success and link.wait(lossy).success
+        assert drivers['lossy'].steps == 2 and link.retries >= 2  # sent twice; the silent one was sent again too
+        assert time.monotonic() - started < waited + 0.5
+        assert not link.started
+        with pytest.raises(ValueError, match='not started on this link, or was waited for already'):
+            link.wait(ok)
+    finally:
+        link.close()
+        for driver in drivers.values():
+            driver.close()
+
+
+def test_one_step_in_flight_per_driver_client():
+    prefix = f'/oneflight{os.getpid()}/drv'
+    driver = StubDriver(prefix, 'ok')
+    link = ServiceLink('oneflight_client', timeout_s=5.0, retry_after_s=1.0)
+    try:
+        client = DriverClient(link, prefix)
+        client.step_async(1)
+        with pytest.raises(RuntimeError, match=f'{prefix}/step: called while a step is in flight'):
+            client.step_async(2)
+        with pytest.raises(RuntimeError, match='in flight'):
+            client.reset()
+        assert client.step_wait().success
+        with pytest.raises(RuntimeError, match='step_wait without a step_async'):
+            client.step_wait()
+        assert client.step(0).success and driver.steps == 2
+    finally:
+        link.close()
+        driver.close()
+
+
+def test_the_steps_of_e_environments_overlap():
+    """Three lanes on three drivers that each take 0.4 s a step: sent together and then awaited, the three steps
+    take about one step's time (one after the other: 1.2 s)."""
+    from trl_learning.ros.workers import Endpoints, SimServiceEnv, WorkerLink
+    base = f'/overlap{os.getpid()}'
+    drivers = [StubDriver(f'{base}/d{lane}', 'slow', delay_s=0.4) for lane in range(3)]
+    link = WorkerLink(0, Endpoints(sim_node_format=base + '/d{lane}', timeout_s=10.0, retry_after_s=5.0,
+                                   envs_per_worker=3), node_name='overlap_client')
+    try:
+        envs = [SimServiceEnv(link, lane) for lane in range(3)]
+        assert [env.prefix for env in envs] == [f'{base}/d{lane}' for lane in range(3)]
+        for env in envs:
+            env.reset_to(None)
+        times = []
+        for _ in range(3):
+            started = time.monotonic()
+            for env in envs:
+                env.step_async(1)
+            steps = [env.step_wait() for env in envs]
+            times.append(time.monotonic() - started)
+            assert all(s.reward_terms == {'task': 0.0} and not s.terminated for s in steps)
+        assert min(times) < 0.8, times
+        assert [d.steps for d in drivers] == [3, 3, 3]
+    finally:
+        link.close()
+        for driver in drivers:
+            driver.close()
+
+
+@pytest.mark.timeout(180)
+@pytest.mark.parametrize('mode,needle', [
+    ('refuse', r'worker 0: DriverRefused: {p}/env2/step refused: emergency stop pressed'),
+    ('silent', r'worker 0: ServiceError: {p}/env2/step: no answer to \d+ attempts within 6.0 s'),
+])
+def test_a_worker_whose_driver_refuses_or_hangs_names_it_and_does_not_hang(tmp_path, mode, needle):
+    """Lanes 0 and 1: a sim_node with envs:=2; lane 2: a driver that refuses every step, or never answers."""
+    from trl_learning.a3c import A3C, A3CConfig
+    from trl_learning.ros.workers import Endpoints, SimEnvFactory
+    ns = f'/bad{mode}{os.getpid()}'
+    prefix = f'{ns}/sim_node'
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-p', 'envs:=2', '-r',
+                         f'__ns:={ns}'], tmp_path / 'sim.log')
+    bad = StubDriver(f'{prefix}/env2', mode)
+    probe = ServiceLink('bad_driver_probe', timeout_s=30.0)
+    try:
+        envs = [DriverClient(probe, f'{prefix}/env{k}') for k in range(2)]
+        for env in envs:
+            env.reset()
+        endpoints = Endpoints(sim_node_format=prefix, curriculum='', tendency='', timeout_s=6.0, retry_after_s=1.0,
+                              envs_per_worker=3)
+        a3c = A3C(A3CConfig(workers=1, envs_per_worker=3, t_max=5), (5, 9, 9), 4)
+        started = time.monotonic()
+        with pytest.raises(RuntimeError, match=needle.format(p=prefix)):
+            a3c.train(SimEnvFactory(endpoints), 10_000, timeout_s=120.0)
+        assert time.monotonic() - started < 60
+        assert bad.steps >= 1
+        for env in envs:  # the other two lanes were stepped in the same batch, and answered
+            assert convert.state_from_msg(env.get_state().state).extra_values[2] >= 1
+    finally:
+        probe.close()
+        bad.close()
+        assert stop_process(sim) == 0, (tmp_path / 'sim.log').read_text()[-2000:]
+
+
+def test_more_lanes_than_the_sim_node_hosts_is_a_one_line_exit_2(tmp_path):
+    ns = f'/few{os.getpid()}'
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'envs:=2', '-r', f'__ns:={ns}/w0'],
+                        tmp_path / 'sim.log')
+    try:
+        out = subprocess.run([POLICY, '--ros-args', '-r', f'__ns:={ns}', '-p', f'sim_node_format:={ns}/w{{worker}}/'
+                              'sim_node', '-p', "curriculum:=''", '-p', 'variant:=plain', '-p', 'a3c.workers:=1',
+                              '-p', 'a3c.envs_per_worker:=3', '-p', 'service_timeout_s:=3.0',
+                              '-p', 'service_retry_s:=1.0'], capture_output=True, text=True, timeout=90)
+    finally:
+        assert stop_process(sim) == 0, (tmp_path / 'sim.log').read_text()[-2000:]
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert out.returncode == 2 and len(lines) == 1, out.stdout + out.stderr
+    assert lines[0].startswith(f'policy_node: parameter a3c.envs_per_worker = 3: lane 2 of worker 0 has no driver '
+                               f'(no service {ns}/w0/sim_node/env2/'), lines[0]
+    assert 'envs:=3' in lines[0]
