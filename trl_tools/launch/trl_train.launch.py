@@ -1,10 +1,11 @@
-"""ros2 launch trl_tools trl_train.launch.py params_file:=<run>/params.session.yaml workers:=2 variant:=trl
+"""ros2 launch trl_tools trl_train.launch.py params_file:=<run>/params.session.yaml workers:=2 variant:=trl envs:=1
 
 The node suite of `trl train` for a full ROS 2 Jazzy install (launch and launch_ros are not on PyPI, so the
 `trl train` launcher starts the same processes itself there). Make the params file first, e.g. with
 `trl train maze7 --dry-run`, which writes <run>/params.yaml, params.session.yaml (its paths made absolute) and
 goal.yaml and starts nothing, or write your own from trl_tools/config/<task>.yaml. Every node gets the same params
-file; namespaces are those of trl_tools.launch_plan.
+file; namespaces are those of trl_tools.launch_plan. envs:=E: each worker acts for E environments (the policy
+node's a3c.envs_per_worker) and its sim node hosts them (-p envs:=E, /trl/worker<w>/sim_node/env<k>).
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -16,8 +17,9 @@ def _nodes(context):
     params = LaunchConfiguration('params_file').perform(context)
     workers = int(LaunchConfiguration('workers').perform(context))
     variant = LaunchConfiguration('variant').perform(context)
-    nodes = [Node(package='trl_sim', executable='sim_node', namespace=f'/trl/worker{w}', parameters=[params],
-                  output='log') for w in range(workers)]
+    envs = int(LaunchConfiguration('envs').perform(context))
+    nodes = [Node(package='trl_sim', executable='sim_node', namespace=f'/trl/worker{w}',
+                  parameters=[params, {'envs': envs}], output='log') for w in range(workers)]
     nodes.append(Node(package='trl_sim', executable='sim_node', namespace='/trl/curriculum', parameters=[params],
                       output='log'))
     if variant == 'trl':
@@ -26,7 +28,8 @@ def _nodes(context):
     nodes.append(Node(package='trl_learning', executable='curriculum_node', namespace='/trl',
                       parameters=[params, {'variant': variant}], output='log'))
     nodes.append(Node(package='trl_learning', executable='policy_node', namespace='/trl',
-                      parameters=[params, {'variant': variant, 'a3c.workers': workers}], output='screen'))
+                      parameters=[params, {'variant': variant, 'a3c.workers': workers, 'a3c.envs_per_worker': envs}],
+                      output='screen'))
     return nodes
 
 
@@ -36,5 +39,7 @@ def generate_launch_description():
                               description='a resolved params file (<run>/params.session.yaml: absolute paths)'),
         DeclareLaunchArgument('workers', default_value='2', description='A3C workers, one sim node each'),
         DeclareLaunchArgument('variant', default_value='trl', description='trl, rcg or plain'),
+        DeclareLaunchArgument('envs', default_value='1', description='environments per worker (its sim node hosts '
+                              'them)'),
         OpaqueFunction(function=_nodes),
     ])

@@ -55,6 +55,39 @@ def test_resolve_fills_the_run_folder_and_overrides(tmp_path):
         launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'r', workers=0)
 
 
+def test_envs_per_worker_gives_each_worker_sim_node_that_many_environments(tmp_path, capsys):
+    """The policy node's a3c.envs_per_worker E (config or --envs-per-worker): every worker's sim node gets
+    -p envs:=E (its lanes' environments), the curriculum's keeps one; E = 1 starts the nodes as before."""
+    def sims(cfg):
+        return {n.name: n.extra for n in launch_plan.plan(cfg) if n.executable == 'sim_node'}
+    assert set(map(tuple, sims(launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'a')).values())) \
+        == {()}
+    cfg = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'b', workers=2, envs=3)
+    assert cfg.params('policy_node')['a3c']['envs_per_worker'] == 3
+    assert sims(cfg) == {'sim_worker0': ['-p', 'envs:=3'], 'sim_worker1': ['-p', 'envs:=3'], 'sim_curriculum': []}
+    own = launch_plan.task_config('maze7')
+    own.params('policy_node').setdefault('a3c', {})['envs_per_worker'] = 2  # set in a config of one's own
+    assert sims(launch_plan.resolve(own, tmp_path / 'c'))['sim_worker1'] == ['-p', 'envs:=2']
+    with pytest.raises(ValueError, match='--envs-per-worker 0: must be >= 1'):
+        launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'd', envs=0)
+    own.params('policy_node')['a3c']['envs_per_worker'] = 0
+    with pytest.raises(ValueError, match=r'a3c.envs_per_worker = 0 \(policy_node\): must be an integer >= 1'):
+        launch_plan.resolve(own, tmp_path / 'e')
+    own.params('policy_node')['a3c']['envs_per_worker'] = 2
+    own.params('sim_node')['envs'] = 2
+    with pytest.raises(ValueError, match='/sim_node: envs is set by the launcher'):
+        launch_plan.resolve(own, tmp_path / 'f')
+    assert train.train('maze7', runs_root=str(tmp_path / 'runs'), dry_run=True, envs=2) == 0
+    out = capsys.readouterr().out
+    assert '__ns:=/trl/worker1 --params-file' in out and out.count('-p envs:=2') == 2
+    [run] = list((tmp_path / 'runs').iterdir())
+    assert launch_plan.envs_per_worker(train.check_resumable(run)) == 2  # a resume starts the same suite
+    with pytest.raises(ValueError, match='--envs-per-worker 3: the run was made with 2'):
+        train.prepare(None, envs=3, resume=str(run))
+    from trl_tools.cli import build_parser
+    assert build_parser().parse_args(['train', 'maze7', '--envs-per-worker', '4']).envs_per_worker == 4
+
+
 def test_dry_run_writes_a_run_folder_that_reads_back(tmp_path, capsys):
     assert train.train('maze7', runs_root=str(tmp_path), dry_run=True) == 0
     [run] = list(tmp_path.iterdir())

@@ -38,7 +38,7 @@ def _train(args) -> int:
     from trl_tools import train
     task = args.task or (None if args.resume else DEFAULT_TASK)
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
-                       args.max_minutes, args.eval_episodes, args.dry_run)
+                       args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker)
 
 
 def _eval(args) -> int:
@@ -55,6 +55,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('task', nargs='?', help='task config name (trl_tools/config/<task>.yaml), e.g. maze7 (the '
                    'default), maze40, grasp, or the path of a config file of your own (*.yaml)')
     t.add_argument('--workers', type=int, help='A3C workers, each with its own sim node (default: the config)')
+    t.add_argument('--envs-per-worker', type=int, metavar='E',
+                   help='environments each worker acts for (the policy node\'s a3c.envs_per_worker; each worker\'s '
+                   'sim node then hosts E, -p envs:=E; default: the config\'s, else 1)')
     t.add_argument('--variant', choices=['trl', 'rcg', 'plain'], help='curriculum variant (default: the config)')
     t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')
     t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')

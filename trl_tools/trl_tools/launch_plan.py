@@ -8,7 +8,9 @@ and resumed in its new place; at every start the launcher writes <run>/params.se
 paths made absolute against where the folder is now, and every node gets that as --params-file, the way
 ros2 launch passes parameters. Namespaces: /trl/worker<w>/sim_node (one per A3C worker),
 /trl/curriculum/sim_node (the curriculum's own driver), /trl/tendency_node, /trl/curriculum_node,
-/trl/policy_node, /trl/recorder.
+/trl/policy_node, /trl/recorder. With the policy node's a3c.envs_per_worker E > 1 (in the config, or
+`trl train --envs-per-worker E`), each worker's sim node gets -p envs:=E and serves worker w's E lanes under
+/trl/worker<w>/sim_node/env<k>; the curriculum's sim node keeps one environment.
 """
 import copy
 import dataclasses
@@ -119,11 +121,31 @@ class NodeLaunch:
                 '--params-file', str(params_file), *self.extra]
 
 
+def envs_per_worker(cfg: TaskConfig) -> int:
+    """The policy node's a3c.envs_per_worker E (1 when the config leaves it out): how many environments each
+    worker's sim node hosts. ValueError naming it when it is not an integer >= 1."""
+    policy = cfg.sections.get('/**/policy_node', {}).get('ros__parameters', {})
+    value = (policy.get('a3c') or {}).get('envs_per_worker', 1)
+    if isinstance(value, bool) or not isinstance(value, int) or value < 1:
+        raise ValueError(f'a3c.envs_per_worker = {value!r} (policy_node): must be an integer >= 1')
+    return value
+
+
 def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = None,
-            variant: Optional[str] = None, record: bool = False) -> TaskConfig:
+            variant: Optional[str] = None, record: bool = False,
+            envs: Optional[int] = None) -> TaskConfig:
     """A copy with the command-line overrides and the run folder's paths filled in, relative to the run folder
-    (`run_dir` is where it will be; session_config makes them absolute for the nodes)."""
+    (`run_dir` is where it will be; session_config makes them absolute for the nodes). `envs`: the policy node's
+    a3c.envs_per_worker (--envs-per-worker)."""
     out = copy.deepcopy(cfg)
+    if envs is not None:
+        if isinstance(envs, bool) or not isinstance(envs, int) or envs < 1:
+            raise ValueError(f'--envs-per-worker {envs}: must be >= 1')
+        out.params('policy_node').setdefault('a3c', {})['envs_per_worker'] = envs
+    envs_per_worker(out)
+    if 'envs' in out.params('sim_node'):
+        raise ValueError("/**/sim_node: envs is set by the launcher (a3c.envs_per_worker of the policy_node, or "
+                         "--envs-per-worker), not in the config")
     if workers is not None:
         out.launcher['workers'] = workers
     if variant is not None:
@@ -270,14 +292,21 @@ def read_run_config(run_dir: pathlib.Path) -> TaskConfig:
             if not isinstance(section['ros__parameters'].get(key), str):
                 raise ValueError(f'{params}: corrupt (no {key} in /**/{node})')
     cfg = TaskConfig(trl_train['task'], trl_train, sections)
+    try:
+        envs_per_worker(cfg)
+    except ValueError as exc:
+        raise ValueError(f'{params}: corrupt ({exc})') from None
     _relative_to_run(cfg)
     return cfg
 
 
 def plan(cfg: TaskConfig, eval_only: bool = False) -> List[NodeLaunch]:
     """Nodes in start order (drivers first); they are stopped in reverse order, the policy first."""
-    workers = int(cfg.launcher.get('workers', 2))
-    nodes = [NodeLaunch(f'sim_worker{w}', 'trl_sim', 'sim_node', f'/trl/worker{w}') for w in range(workers)]
+    workers, envs = int(cfg.launcher.get('workers', 2)), envs_per_worker(cfg)
+    # worker w's lanes: its sim node's environments (trl_learning.endpoints); E = 1 is the command of old
+    extra = ['-p', f'envs:={envs}'] if envs > 1 else []
+    nodes = [NodeLaunch(f'sim_worker{w}', 'trl_sim', 'sim_node', f'/trl/worker{w}', list(extra))
+             for w in range(workers)]
     if eval_only:
         return nodes[:1]
     nodes.append(NodeLaunch('sim_curriculum', 'trl_sim', 'sim_node', '/trl/curriculum'))

@@ -135,21 +135,22 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
 
 
 def prepare(task: Optional[str], workers=None, variant=None, record=False, resume=None,
-            runs_root='runs') -> (pathlib.Path, launch_plan.TaskConfig):
+            runs_root='runs', envs=None) -> (pathlib.Path, launch_plan.TaskConfig):
     if resume:
         run_dir = pathlib.Path(resume)
         cfg = check_resumable(run_dir)
         if task and task != cfg.name:
             raise ValueError(f'--resume {run_dir}: that run is of task {cfg.name}, not {task}')
         for flag, value, saved in (('--workers', workers, cfg.launcher.get('workers')),
-                                   ('--variant', variant, cfg.launcher.get('variant'))):
+                                   ('--variant', variant, cfg.launcher.get('variant')),
+                                   ('--envs-per-worker', envs, launch_plan.envs_per_worker(cfg))):
             if value is not None and value != saved:
                 raise ValueError(f'{flag} {value}: the run was made with {saved}; a resume keeps its config')
         cfg.launcher['record'] = bool(record)
         return run_dir, cfg
     cfg = launch_plan.task_config(task)
     run_dir = launch_plan.new_run_dir(runs_root, cfg.name)
-    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record)
+    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs)
     try:
         run_dir.mkdir(parents=True)
     except OSError as exc:
@@ -253,17 +254,19 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float) -> str
 
 # ---------------------------------------------------------------------------------------------- train
 def train(task: Optional[str], workers=None, variant=None, record=False, resume=None, runs_root='runs',
-          max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False) -> int:
+          max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False,
+          envs: Optional[int] = None) -> int:
+    """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1)."""
     try:
-        return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run)
+        return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs)
     except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
         print(f'trl train: {exc}', file=sys.stderr)
         return 1
 
 
-def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run) -> int:
+def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs) -> int:
     try:
-        run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root)
+        run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs)
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
@@ -284,8 +287,9 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
         return 0
     budget_s = 60.0 * float(max_minutes if max_minutes is not None else cfg.launcher.get('max_minutes', 15.0))
     sup = Supervisor(run_dir, params)
-    _print(f'trl train: {cfg.name}, variant {cfg.launcher.get("variant")}, {cfg.launcher.get("workers")} workers; '
-           f'run folder {run_dir}{" (resumed)" if resume else ""}')
+    envs_note = f' x {launch_plan.envs_per_worker(cfg)} environments' if launch_plan.envs_per_worker(cfg) > 1 else ''
+    _print(f'trl train: {cfg.name}, variant {cfg.launcher.get("variant")}, {cfg.launcher.get("workers")} workers'
+           f'{envs_note}; run folder {run_dir}{" (resumed)" if resume else ""}')
     start = time.monotonic()
     launched_at = time.time()
     last_progress = 0.0
