@@ -163,3 +163,48 @@ def test_more_lanes_than_the_sim_node_hosts_is_a_one_line_exit_2(tmp_path):
     assert lines[0].startswith(f'policy_node: parameter a3c.envs_per_worker = 3: lane 2 of worker 0 has no driver '
                                f'(no service {ns}/w0/sim_node/env2/'), lines[0]
     assert 'envs:=3' in lines[0]
+
+
+@pytest.mark.timeout(300)
+def test_the_node_suite_trains_with_two_environments_per_worker(tmp_path):
+    """trl train's plan with --envs-per-worker 2 on the system test's 5 x 5 maze (2 sim nodes with envs:=2, the
+    curriculum's sim node, tendency, curriculum, policy; variant trl): the policy node trains to max_env_steps and
+    exits 0, every lane finishes episodes, and each of the four environments was stepped (its episode counter is
+    not 0: nothing resets an environment after its last step)."""
+    from helpers.train_run import CONFIG, rows
+    from trl_tools import launch_plan
+    from trl_tools.supervisor import Supervisor
+    from trl_tools.train import write_task_files
+    run = tmp_path / 'run'
+    cfg = launch_plan.resolve(launch_plan.task_config(str(CONFIG)), run, workers=2, envs=2)
+    run.mkdir()
+    write_task_files(cfg, run)
+    cfg.params('policy_node').update(max_env_steps=1200, checkpoint_every_steps=1200)
+    launch_plan.write_params(cfg, run / 'params.yaml')
+    nodes = launch_plan.plan(cfg)
+    assert [n.extra for n in nodes if n.name.startswith('sim_worker')] == [['-p', 'envs:=2']] * 2
+    sup = Supervisor(run, run / 'params.yaml')
+    started = time.monotonic()
+    try:
+        for spec in nodes:
+            sup.start(spec)
+        policy = next(r for r in sup.running if r.spec.name == 'policy_node')
+        code = sup.wait(policy, 180)
+        took = time.monotonic() - started
+        assert code == 0, (run / 'logs' / 'policy_node.log').read_text()[-3000:]
+        assert sup.dead() is None or sup.dead().spec.name == 'policy_node'
+        link = ServiceLink('suite_envs_probe', timeout_s=30.0)
+        try:
+            counters = {(w, k): convert.state_from_msg(DriverClient(link, f'/trl/worker{w}/sim_node/env{k}')
+                                                       .get_state().state).extra_values[2]
+                        for w in range(2) for k in range(2)}
+        finally:
+            link.close()
+    finally:
+        sup.stop_all()
+    metrics = rows(run / 'metrics.csv')
+    assert int(metrics[-1]['env_steps']) >= 1200
+    assert {int(r['worker']) for r in metrics} == {0, 1, 2, 3}, 'a lane finished no episode'
+    assert all(v > 0 for v in counters.values()), counters
+    print(f'\nnode suite, 2 workers x 2 environments, maze5: {len(metrics)} episodes, '
+          f'{metrics[-1]["env_steps"]} env steps, {took:.1f} s with start-up')
