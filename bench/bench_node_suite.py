@@ -11,7 +11,13 @@
 3. The default `trl train` (maze7): wall time and env steps until the curriculum is done, and the final
    success rate from the task start (skip with --skip-train; it takes minutes).
 
-Reproduce:  . env.sh && python bench/bench_node_suite.py [--steps 12000] [--skip-train]
+With --envs E1 E2 ... each throughput figure is measured at every E (a3c.envs_per_worker: each worker acts for
+E environments, and through the suite each worker's sim node hosts them, -p envs:=E), in-process and through the
+suite side by side, with the suite's ratio to the in-process figure at the same E (issue 12's goal for the full
+TRL suite: >= 0.7).
+
+Reproduce:  . env.sh && python bench/bench_node_suite.py [--steps 12000] [--skip-train] [--envs 1 8]
+            [--skip-latency]
 """
 import argparse
 import json
@@ -33,10 +39,10 @@ def _rate_from(rows):
     return (last[1] - first[1]) / max(1e-9, last[0] - first[0])
 
 
-def in_process(steps: int) -> float:
+def in_process(steps: int, envs: int = 1) -> float:
     from trl_learning.a3c import A3C, A3CConfig
     from trl_sim.maze import MazeFactory
-    a3c = A3C(A3CConfig(workers=2, learning_rate=1e-3), (5, 9, 9), 4)
+    a3c = A3C(A3CConfig(workers=2, envs_per_worker=envs, learning_rate=1e-3), (5, 9, 9), 4)
     outcomes = a3c.train(MazeFactory(7, max_steps=100, layout_seed=3), steps)
     return _rate_from([(o.wall_time, o.global_steps) for o in outcomes])
 
@@ -48,12 +54,12 @@ def _metrics_rate(path: pathlib.Path) -> float:
     return _rate_from(rows)
 
 
-def through_suite(steps: int, tmp: pathlib.Path, variant: str) -> float:
+def through_suite(steps: int, tmp: pathlib.Path, variant: str, envs: int = 1) -> float:
     """Only the nodes the variant needs, started like trl train does; policy_node stops after `steps`."""
     from trl_tools import launch_plan
     from trl_tools.supervisor import Supervisor
-    run = tmp / f'suite-{variant}'
-    cfg = launch_plan.resolve(launch_plan.task_config('maze7'), run, workers=2, variant=variant)
+    run = tmp / f'suite-{variant}-e{envs}'
+    cfg = launch_plan.resolve(launch_plan.task_config('maze7'), run, workers=2, variant=variant, envs=envs)
     run.mkdir(parents=True)
     from trl_tools.train import write_task_files
     write_task_files(cfg, run)
@@ -128,23 +134,35 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument('--steps', type=int, default=12000, help='env steps of each throughput run')
     parser.add_argument('--skip-train', action='store_true', help='skip the default trl train run')
+    parser.add_argument('--skip-latency', action='store_true', help='skip the tendency-service latency')
+    parser.add_argument('--envs', type=int, nargs='+', default=[1], metavar='E',
+                        help='environments per worker (a3c.envs_per_worker) of the throughput runs (default: 1)')
     args = parser.parse_args()
     os.environ.setdefault('ROS_DOMAIN_ID', str(1 + os.getpid() % 100))
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
     with tempfile.TemporaryDirectory(prefix='trl-bench-') as d:
         tmp = pathlib.Path(d)
-        local = in_process(args.steps)
-        plain = through_suite(args.steps, tmp, 'plain')
-        full = through_suite(args.steps, tmp, 'trl')
-        latency = tendency_latency(tmp)
+        # E by E, each suite run right after the in-process run it is compared with
+        rates = {e: (in_process(args.steps, e), through_suite(args.steps, tmp, 'plain', e),
+                     through_suite(args.steps, tmp, 'trl', e)) for e in args.envs}
+        latency = {} if args.skip_latency else tendency_latency(tmp)
         train = None if args.skip_train else default_train(tmp)
     print(f'# node suite vs in-process, A3C 2 workers, maze7 (layout seed 3), t_max 20, {args.steps} env steps each')
-    print(f'# reproduce: python bench/bench_node_suite.py --steps {args.steps}'
-          f'{" --skip-train" if args.skip_train else ""}')
-    print(f'in-process A3C                     {local:8.1f} env steps/s')
-    print(f'node suite, task starts (plain)    {plain:8.1f} env steps/s   ratio {plain / local:.2f} (goal >= 0.5)')
-    print(f'node suite, full TRL (curriculum,  {full:8.1f} env steps/s   ratio {full / local:.2f}')
-    print('  tendency hints, submitted episodes)')
+    print(f'# reproduce: python bench/bench_node_suite.py --steps {args.steps} --envs {" ".join(map(str, args.envs))}'
+          f'{" --skip-train" if args.skip_train else ""}{" --skip-latency" if args.skip_latency else ""}')
+    for e, (local, plain, full) in rates.items():
+        print(f'E = {e} environments per worker (a3c.envs_per_worker; through the suite: sim_node -p envs:={e})')
+        print(f'  in-process A3C                     {local:8.1f} env steps/s')
+        print(f'  node suite, task starts (plain)    {plain:8.1f} env steps/s   ratio {plain / local:.2f} '
+              f'(goal >= 0.5)')
+        print(f'  node suite, full TRL (curriculum,  {full:8.1f} env steps/s   ratio {full / local:.2f} '
+              f'(goal >= 0.7)')
+        print('    tendency hints, submitted episodes)')
+    if len(rates) > 1:
+        e1 = args.envs[0]
+        for e, (local, plain, full) in rates.items():
+            print(f'  E = {e} against E = {e1}: in-process {local / rates[e1][0]:.2f} x, plain suite '
+                  f'{plain / rates[e1][1]:.2f} x, full TRL suite {full / rates[e1][2]:.2f} x')
     for label, (median, p90) in latency.items():
         print(f'tendency ~/evaluate, batch of 20 {label:15s}: median {median:.2f} ms, p90 {p90:.2f} ms')
     if train is not None:
