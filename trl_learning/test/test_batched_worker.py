@@ -158,3 +158,40 @@ def test_each_frame_is_encoded_once_for_the_network_and_the_revisit_kernel(monke
     obs = np.stack(r.next_observations)
     assert np.array_equal(shaper().shape(obs, np.zeros(len(obs)), torch.cat(r.next_inputs).numpy()).revisited,
                           shaper().shape(obs, np.zeros(len(obs))).revisited)
+
+
+def test_one_hint_call_serves_every_lane_and_each_lane_gets_its_own_hints():
+    """The batched worker asks hint_fn once per update for all lanes' steps (one EvaluateTendency request in
+    the node suite, not E) and hands each lane the hints of its own observations."""
+    from trl_learning.hybrid_reward import HybridReward
+    from trl_learning.trl_config import TRLConfig
+    calls = []
+
+    def hint(o):  # a fingerprint of the (egocentric) view, never 0
+        return 1.0 + float((o.ravel().astype(np.int64) * np.arange(o.size)).sum() % 997)
+
+    def hint_fn(batch):
+        calls.append(len(batch))
+        return np.array([hint(o) for o in batch])
+    ws = _lanes(3, max_steps=(3, 50, 50))
+    for w in ws:
+        w.shaper = HybridReward(TRLConfig(variant='trl', tendency_scale=0.5), 50, hint_fn=hint_fn,
+                                observation_encoding='maze_codes')
+    worker = BatchedWorker(ws)
+    shaped = []
+    rewards = Worker.rewards
+
+    def spy(lane, r, hints=None):
+        out = rewards(lane, r, hints)
+        shaped.append((r, out))
+        return out
+    Worker.rewards = spy
+    try:
+        worker.run_update()
+    finally:
+        Worker.rewards = rewards
+    assert calls == [3 + 5 + 5]  # one call: lane 0 was truncated after 3 steps, the others did t_max = 5
+    for r, out in shaped:  # a tendency term is 0 (a revisit) or this lane's own hint
+        tendency = out - np.array(r.task_rewards)
+        expected = 0.5 * np.array([hint(o) for o in r.next_observations])
+        assert np.all((tendency == 0) | np.isclose(tendency, expected)) and np.any(tendency != 0)

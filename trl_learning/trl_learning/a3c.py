@@ -291,12 +291,15 @@ class Worker:
             return True
         return False
 
-    def rewards(self, r: Rollout) -> np.ndarray:
+    def rewards(self, r: Rollout, hints: Optional[np.ndarray] = None) -> np.ndarray:
+        """The rollout's rewards, shaped if this lane has a shaper; `hints`: the tendency hints of its
+        next observations, if the caller fetched them (the batched worker, one call for all lanes)."""
         task = np.array(r.task_rewards)
         if self.shaper is None:
             return task
         encoded = torch.cat(r.next_inputs).numpy() if self._kernel_shares_encoding() else None
-        terms = self.shaper.shape(np.stack(r.next_observations), task, encoded)  # one hint batch per rollout
+        # one hint batch per rollout
+        terms = self.shaper.shape(np.stack(r.next_observations), task, encoded, hints=hints)
         if self.shaper.hint_fn is not None:
             self.episode_hinted += int((~terms.revisited).sum())
         return terms.total
@@ -399,12 +402,26 @@ class BatchedWorker:
                     out[i].bootstrap = float(v[k])
         return out
 
+    def hints(self, rs: List[Rollout]) -> List[Optional[np.ndarray]]:
+        """The tendency hints of every lane's rollout from one hint_fn call (in the node suite: one
+        EvaluateTendency request for the whole batch, not E); None per lane where there are no hints."""
+        shaper = self.lanes[0].shaper
+        if shaper is None or getattr(shaper, 'hint_fn', None) is None:
+            return [None] * len(rs)
+        hints = np.asarray(shaper.hint_fn(np.concatenate([np.stack(r.next_observations) for r in rs])),
+                           dtype=np.float64)
+        ends = np.cumsum([len(r.next_observations) for r in rs])
+        if hints.shape != (ends[-1],):
+            raise ValueError(f'hybrid reward: hint_fn gave {hints.shape} hints for {ends[-1]} steps')
+        return np.split(hints, ends[:-1])
+
     def run_update(self) -> List[EpisodeOutcome]:
         """Sync from the shared model, the lanes' rollouts, one update from the sum of their losses. Returns the
         outcomes of the episodes that ended."""
         pull(self.local, self.shared)
         rs = self.rollouts()
-        rewards = [lane.rewards(r) for lane, r in zip(self.lanes, rs)]
+        hints = self.hints(rs)
+        rewards = [lane.rewards(r, h) for lane, r, h in zip(self.lanes, rs, hints)]
         self.lanes[0].apply(lanes_loss(self.local, rs, rewards, self.config))  # one replay for all E lanes
         return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards)) if o]
 

@@ -62,9 +62,10 @@ class HybridReward:
         elif first_observation is not None:
             self.detector.observe(self._kernel_input(first_observation))
 
-    def shape(self, next_observations, task_rewards, kernel_inputs=None) -> RewardTerms:
+    def shape(self, next_observations, task_rewards, kernel_inputs=None, hints=None) -> RewardTerms:
         """Terms for a rollout segment: next_observations[t] is the state reached by step t; `kernel_inputs`,
-        if given, the same frames already encoded with this shaper's encoding."""
+        if given, the same frames already encoded with this shaper's encoding; `hints`, if given, hint_fn's
+        answer for next_observations, fetched by the caller (with other lanes' in one call)."""
         task = np.asarray(task_rewards, dtype=np.float64)
         obs = np.asarray(next_observations)
         if len(obs) != len(task) or (kernel_inputs is not None and len(kernel_inputs) != len(task)):
@@ -73,7 +74,7 @@ class HybridReward:
         revisited = np.array([self.detector.observe(f) for f in frames], dtype=bool)
         tendency = np.zeros_like(task)
         if self.hint_fn is not None and len(obs):
-            hints = np.asarray(self.hint_fn(obs), dtype=np.float64)
+            hints = np.asarray(self.hint_fn(obs) if hints is None else hints, dtype=np.float64)
             if hints.shape != task.shape:
                 raise ValueError(f'hybrid reward: hint_fn gave {hints.shape} hints for {task.shape} steps')
             tendency = np.where(revisited, 0.0, self.config.tendency_scale * hints)
