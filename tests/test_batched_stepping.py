@@ -203,7 +203,10 @@ def test_the_node_suite_trains_with_two_environments_per_worker(tmp_path):
     finally:
         sup.stop_all()
     metrics = rows(run / 'metrics.csv')
-    assert int(metrics[-1]['env_steps']) >= 1200
+    import torch
+    # the checkpoint counts every step; metrics.csv only those up to the last finished episode
+    saved = torch.load(run / 'policy.pt', weights_only=True)['counters']['global_steps']
+    assert saved >= 1200 and int(metrics[-1]['env_steps']) <= saved
     assert {int(r['worker']) for r in metrics} == {0, 1, 2, 3}, 'a lane finished no episode'
     assert all(v > 0 for v in counters.values()), counters
     print(f'\nnode suite, 2 workers x 2 environments, maze5: {len(metrics)} episodes, '
