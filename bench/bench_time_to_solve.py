@@ -52,7 +52,8 @@ def main():
     for e, runs in results.items():
         solved = [r for r in runs if r[0] is not None]
         if solved:
-            print(f'E = {e:2d}: solved {len(solved)}/{len(runs)}, median {statistics.median(w for w, _ in solved):.1f} s, '
+            wall = statistics.median(w for w, _ in solved)
+            print(f'E = {e:2d}: solved {len(solved)}/{len(runs)}, median {wall:.1f} s, '
                   f'{statistics.median(s for _, s in solved):,.0f} env steps')
         else:
             print(f'E = {e:2d}: solved 0/{len(runs)} within {args.budget:,} env steps')
