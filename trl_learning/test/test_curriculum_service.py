@@ -127,7 +127,9 @@ def test_mastery_needs_the_latest_outcome_of_most_starts():
 
 
 def test_bad_and_stale_reports_are_refused_and_not_counted():
-    service = CurriculumService(0.8, phase_episode_budget=3, first_generation=1)
+    published = []  # every status change is announced (the node publishes ~/phase_status), refusals too
+    service = CurriculumService(0.8, phase_episode_budget=3, first_generation=1,
+                                on_change=lambda s: published.append(s.refused_outcomes))
     out = {}
     t = threading.Thread(daemon=True, target=lambda: out.setdefault('r', service.train_phase(['a', 'b'])))
     t.start()
@@ -141,6 +143,7 @@ def test_bad_and_stale_reports_are_refused_and_not_counted():
     with pytest.raises(ValueError, match='phase_index 4'):
         service.report(ticket.start_id, 4, True)
     assert service.status().iterations == 0 and service.status().refused_outcomes == 6
+    assert published[-6:] == [1, 2, 3, 4, 5, 6]  # each refusal announced as it came
     service.report(ticket.start_id, 1, True)
     for _ in range(3):  # a replayed report counts once: it cannot fake mastery
         with pytest.raises(ValueError, match='reported already'):
@@ -154,7 +157,10 @@ def test_bad_and_stale_reports_are_refused_and_not_counted():
     assert not out['r'].mastered and out['r'].iterations == 3   # the budget ended the phase
     with pytest.raises(ValueError, match='stale'):
         service.report(x.start_id, 1, True)
-    assert service.status().refused_outcomes == 9  # a stale outcome is no offence
+    announced = len(published)
+    with pytest.raises(ValueError, match='stale'):
+        service.report(x.start_id, 1, True)
+    assert service.status().refused_outcomes == 9 and len(published) == announced  # a stale outcome is no offence
     idle = service.sample()  # between phases: old starts, tickets of the next phase
     assert idle.phase_index == 2 and idle.state in ('a', 'b')
 

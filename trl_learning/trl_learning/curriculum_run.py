@@ -1,10 +1,25 @@
 """The curriculum's run from start to end (no rclpy): resume or start, Alg. 1-3 (trl_loop.run_curriculum), then
 the final stage from the task start. curriculum_node runs it in a thread of its own, on an environment over its
 driver; everything the run decides is here, the node only builds the environment and answers services."""
+from trl_common.state_files import load_states
 from trl_learning.curriculum_files import RunLog, resume_point
 from trl_learning.curriculum_service import CurriculumClosed, CurriculumService
+from trl_learning.driver_env import DriverCurriculumEnv
 from trl_learning.trl_config import TRLConfig
 from trl_learning.trl_loop import ResumePoint, run_curriculum
+
+
+def open_env(driver, config):
+    """The curriculum's environment over `driver` (a state driver: trl_learning.ros.state_driver) for a
+    CurriculumNodeConfig: returns the driver's reset state (what goal and keyframes must look like), the
+    environment with the goal from config.goal_file, and the keyframes of config.keyframes_file (None: none)."""
+    template = driver.reset()
+    [(_, goal)] = load_states(config.goal_file, template, 'goal')[:1]
+    env = DriverCurriculumEnv(driver, goal, config.episode_counters, config.task_start_samples, config.nearby_steps)
+    keyframes = None
+    if config.keyframes_file:
+        keyframes = [env.fresh(s) for _, s in load_states(config.keyframes_file, template, 'keyframe')]
+    return template, env, keyframes
 
 
 def run_to_the_end(env, service: CurriculumService, trl: TRLConfig, run_log: RunLog, logger, *, final_window: int,

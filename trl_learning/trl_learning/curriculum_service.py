@@ -129,6 +129,17 @@ class CurriculumService:
         """Count one outcome. Returns True when it completed what the loop waited for (the phase advanced).
         ValueError for a start_id never handed out or reported already (counted in refused_outcomes), and for a
         stale one (nothing is counted then)."""
+        refused = self._refused
+        try:
+            completed = self._report(start_id, phase_index, success)
+        except ValueError:
+            if self._refused != refused:
+                self._changed()  # the status counts refused reports as they come
+            raise
+        self._changed()
+        return completed
+
+    def _report(self, start_id: int, phase_index: int, success: bool) -> bool:
         generation, serial = start_id >> SERIAL_BITS, start_id & ((1 << SERIAL_BITS) - 1)
         with self._cv:
             if serial >= self._handed.get(generation, 0):
@@ -145,7 +156,6 @@ class CurriculumService:
                 self._refuse(f'start_id {start_id}: reported already; counted once')
             completed = self._count(s, slot, bool(success))
             self._cv.notify_all()
-        self._changed()
         return completed
 
     def _refuse(self, message: str) -> None:

@@ -87,3 +87,16 @@ def observation_msg(obs: np.ndarray, encoding: str, stamp=None, frame_id: str = 
 
 def reward_msg(terms: dict) -> RewardTerms:
     return RewardTerms(total=float(sum(terms.values())), names=list(terms), values=[float(v) for v in terms.values()])
+
+
+def msg_from_fields(msg_type, source, stamp=None):
+    """A message whose fields (all but the header) are `source`'s attributes of the same names: a core status
+    or statistics object (trl_learning's CurriculumStatus -> PhaseStatus, StatsSnapshot -> TrainingStats). A
+    field the source lacks is an AttributeError naming it, so message and core cannot drift apart silently."""
+    msg = msg_type()
+    for name in msg_type.get_fields_and_field_types():
+        if name != 'header':
+            setattr(msg, name, getattr(source, name))
+    if stamp is not None:
+        msg.header.stamp = stamp
+    return msg

@@ -23,14 +23,13 @@ import threading
 from trl_common.reply_cache import ReplyCache
 from trl_common.ros.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
 from trl_common.ros.task_spec import receive_task_spec
-from trl_common.state_files import load_states
 from trl_learning.curriculum_config import REWARD_PARAMETERS, CurriculumNodeConfig
 from trl_learning.curriculum_files import RunLog, read_resume
-from trl_learning.curriculum_run import run_to_the_end
+from trl_learning.curriculum_run import open_env, run_to_the_end
 from trl_learning.curriculum_service import CurriculumService
-from trl_learning.driver_env import DriverCurriculumEnv
+from trl_learning.keyframe_mailbox import KeyframeMailbox
 from trl_learning.ros.remote_tendency import RemoteTendency
-from trl_learning.ros.state_driver import RosStateDriver
+from trl_learning.ros.state_driver import RosStateDriver, keyframe_check_link
 from trl_learning.ros.workers import Endpoints, WorkerLink
 from trl_learning.trl_config import TRLConfig
 
@@ -61,10 +60,7 @@ class CurriculumNode:
         self._status_lock = threading.Lock()
         self.service = CurriculumService(self.trl.mastery_threshold, self.config.phase_episode_budget,
                                          self.config.final_window, on_change=self._publish)
-        self.template = None            # the driver's reset state: what a keyframe must look like
-        self._new_keyframes = None      # set by ~/set_keyframes, taken by the loop before its next phase
-        self._keyframe_lock = threading.Lock()
-        self.driver = None              # the loop's RosStateDriver, once the driver answered
+        self.keyframes = KeyframeMailbox(self.config.max_keyframes)  # ~/set_keyframes -> the loop
         self._keyframe_link = None
         log = node.get_logger()
         node.create_service(SampleStart, '~/sample_start', guarded(log, self._sample))
@@ -93,63 +89,29 @@ class CurriculumNode:
         return response
 
     def _report(self, request, response):
-        refused = self.service.status().refused_outcomes
-        try:
-            response.phase_advanced = self.service.report(int(request.start_id), int(request.phase_index),
-                                                          bool(request.success), int(request.steps))
-        except ValueError:
-            if self.service.status().refused_outcomes != refused:
-                self._publish(self.service.status())  # the status counts refused reports as they come
-            raise
+        response.phase_advanced = self.service.report(int(request.start_id), int(request.phase_index),
+                                                      bool(request.success), int(request.steps))
         response.success = True
         return response
 
     def _set_keyframes(self, request, response):
         from trl_common.ros.convert import state_from_msg
         msg = request.keyframes
-        if msg.names and len(msg.names) != len(msg.keyframes):
-            raise ValueError(f'{len(msg.names)} names for {len(msg.keyframes)} keyframes')
-        if len(msg.keyframes) > self.config.max_keyframes:
-            raise ValueError(f'{len(msg.keyframes)} keyframes: at most {self.config.max_keyframes} '
-                             f'(parameter max_keyframes)')
-        if self.template is None or self.driver is None:
-            raise ValueError('the driver has not answered yet; try again when phase 1 has started')
-        states = [self.env.start_like(state_from_msg(key), self.template, f'keyframe {i}')
-                  for i, key in enumerate(msg.keyframes)]
-        self.driver.try_states(states, self._check_link())  # refused now, naming the keyframe, not mid-run
-        with self._keyframe_lock:
-            self._new_keyframes = states
+        response.message = self.keyframes.submit([state_from_msg(key) for key in msg.keyframes], msg.names,
+                                                 self._check_link())
         response.success = True
-        response.message = f'{len(states)} keyframes, used from the next phase on' if states else 'keyframes off'
         return response
 
-    def _check_link(self) -> WorkerLink:
-        """The service thread's own link to the driver (a WorkerLink belongs to one thread). Made, with its two
-        clients, when the node starts: discovery then happens before the first ~/set_keyframes, not inside it
-        (it took ~2 s, and the single-threaded node answers no worker meanwhile)."""
+    def _check_link(self):
         if self._keyframe_link is None:
-            from trl_msgs.srv import GetState, SetState
-            self._keyframe_link = WorkerLink(0, Endpoints(timeout_s=self.config.service_timeout_s,
-                                                          retry_after_s=self.config.service_retry_s),
-                                             node_name='curriculum_keyframe_check')
-            driver = self.config.driver.rstrip('/')
-            self._keyframe_link.client(SetState, f'{driver}/set_state')
-            self._keyframe_link.client(GetState, f'{driver}/get_state')
+            self._keyframe_link = keyframe_check_link(self.config.driver, self.config.service_timeout_s,
+                                                      self.config.service_retry_s)
         return self._keyframe_link
-
-    def _take_keyframes(self):
-        with self._keyframe_lock:
-            new, self._new_keyframes = self._new_keyframes, None
-        return new
 
     # ------------------------------------------------------------------ status
     def _publish(self, status) -> None:
-        msg = self.PhaseStatus(phase_index=status.phase_index, k=status.k, step_size=status.step_size,
-                               iterations=status.iterations, success_rate=status.success_rate,
-                               keyframe_jumps=status.keyframe_jumps, keyframes_left=status.keyframes_left,
-                               refused_outcomes=status.refused_outcomes, state=status.state,
-                               message=status.message)
-        msg.header.stamp = self.node.get_clock().now().to_msg()
+        from trl_common.ros.convert import msg_from_fields
+        msg = msg_from_fields(self.PhaseStatus, status, self.node.get_clock().now().to_msg())
         with self._status_lock:
             self.status_pub.publish(msg)
             self.run_log.status(status)
@@ -162,15 +124,8 @@ class CurriculumNode:
             link = WorkerLink(0, Endpoints(timeout_s=cfg.service_timeout_s, retry_after_s=cfg.service_retry_s),
                               node_name='curriculum_loop')
             driver = RosStateDriver(link, cfg.driver, cfg.num_actions)
-            self.template = driver.reset()
-            [(_, goal)] = load_states(cfg.goal_file, self.template, 'goal')[:1]
-            self.env = DriverCurriculumEnv(driver, goal, cfg.episode_counters, cfg.task_start_samples,
-                                           cfg.nearby_steps)
-            self.driver = driver  # ~/set_keyframes may check keyframes on it from now on
-            keyframes = None
-            if cfg.keyframes_file:
-                keyframes = [self.env.fresh(s) for _, s in load_states(cfg.keyframes_file, self.template,
-                                                                       'keyframe')]
+            template, env, keyframes = open_env(driver, cfg)
+            self.keyframes.open(env, template, driver)  # ~/set_keyframes may check keyframes from now on
             tendency = RemoteTendency(link, cfg.tendency, self.service, log) if self.trl.uses_tendency else None
         except Exception as exc:  # a refused goal, a dead driver: the status says why, the node stays up
             log.error(f'curriculum failed: {type(exc).__name__}: {exc}')
@@ -179,9 +134,9 @@ class CurriculumNode:
                 link.close()
             return
         try:
-            run_to_the_end(self.env, self.service, self.trl, self.run_log, log, final_window=cfg.final_window,
-                           tendency=tendency, keyframes=keyframes, resume_data=self.resume, template=self.template,
-                           keyframe_updates=self._take_keyframes)
+            run_to_the_end(env, self.service, self.trl, self.run_log, log, final_window=cfg.final_window,
+                           tendency=tendency, keyframes=keyframes, resume_data=self.resume, template=template,
+                           keyframe_updates=self.keyframes.take)
         finally:
             link.close()
 

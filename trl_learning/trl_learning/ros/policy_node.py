@@ -24,8 +24,7 @@ import time
 from trl_learning.a3c import A3C, A3CConfig
 from trl_learning.networks import encode_observation
 from trl_learning.policy_config import PolicyNodeConfig, check_a3c
-from trl_learning.ros.workers import (CurriculumStartSource, HookFactory, ShaperFactory, SimEnvFactory,
-                                      SimServiceEnv, WorkerLink, check_drivers)
+from trl_learning.ros.workers import SimServiceEnv, WorkerLink, check_drivers, worker_parts
 from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
 from trl_learning.trl_config import TRLConfig
 from trl_common.ros.node_runtime import declare_config, field_docs, run_working_node
@@ -62,11 +61,6 @@ class PolicyNode:
         self.last_publish = 0.0
         self.run = None
 
-    @property
-    def encoding(self) -> str:
-        """The image encoding on the wire (the driver's)."""
-        return self.spec.image_encoding
-
     # ------------------------------------------------------------------ shared
     def _read_task_spec(self, link: WorkerLink) -> None:
         """The driver's task (lane 0's driver's ~/task_spec): the action count, step limit and observation
@@ -92,14 +86,9 @@ class PolicyNode:
         if self.stats is None or (not force and now - self.last_publish < 1.0):
             return
         self.last_publish = now
-        s = self.stats.snapshot(now)
-        msg = self.TrainingStats(env_steps=s.env_steps, episodes=s.episodes, steps_per_second=s.steps_per_second,
-                                 success_rate=s.success_rate, window_episodes=s.window_episodes,
-                                 mean_task_return=s.mean_task_return,
-                                 mean_tendency_return=s.mean_tendency_return, hint_rate=s.hint_rate,
-                                 phase_index=s.phase_index)
-        msg.header.stamp = self.node.get_clock().now().to_msg()
-        self.stats_pub.publish(msg)
+        from trl_common.ros.convert import msg_from_fields
+        self.stats_pub.publish(msg_from_fields(self.TrainingStats, self.stats.snapshot(now),
+                                               self.node.get_clock().now().to_msg()))
 
     def on_outcome(self, outcome) -> None:
         self.run.on_outcome(outcome)
@@ -121,12 +110,13 @@ class PolicyNode:
                                     f'{self.a3c_config.envs_per_worker} environments, variant {cfg.variant}, '
                                     f'input {a3c.model.input_shape}')
 
+        # the image encoding on the wire is the driver's
+        parts = worker_parts(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.spec.image_encoding,
+                             self.a3c_config.observation_encoding)
+
         def chunk(steps):
-            a3c.train(SimEnvFactory(endpoints), steps,
-                      ShaperFactory(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.encoding,
-                                    self.a3c_config.observation_encoding),
-                      CurriculumStartSource(endpoints), outcome_sink=self.on_outcome, timeout_s=7 * 24 * 3600.0,
-                      hook_factory=HookFactory(endpoints, self.encoding), should_stop=self.should_stop)
+            a3c.train(steps=steps, **parts, outcome_sink=self.on_outcome, timeout_s=7 * 24 * 3600.0,
+                      should_stop=self.should_stop)
         try:
             self.run.train(chunk, cfg.checkpoint_every_steps, cfg.max_env_steps, self.should_stop)
         finally:

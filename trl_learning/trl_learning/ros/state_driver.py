@@ -46,3 +46,15 @@ class RosStateDriver:
                         raise ValueError(f'{what} {i}: the driver refuses it: {exc}') from exc
             finally:
                 self.set_state(saved, link)
+
+
+def keyframe_check_link(prefix: str, timeout_s: float, retry_after_s: float) -> ServiceLink:
+    """The link on which ~/set_keyframes checks keyframes on the driver (a link belongs to one thread: the
+    service thread's, not the loop's). Made with its two clients when the node starts, so that discovery happens
+    then and not inside the first request (it took ~2 s, and the single-threaded node answers no worker
+    meanwhile)."""
+    from trl_msgs.srv import GetState, SetState
+    link = ServiceLink('curriculum_keyframe_check', timeout_s, retry_after_s)
+    link.client(SetState, f'{prefix.rstrip("/")}/set_state')
+    link.client(GetState, f'{prefix.rstrip("/")}/get_state')
+    return link

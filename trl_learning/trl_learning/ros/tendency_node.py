@@ -37,9 +37,9 @@ from trl_msgs.action import TrainTendency
 from trl_msgs.msg import PhaseStatus
 from trl_msgs.srv import EvaluateTendency, SubmitEpisodes
 
-from trl_learning.networks import MAZE_CODES, encode_observation
 from trl_learning.tendency import TendencyClassifier
 from trl_learning.tendency_config import TendencyNodeConfig
+from trl_learning.tendency_inputs import ClassifierInputs
 from trl_learning.tendency_service import TendencyService
 from trl_common.ros.node_runtime import clip, declare_config, guarded, run_node
 from trl_common.reply_cache import ReplyCache
@@ -53,14 +53,9 @@ class TendencyNode(Node):
         self.config = cfg = declare_config(self, TendencyNodeConfig).validate()  # read-only, described
         if cfg.task_spec:
             cfg.serve(receive_task_spec_on(self, cfg.task_spec, cfg.task_spec_timeout_s), cfg.task_spec)
-        shape = tuple(cfg.obs_shape)
-        # what the classifier sees: (H, W, 3) -> (3, H, W); Maze codes -> 5 one-hot channels (scaled by 1/255 as
-        # grey levels, codes 0..4 would be near-zero inputs that a few updates cannot separate)
-        self.one_hot = cfg.observation_encoding == 'maze_codes'
-        if self.one_hot:
-            self.net_shape = (MAZE_CODES,) + shape
-        else:
-            self.net_shape = (shape[2], shape[0], shape[1]) if len(shape) == 3 else shape
+        self.inputs = ClassifierInputs(cfg.obs_shape, cfg.encoding, cfg.observation_encoding,
+                                       cfg.max_request_observations)
+        self.net_shape = self.inputs.net_shape
         self.classifier = TendencyClassifier(self.net_shape, cfg.hint_mapping, cfg.learning_rate, cfg.epochs,
                                              seed=cfg.seed, max_observations=cfg.max_train_observations)
         model_path = pathlib.Path(cfg.run_dir) / 'tendency.pt' if cfg.run_dir else None
@@ -85,31 +80,9 @@ class TendencyNode(Node):
 
     def _batch(self, observations) -> np.ndarray:
         """Observation messages -> one checked array in the classifier's layout."""
-        if len(observations) > self.config.max_request_observations:
-            raise ValueError(f'{len(observations)} observations in one request: at most '
-                             f'{self.config.max_request_observations} (max_request_observations)')
-        images = []
-        for i, obs in enumerate(observations):
-            if obs.image.encoding != self.config.encoding:
-                raise ValueError(clip(f'observation {i}: encoding {obs.image.encoding!r}, this node takes '
-                                      f'{self.config.encoding!r}', 200))
-            try:
-                img = image_from_msg(obs.image)
-            except ValueError as exc:
-                raise ValueError(f'observation {i}: {exc}') from exc
-            if list(img.shape) != list(self.config.obs_shape):
-                raise ValueError(f'observation {i}: image of shape {tuple(img.shape)}, this node takes '
-                                 f'{tuple(self.config.obs_shape)}')
-            if self.one_hot:
-                if img.size and int(img.max()) >= MAZE_CODES:  # one-hot would make such cells all-zero inputs
-                    raise ValueError(f'observation {i}: Maze code {int(img.max())}, codes are 0..{MAZE_CODES - 1}')
-                img = encode_observation(img, 'maze_codes')
-            elif img.ndim == 3:
-                img = img.transpose(2, 0, 1)
-            images.append(img)
-        if not images:
-            raise ValueError('no observations in the request')
-        return self.classifier.check_batch(np.stack(images))
+        self.inputs.check_count(len(observations))  # before any is decoded
+        frames = [(o.image.encoding, lambda o=o: image_from_msg(o.image)) for o in observations]
+        return self.classifier.check_batch(self.inputs.batch(frames))
 
     def _evaluate(self, request, response):
         probs, hints = self.core.hints(self._batch(request.observations))
@@ -121,10 +94,7 @@ class TendencyNode(Node):
     def _submit(self, request, response):
         if not request.episodes:
             raise ValueError('no episodes in the request')
-        total = sum(len(e.observations) for e in request.episodes)
-        if total > self.config.max_request_observations:
-            raise ValueError(f'{total} observations in one request: at most {self.config.max_request_observations}'
-                             f' (max_request_observations)')
+        self.inputs.check_count(sum(len(e.observations) for e in request.episodes))
         phases = {int(e.phase_index) for e in request.episodes}
         if len(phases) != 1:
             raise ValueError(f'episodes of phases {sorted(phases)[:5]} in one request: one phase at a time')

@@ -214,3 +214,14 @@ class HookFactory:
 
     def __call__(self, worker_id: int) -> OutcomeHook:
         return OutcomeHook(self.endpoints, self.encoding)
+
+
+def worker_parts(endpoints: Endpoints, trl_config, max_episode_steps: int, wire_encoding: str,
+                 observation_encoding: str) -> dict:
+    """What A3C.train takes to run its workers through the node suite (keyword arguments): each lane's driver,
+    its hybrid reward with hints from the tendency node, start states from the curriculum, the episode hook.
+    `wire_encoding`: the drivers' image encoding; `observation_encoding`: what the network and kernel see."""
+    return dict(env_factory=SimEnvFactory(endpoints),
+                shaper_factory=ShaperFactory(endpoints, trl_config, max_episode_steps, wire_encoding,
+                                             observation_encoding),
+                start_source=CurriculumStartSource(endpoints), hook_factory=HookFactory(endpoints, wire_encoding))

@@ -1,0 +1,108 @@
+"""One environment of sim_node: its four driver services, topics and latched task spec, under a namespace below
+the node ('' = the node's own name, the one-environment case). The task logic is trl_sim's pure core; this only
+translates messages."""
+from rclpy.node import Node
+from sensor_msgs.msg import CameraInfo, Image, JointState
+from trl_msgs.msg import Action
+from trl_msgs.srv import GetState, Reset, SetState, Step
+
+from trl_common.ros import convert as ros_convert
+from trl_common.ros.node_runtime import guarded
+from trl_common.reply_cache import ReplyCache
+from trl_common.ros.task_spec import publish_task_spec
+
+
+class EnvServer:
+    """One environment's services and topics under `ns` below the node ('' : the node's own name)."""
+
+    def __init__(self, node: Node, task, ns: str, frame_id: str, free_run: bool):
+        self.node, self.task, self.frame_id = node, task, frame_id
+        self.encoding = task.observation_spec.encoding
+        self.has_joints = bool(task.get_state().joint_names)
+        at = f'~/{ns}/' if ns else '~/'
+        self.image_pub = node.create_publisher(Image, at + 'image_raw', 10)
+        self.info_pub = node.create_publisher(CameraInfo, at + 'camera_info', 10)
+        self.joint_pub = node.create_publisher(JointState, at + 'joint_states', 10)
+        # the task's facts, latched: the learner's nodes read their action count, shapes and encodings here
+        self.spec_pub = publish_task_spec(node, task.spec(), at + 'task_spec')
+        # reset, step and set_state change the task: a retried request (its reply was lost) is answered from
+        # the cache, not applied twice; get_state only reads. One cache per service: a request_id that a client
+        # reused on another service must not get that service's reply (a Reset.Response handed to the Step
+        # service makes rclpy's send_response raise TypeError in the executor, and the node died of it)
+        self.replies = {name: ReplyCache() for name in ('reset', 'step', 'set_state')}
+        log = node.get_logger()
+        node.create_service(Reset, at + 'reset', guarded(log, self._reset, self.replies['reset']))
+        node.create_service(Step, at + 'step', guarded(log, self._step, self.replies['step']))
+        node.create_service(SetState, at + 'set_state', guarded(log, self._set_state, self.replies['set_state']))
+        node.create_service(GetState, at + 'get_state', guarded(log, self._get_state))
+        self.latest_action = None
+        if free_run:
+            node.create_subscription(Action, at + 'action', self._on_action, 10)
+
+    # ----------------------------------------------------------------------------- services
+    def _stamp(self):
+        return self.node.get_clock().now().to_msg()
+
+    def _observation(self, obs):
+        stamp = self._stamp()
+        msg = ros_convert.observation_msg(obs, self.encoding, stamp, self.frame_id)
+        # topics cost a serialisation each per step: skipped while nobody listens (lock-step training)
+        if self.image_pub.get_subscription_count():
+            self.image_pub.publish(msg.image)
+        if self.info_pub.get_subscription_count():
+            info = CameraInfo()
+            info.header = msg.image.header
+            info.height, info.width = msg.image.height, msg.image.width
+            self.info_pub.publish(info)
+        if self.has_joints and self.joint_pub.get_subscription_count():  # no state copy when unheard
+            joints = ros_convert.state_to_msg(self.task.get_state(), stamp).joints
+            joints.header.stamp = stamp
+            self.joint_pub.publish(joints)
+        return msg
+
+    def _reset(self, request, response):
+        obs = self.task.reset(int(request.seed) if request.use_seed else None)
+        response.observation = self._observation(obs)
+        response.state = ros_convert.state_to_msg(self.task.get_state(), self._stamp())
+        response.success = True
+        return response
+
+    def _action(self, action: Action) -> int:
+        if action.continuous:
+            raise ValueError(f'{self.task.name} takes discrete actions; got {len(action.continuous)} continuous '
+                             f'values')
+        return self.task.action_spec.check(int(action.discrete))
+
+    def _step(self, request, response):
+        result = self.task.step(self._action(request.action))
+        response.observation = self._observation(result.observation)
+        response.reward = ros_convert.reward_msg(result.reward_terms)
+        response.terminated, response.truncated = bool(result.terminated), bool(result.truncated)
+        response.success = True
+        return response
+
+    def _set_state(self, request, response):
+        obs = self.task.set_state(ros_convert.state_from_msg(request.state))
+        response.observation = self._observation(obs)
+        response.success = True
+        return response
+
+    def _get_state(self, request, response):
+        response.state = ros_convert.state_to_msg(self.task.get_state(), self._stamp())
+        response.success = True
+        return response
+
+    # ----------------------------------------------------------------------------- free run
+    def _on_action(self, msg: Action):
+        try:
+            self.latest_action = self._action(msg)
+        except ValueError as exc:
+            self.node.get_logger().warning(f'ignored action: {exc}')
+
+    def free_run_tick(self):
+        if self.latest_action is None:
+            return  # a driver holds still until it is told what to do
+        result = self.task.step(self.latest_action)
+        self._observation(result.observation)
+        if result.terminated or result.truncated:
+            self.task.reset()
