@@ -230,3 +230,18 @@ def refuse_unknown_parameters(node, hints: dict = None) -> None:
         hints = hints or {}
         said = '; '.join(f'{name}{" (" + hints[name] + ")" if name in hints else ""}' for name in unknown[:8])
         raise ValueError(f'{node.get_name()} has no parameter {said}')
+
+
+def declare_checked(node, cls, prefix: str = '', **kwargs):
+    """declare_config, then the config's validate(); its errors name the ROS parameter ('A3CConfig.t_max = 0'
+    becomes 'parameter a3c.t_max = 0'), for the one-line exit 2."""
+    try:
+        return declare_config(node, cls, prefix=prefix, **kwargs).validate()
+    except ValueError as exc:
+        raise ValueError(str(exc).replace(f'{cls.__name__}.', f'parameter {prefix}')) from exc
+
+
+def latched_qos():
+    """Depth 1, reliable, transient local: a late subscriber gets the latest message (task spec, phase status)."""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    return QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)

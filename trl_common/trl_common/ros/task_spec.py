@@ -9,8 +9,8 @@ from trl_common.task_types import TaskSpec
 
 
 def qos():
-    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-    return QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL, reliability=ReliabilityPolicy.RELIABLE)
+    from trl_common.ros.node_runtime import latched_qos
+    return latched_qos()
 
 
 def spec_to_msg(spec: TaskSpec):

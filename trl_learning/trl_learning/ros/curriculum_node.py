@@ -5,8 +5,7 @@
 Services (bad input: success = false and a message; nothing is counted or changed then):
   ~/sample_start    trl_msgs/srv/SampleStart     the next start state for a policy worker
   ~/report_outcome  trl_msgs/srv/ReportOutcome   how the episode from that start ended
-  ~/set_keyframes   trl_msgs/srv/SetKeyframes    replace the keyframes (Alg. 3; empty = off), used from the
-                                                 next phase on
+  ~/set_keyframes   trl_msgs/srv/SetKeyframes    replace the keyframes (Alg. 3; empty = off) from the next phase
 Topic: ~/phase_status (trl_msgs/PhaseStatus), transient local: a late subscriber gets the latest status.
 Calls: the random walks go through its own driver's ~/reset, ~/set_state, ~/step, ~/get_state (parameter
 `driver`), the calls a robot driver offers; after each phase, the tendency node's ~/train (variant trl).
@@ -21,7 +20,7 @@ import sys
 import threading
 
 from trl_common.reply_cache import ReplyCache
-from trl_common.ros.node_runtime import declare_config, guarded, refuse_unknown_parameters, run_node
+from trl_common.ros.node_runtime import declare_checked, guarded, latched_qos, refuse_unknown_parameters, run_node
 from trl_common.ros.task_spec import receive_task_spec
 from trl_learning.curriculum_config import REWARD_PARAMETERS, CurriculumNodeConfig
 from trl_learning.curriculum_files import RunLog, read_resume
@@ -37,26 +36,20 @@ from trl_learning.trl_config import TRLConfig
 class CurriculumNode:
     def __init__(self):
         import rclpy
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         from trl_msgs.msg import PhaseStatus
         from trl_msgs.srv import ReportOutcome, SampleStart, SetKeyframes
         self.node = self.ros_node = node = rclpy.create_node('curriculum_node')
-        self.config = declare_config(node, CurriculumNodeConfig).validate()
-        try:
-            # the reward constants are the policy node's (and hint_mapping the tendency node's): not declared
-            # here, so that setting them on the curriculum is refused rather than silently ignored
-            self.trl = declare_config(node, TRLConfig, skip=REWARD_PARAMETERS).validate()
-        except ValueError as exc:
-            raise ValueError(str(exc).replace('TRLConfig.', 'parameter ')) from exc
+        self.config = declare_checked(node, CurriculumNodeConfig)
+        # the reward constants are the policy node's (and hint_mapping the tendency node's): not declared here,
+        # so that setting them on the curriculum is refused rather than silently ignored
+        self.trl = declare_checked(node, TRLConfig, skip=REWARD_PARAMETERS)
         refuse_unknown_parameters(node, {name: f'set it on the {owner}' for name, owner in REWARD_PARAMETERS.items()})
         run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None
         self.run_log = RunLog(run_dir)
         # a corrupt resume file is refused now, naming it
         self.resume = read_resume(run_dir / 'curriculum.json') if run_dir is not None else None
-        qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                         reliability=ReliabilityPolicy.RELIABLE)
         self.PhaseStatus = PhaseStatus
-        self.status_pub = node.create_publisher(PhaseStatus, '~/phase_status', qos)
+        self.status_pub = node.create_publisher(PhaseStatus, '~/phase_status', latched_qos())
         self._status_lock = threading.Lock()
         self.service = CurriculumService(self.trl.mastery_threshold, self.config.phase_episode_budget,
                                          self.config.final_window, on_change=self._publish)

@@ -27,7 +27,7 @@ from trl_learning.policy_config import PolicyNodeConfig, check_a3c
 from trl_learning.ros.workers import SimServiceEnv, WorkerLink, check_drivers, worker_parts
 from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
 from trl_learning.trl_config import TRLConfig
-from trl_common.ros.node_runtime import declare_config, field_docs, run_working_node
+from trl_common.ros.node_runtime import declare_checked, declare_config, field_docs, run_working_node
 from trl_common.ros.task_spec import receive_task_spec
 
 
@@ -45,12 +45,8 @@ class PolicyNode:
         from trl_msgs.msg import TrainingStats
         self.node = rclpy.create_node('policy_node')
         self.config = declare_config(self.node, PolicyNodeConfig, descriptions=_descriptions()).validate()
-        try:
-            # observation_encoding '': the driver's task_spec's (set, it must agree with it)
-            self.a3c_config = declare_config(self.node, A3CConfig, prefix='a3c.',
-                                             defaults=A3CConfig(observation_encoding='')).validate()
-        except ValueError as exc:
-            raise ValueError(str(exc).replace('A3CConfig.', 'parameter a3c.')) from exc
+        # observation_encoding '': the driver's task_spec's (set, it must agree with it)
+        self.a3c_config = declare_checked(self.node, A3CConfig, 'a3c.', defaults=A3CConfig(observation_encoding=''))
         check_a3c(self.a3c_config)
         self.spec = None  # the driver's task, read from its task_spec at the start of train / evaluate
         self.run_dir = pathlib.Path(self.config.run_dir) if self.config.run_dir else None

@@ -32,7 +32,6 @@ import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from trl_msgs.action import TrainTendency
 from trl_msgs.msg import PhaseStatus
 from trl_msgs.srv import EvaluateTendency, SubmitEpisodes
@@ -41,7 +40,7 @@ from trl_learning.tendency import TendencyClassifier
 from trl_learning.tendency_config import TendencyNodeConfig
 from trl_learning.tendency_inputs import ClassifierInputs
 from trl_learning.tendency_service import TendencyService
-from trl_common.ros.node_runtime import clip, declare_config, guarded, run_node
+from trl_common.ros.node_runtime import clip, declare_config, guarded, latched_qos, run_node
 from trl_common.reply_cache import ReplyCache
 from trl_common.ros.convert import image_from_msg
 from trl_common.ros.task_spec import receive_task_spec_on
@@ -73,10 +72,8 @@ class TendencyNode(Node):
                                    cancel_callback=lambda _: CancelResponse.ACCEPT,
                                    callback_group=ReentrantCallbackGroup())
         if cfg.curriculum:
-            qos = QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL,
-                             reliability=ReliabilityPolicy.RELIABLE)
             self.create_subscription(PhaseStatus, f'{cfg.curriculum.rstrip("/")}/phase_status', self._on_status,
-                                     qos, callback_group=data)
+                                     latched_qos(), callback_group=data)
 
     def _batch(self, observations) -> np.ndarray:
         """Observation messages -> one checked array in the classifier's layout."""
