@@ -3,9 +3,9 @@
 in the same run (issue: fast learner), and where a step's time goes.
 
 Rates: 2 workers (processes), t_max 20, episodes from the task start, the App. D network of each task: the Maze
-network on maze40, the MuJoCo network on grasp (64 x 64 depth). Rate = env steps between the first and the last
-finished episode of a run / the wall time between them (process start-up not counted; a run with fewer than two
-episodes falls back to all steps / all time, which counts the start-up).
+network on maze40, the MuJoCo network on grasp (64 x 64 depth). Rate = env steps from the first finished episode
+to the end of the run / the wall time between them (process start-up not counted; a run whose first episode ends
+in its last fifth falls back to all steps / all time, which counts the start-up).
 
 Profile (--profile E): one worker in this process, E lanes, for --profile-seconds per task, its time split into
 env (Task.step: simulation and rendering in-process), acting forward passes, the worker's own bookkeeping
@@ -41,9 +41,9 @@ def rate(network, encoding, shape, actions, factory, steps, envs):
                         seed=0), shape, actions)
     t0 = time.monotonic()
     outcomes = a3c.train(factory, steps, timeout_s=3600)
-    wall = time.monotonic() - t0
-    if len(outcomes) >= 2 and outcomes[-1].wall_time > outcomes[0].wall_time:
-        return (outcomes[-1].global_steps - outcomes[0].global_steps) / (outcomes[-1].wall_time - outcomes[0].wall_time)
+    end, wall = time.time(), time.monotonic() - t0
+    if outcomes and end - outcomes[0].wall_time > 0.2 * wall:
+        return (a3c.global_steps - outcomes[0].global_steps) / (end - outcomes[0].wall_time)
     return a3c.global_steps / wall
 
 
