@@ -53,6 +53,13 @@ class KeyframeScheme:
         p = np.stack([self.env.state_vector(s) for s in phase]).astype(np.float64)
         return [coverage(p, q, self.config.kernel_sigma, self.config.kernel_delta) for q in self._vectors]
 
+    def mark_used(self, j: int) -> None:
+        """Take the remaining set at position j out and count it as a jump: a resumed run's sets that the run it
+        continues jumped to (trl_loop). last_jump_index is left as it is."""
+        self.remaining.pop(j)
+        self._vectors.pop(j)
+        self.jumps += 1
+
     def jump(self, phase: Sequence[State]) -> Optional[List[State]]:
         """The next phase Q_j if the current phase covers a remaining keyframe set, else None."""
         if not self.remaining or not len(phase):

@@ -5,6 +5,8 @@
         P_{i+1} <- Q_j if P_i covers keyframe set Q_j (Alg. 3) else PhaseAdministrator(P_i, N_i)   (Alg. 2)
         train from P_{i+1} with the hybrid reward; update T (then drop the phase's data); i <- i + 1
 
+(_CurriculumRun.run below is this loop, one method per step.)
+
 Variants (TRLConfig.variant): 'trl' as above; 'rcg' (Florensa et al. 2017) trains each phase on its new starts
 plus old starts replayed from every earlier phase, with no tendency reward, and so keeps a growing history;
 'plain' keeps neither. TRLConfig.step_size_mode = 'fixed' replaces Eq. 4 by a constant x (Fig. 4's ablation).
@@ -91,6 +93,196 @@ def _vectors(env: CurriculumEnv, states: Sequence[State]) -> np.ndarray:
     return np.stack([np.asarray(env.state_vector(s), dtype=np.float64) for s in states])
 
 
+class _CurriculumRun:
+    """One run of the loop. Its state is P_i (`current`) and N_i (`n_i`), the earlier N's, the keyframe sets
+    not yet jumped to, the failed extensions in a row, and RCG's history. Each method is one step of Alg. 1-3,
+    and run() is the loop itself. Every rng draw comes from this run's `rng`, in the order the loop makes them:
+    the keyframe sets' SampleNearby (again when they are replaced), P_1's, each phase's RCG replay picks and
+    each extension's samples and walks."""
+
+    def __init__(self, env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tendency: Optional[Tendency],
+                 keyframes: Optional[Sequence[State]], on_phase: Optional[Callable[[PhaseRecord], None]],
+                 record_states: bool, on_phase_start: Optional[Callable[[PhaseStart], None]],
+                 on_checkpoint: Optional[Callable[[ResumePoint], None]], resume: Optional[ResumePoint],
+                 keyframe_updates: Optional[Callable[[], Optional[Sequence[State]]]]):
+        config.validate()
+        if config.uses_tendency and tendency is None:
+            raise ValueError("variant 'trl' needs a tendency classifier")
+        self.env, self.trainer, self.config, self.tendency = env, trainer, config, tendency
+        self.on_phase, self.on_phase_start, self.on_checkpoint = on_phase, on_phase_start, on_checkpoint
+        self.record_states, self.resume, self.keyframe_updates = record_states, resume, keyframe_updates
+        # a resumed run draws from a different stream than the run it continues (same seed would replay phase 1's)
+        self.rng = np.random.default_rng([config.seed, resume.phases_done] if resume else config.seed)
+        self.administrator = PhaseAdministrator(config)
+        self.scheme = KeyframeScheme(keyframes, env, config, self.rng) if keyframes is not None else None
+        self.off_jumps = 0  # jumps made while keyframes were on, when ~/set_keyframes has turned them off since
+        self.keyframes = keyframes
+        self.keyframe_ids = list(range(len(keyframes))) if keyframes is not None else []  # ids of scheme.remaining
+        if resume is not None and self.scheme is not None:
+            self.drop_used_keyframes(resume.keyframes_used)
+        self.task_vectors = _vectors(env, env.task_start_states())
+        self.history: List[State] = []   # RCG's replay of every earlier start state; stays empty for TRL and plain
+        self.earlier_n: List[float] = []
+        self.phases: List[PhaseRecord] = []
+        self.offset = 0                  # phases trained before a resume
+        self.current: Sequence[State] = []
+        self.n_i = 0.0
+        self.failures = 0
+
+    def run(self) -> CurriculumResult:
+        cfg = self.config
+        if self.resume is None:  # Alg. 1: P_1 <- SampleNearby(s^g, K); train pi from P_1 with r^f; train T
+            self.start_from_goal()
+        else:                    # or go on from the last checkpoint, with the next extension
+            self.restore(self.resume)
+        self.checkpoint()
+        while not self.meets_task():  # while P_i does not meet P^task (Eq. 1)
+            if self.phases_done >= cfg.max_phases:
+                return self.result('failed', f'max_phases = {cfg.max_phases} reached before P_task')
+            self.take_keyframe_updates()  # Q_1 .. Q_n replaced from outside ([] = off)
+            jump = self.keyframe_jump()   # Alg. 3: P_i covers a remaining Q_j (Eq. 5)?
+            if jump is not None:
+                self.next_phase(jump, 'keyframe', 0)  # P_{i+1} <- Q_j
+                continue
+            ext = self.extend()           # Alg. 2: P_{i+1} <- PhaseAdministrator(P_i, N_i), x_i by Eq. 4
+            if ext.status == 'failed':    # too few walks passed alpha < SuccessRate < beta
+                self.failures += 1
+                if self.failures >= cfg.max_failed_extensions:
+                    return self.result('failed', f'{self.failures} extensions in a row failed the alpha/beta '
+                                       f'filter; last: {ext.message}')
+                self.retry(ext)           # P_i again; N_i grows, so Eq. 4 then picks a shorter walk
+                continue
+            self.failures = 0
+            self.next_phase(*self.extension_or_task(ext), ext.step_size, ext)  # P_{i+1} <- the extension
+        return self.result('done', f'P_{self.phases_done} meets P_task')
+
+    # --- the steps of run() -------------------------------------------------------------------------------------
+
+    @property
+    def phases_done(self) -> int:
+        return len(self.phases) + self.offset
+
+    @property
+    def keyframe_jumps(self) -> int:
+        return self.scheme.jumps if self.scheme else self.off_jumps
+
+    def meets_task(self) -> bool:
+        return meets(_vectors(self.env, self.current), self.task_vectors, self.config)
+
+    def result(self, status: str, message: str) -> CurriculumResult:
+        return CurriculumResult(status, message, self.phases, self.keyframe_jumps, list(self.current))
+
+    def start_from_goal(self):
+        """Alg. 1's first phase: P_1 <- SampleNearby(s^g, K), trained with the environment's reward alone."""
+        self.current = self.env.sample_nearby(self.env.goal_state(), self.config.phase_size, self.rng)
+        self.n_i = float(self.train_phase(self.current, 'goal', 0).iterations)
+
+    def restore(self, resume: ResumePoint):
+        if not resume.current:
+            raise ValueError('resume: the saved phase holds no start states')
+        self.offset, self.current, self.n_i = resume.phases_done, list(resume.current), float(resume.n_i)
+        self.earlier_n, self.failures = list(resume.earlier_n), resume.failures
+
+    def drop_used_keyframes(self, used: Sequence[int]):
+        """A resumed run's keyframe sets that its earlier run jumped to (ids in the given keyframe order)."""
+        for j in sorted(used, reverse=True):
+            if j not in self.keyframe_ids:
+                raise ValueError(f'resume: keyframe set {j} does not exist ({len(self.keyframe_ids)} sets)')
+            pos = self.keyframe_ids.index(j)
+            self.scheme.mark_used(pos)
+            self.keyframe_ids.pop(pos)
+
+    def take_keyframe_updates(self):
+        """Keyframe sets replaced from outside (curriculum_node's ~/set_keyframes); [] turns the scheme off."""
+        new_keyframes = self.keyframe_updates() if self.keyframe_updates else None
+        if new_keyframes is None:
+            return
+        jumps = self.keyframe_jumps  # the count goes on across replaced (or switched-off) keyframe sets
+        self.scheme = KeyframeScheme(new_keyframes, self.env, self.config, self.rng) if len(new_keyframes) else None
+        if self.scheme:
+            self.scheme.jumps = jumps
+        else:
+            self.off_jumps = jumps
+        self.keyframes, self.keyframe_ids = list(new_keyframes), list(range(len(new_keyframes)))
+
+    def keyframe_jump(self) -> Optional[List[State]]:
+        """Alg. 3: the first remaining Q_j that P_i covers (J(P_i) > 0.3 K, Eq. 5), taken out of R; else None."""
+        jump = self.scheme.jump(self.current) if self.scheme else None
+        if jump is not None:
+            self.keyframe_ids.pop(self.scheme.last_jump_index)
+        return jump
+
+    def extend(self) -> Extension:
+        """Alg. 2 (with TRLConfig.candidate_budget's bounded retries): K new starts walked x_i steps from P_i."""
+        return self.administrator.extend(self.current, self.n_i, self.earlier_n, self.env, self.trainer.success_rate,
+                                         self.rng)
+
+    def extension_or_task(self, ext: Extension):
+        """The next phase's starts and source: the extension, or P^task itself when the extension was 'easy', the
+        config probes the task start then, and the policy masters it already (the run then ends)."""
+        if ext.status == 'easy' and self.config.probe_task_start_when_easy:
+            starts = list(self.env.task_start_states())
+            rate = float(np.mean([self.trainer.success_rate(s, self.config.success_rollouts) for s in starts]))
+            if rate >= self.config.success_upper:
+                return starts, 'task'
+        return ext.states, 'extension'
+
+    def next_phase(self, states: Sequence[State], source: str, x: int, extension: Optional[Extension] = None):
+        """i <- i + 1: P_{i+1} is trained (train_phase) and becomes P_i, with N_i its iterations."""
+        self.earlier_n.append(self.n_i)
+        self.current = states
+        self.n_i = float(self.train_phase(states, source, x, extension).iterations)
+        self.checkpoint()
+
+    def retry(self, ext: Extension):
+        """A failed extension: P_i is trained again and the iterations add to N_i."""
+        self.n_i += self.train_phase(self.current, 'retry', ext.step_size, ext).iterations
+        self.checkpoint()
+
+    def train_phase(self, states: Sequence[State], source: str, x: int,
+                    extension: Optional[Extension] = None) -> PhaseRecord:
+        """Train pi from `states` ('trl': hybrid reward from phase 2 on), then update T with its episodes."""
+        cfg, tendency = self.config, self.tendency
+        starts = list(states)
+        # RCG's replay: about rcg_replay_fraction of the training starts, at least one; none for a fraction of 0
+        if cfg.keeps_history and self.history and cfg.rcg_replay_fraction > 0:
+            n_old = int(round(cfg.rcg_replay_fraction / (1 - cfg.rcg_replay_fraction) * len(starts)))
+            picks = self.rng.integers(len(self.history), size=max(1, n_old))
+            starts += [self.history[int(p)] for p in picks]
+        # Phase 1 trains with the environment's reward alone (Alg. 1): the classifier has seen nothing yet.
+        index = self.phases_done + 1
+        hint_fn = tendency.hints if (cfg.uses_tendency and index > 1) else None
+        if self.on_phase_start:
+            self.on_phase_start(PhaseStart(index, source, x, len(states), self.keyframe_jumps,
+                                           len(self.scheme.remaining) if self.scheme else 0, list(states)))
+        result = self.trainer.train_phase(starts, hint_fn, cfg.mastery_threshold)
+        if cfg.uses_tendency:
+            for episode in result.episodes:
+                tendency.add_episode(episode.observations, episode.success)
+            if result.episodes or result.episodes_held_remotely:
+                tendency.update()  # and the phase's data is dropped inside
+        if cfg.keeps_history:
+            self.history.extend(states)
+        record = PhaseRecord(index=index, source=source, size=len(states), step_size=x,
+                             iterations=result.iterations, mastered=result.mastered,
+                             training_starts=len(starts), history_size=len(self.history),
+                             tendency_held=tendency.held_observations if tendency is not None else 0,
+                             extension=extension if self.record_states or extension is None
+                             else dataclasses.replace(extension, states=[]),
+                             states=list(states) if self.record_states else [])
+        self.phases.append(record)
+        if self.on_phase:
+            self.on_phase(record)
+        return record
+
+    def checkpoint(self):
+        """After every trained phase: the ResumePoint that run_curriculum(resume=...) goes on from."""
+        if self.on_checkpoint:
+            used = [j for j in range(len(self.keyframes or [])) if j not in self.keyframe_ids]
+            self.on_checkpoint(ResumePoint(self.phases_done, list(self.current), self.n_i, list(self.earlier_n), used,
+                                           self.failures))
+
+
 def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tendency: Optional[Tendency] = None,
                    keyframes: Optional[Sequence[State]] = None,
                    on_phase: Optional[Callable[[PhaseRecord], None]] = None,
@@ -99,129 +291,6 @@ def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tend
                    on_checkpoint: Optional[Callable[[ResumePoint], None]] = None,
                    resume: Optional[ResumePoint] = None,
                    keyframe_updates: Optional[Callable[[], Optional[Sequence[State]]]] = None) -> CurriculumResult:
-    config.validate()
-    if config.uses_tendency and tendency is None:
-        raise ValueError("variant 'trl' needs a tendency classifier")
-    # a resumed run draws from a different stream than the run it continues (same seed would replay phase 1's)
-    rng = np.random.default_rng([config.seed, resume.phases_done] if resume else config.seed)
-    administrator = PhaseAdministrator(config)
-    scheme = KeyframeScheme(keyframes, env, config, rng) if keyframes is not None else None
-    off_jumps = 0  # jumps made while keyframes were on, when ~/set_keyframes has turned them off since
-
-    def jumps_now() -> int:
-        return scheme.jumps if scheme else off_jumps
-    keyframe_ids = list(range(len(keyframes))) if keyframes is not None else []  # ids of scheme.remaining
-    if resume is not None and scheme is not None:
-        for j in sorted(resume.keyframes_used, reverse=True):
-            if j not in keyframe_ids:
-                raise ValueError(f'resume: keyframe set {j} does not exist ({len(keyframe_ids)} sets)')
-            pos = keyframe_ids.index(j)
-            scheme.remaining.pop(pos)
-            scheme._vectors.pop(pos)
-            keyframe_ids.pop(pos)
-            scheme.jumps += 1
-    task_vectors = _vectors(env, env.task_start_states())
-    history: List[State] = []   # RCG's replay of every earlier start state; stays empty for TRL and plain
-    earlier_n: List[float] = []
-    phases: List[PhaseRecord] = []
-
-    def train(states, source, x, extension=None) -> PhaseRecord:
-        starts = list(states)
-        # RCG's replay: about rcg_replay_fraction of the training starts, at least one; none for a fraction of 0
-        if config.keeps_history and history and config.rcg_replay_fraction > 0:
-            n_old = int(round(config.rcg_replay_fraction / (1 - config.rcg_replay_fraction) * len(starts)))
-            picks = rng.integers(len(history), size=max(1, n_old))
-            starts += [history[int(p)] for p in picks]
-        # Phase 1 trains with the environment's reward alone (Alg. 1): the classifier has seen nothing yet.
-        index = len(phases) + 1 + offset
-        hint_fn = tendency.hints if (config.uses_tendency and index > 1) else None
-        if on_phase_start:
-            on_phase_start(PhaseStart(index, source, x, len(states), jumps_now(),
-                                      len(scheme.remaining) if scheme else 0, list(states)))
-        result = trainer.train_phase(starts, hint_fn, config.mastery_threshold)
-        if config.uses_tendency:
-            for episode in result.episodes:
-                tendency.add_episode(episode.observations, episode.success)
-            if result.episodes or result.episodes_held_remotely:
-                tendency.update()  # and the phase's data is dropped inside
-        if config.keeps_history:
-            history.extend(states)
-        record = PhaseRecord(index=index, source=source, size=len(states), step_size=x,
-                             iterations=result.iterations, mastered=result.mastered,
-                             training_starts=len(starts), history_size=len(history),
-                             tendency_held=tendency.held_observations if tendency is not None else 0,
-                             extension=extension if record_states or extension is None
-                             else dataclasses.replace(extension, states=[]),
-                             states=list(states) if record_states else [])
-        phases.append(record)
-        if on_phase:
-            on_phase(record)
-        return record
-
-    def checkpoint():
-        if on_checkpoint:
-            used = [j for j in range(len(keyframes or [])) if j not in keyframe_ids]
-            on_checkpoint(ResumePoint(len(phases) + offset, list(current), n_i, list(earlier_n), used, failures))
-
-    if resume is None:
-        offset = 0
-        current = env.sample_nearby(env.goal_state(), config.phase_size, rng)
-        record = train(current, 'goal', 0)
-        n_i = float(record.iterations)
-        failures = 0
-    else:
-        if not resume.current:
-            raise ValueError('resume: the saved phase holds no start states')
-        offset, current, n_i = resume.phases_done, list(resume.current), float(resume.n_i)
-        earlier_n, failures = list(resume.earlier_n), resume.failures
-    checkpoint()
-    while not meets(_vectors(env, current), task_vectors, config):
-        if len(phases) + offset >= config.max_phases:
-            return CurriculumResult('failed', f'max_phases = {config.max_phases} reached before P_task',
-                                    phases, jumps_now(), list(current))
-        new_keyframes = keyframe_updates() if keyframe_updates else None
-        if new_keyframes is not None:  # replaced from outside (curriculum_node's ~/set_keyframes); [] = off
-            jumps = jumps_now()  # the count goes on across replaced (or switched-off) keyframe sets
-            scheme = KeyframeScheme(new_keyframes, env, config, rng) if len(new_keyframes) else None
-            if scheme:
-                scheme.jumps = jumps
-            else:
-                off_jumps = jumps
-            keyframes, keyframe_ids = list(new_keyframes), list(range(len(new_keyframes)))
-        jump = scheme.jump(current) if scheme else None
-        if jump is not None:
-            earlier_n.append(n_i)
-            current = jump
-            keyframe_ids.pop(scheme.last_jump_index)
-            record = train(current, 'keyframe', 0)
-            n_i = float(record.iterations)
-            checkpoint()
-            continue
-        ext = administrator.extend(current, n_i, earlier_n, env, trainer.success_rate, rng)
-        if ext.status == 'failed':
-            failures += 1
-            if failures >= config.max_failed_extensions:
-                return CurriculumResult('failed', f'{failures} extensions in a row failed the alpha/beta filter; '
-                                        f'last: {ext.message}', phases, jumps_now(),
-                                        list(current))
-            record = train(current, 'retry', ext.step_size, ext)  # same phase again; N_i grows
-            n_i += record.iterations
-            checkpoint()
-            continue
-        failures = 0
-        earlier_n.append(n_i)
-        source = 'extension'
-        if ext.status == 'easy' and config.probe_task_start_when_easy:
-            starts = list(env.task_start_states())
-            rate = float(np.mean([trainer.success_rate(s, config.success_rollouts) for s in starts]))
-            if rate >= config.success_upper:  # the task start is mastered already: train on P_task and end
-                current, source = starts, 'task'
-            else:
-                current = ext.states
-        else:
-            current = ext.states
-        record = train(current, source, ext.step_size, ext)
-        n_i = float(record.iterations)
-        checkpoint()
-    return CurriculumResult('done', f'P_{len(phases) + offset} meets P_task', phases, jumps_now(),
-                            list(current))
+    """Alg. 1 (with Alg. 3's keyframes when given) from the goal, or from `resume`, until P_i meets P^task."""
+    return _CurriculumRun(env, trainer, config, tendency, keyframes, on_phase, record_states, on_phase_start,
+                          on_checkpoint, resume, keyframe_updates).run()
