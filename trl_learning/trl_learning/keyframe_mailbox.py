@@ -37,7 +37,7 @@ class KeyframeMailbox:
         return f'{len(states)} keyframes, used from the next phase on' if states else 'keyframes off'
 
     def take(self):
-        """The keyframes accepted since the last take (an empty list: keyframes off), or None."""
+        """The keyframes accepted since they were last taken (an empty list: keyframes off), or None."""
         with self._lock:
             new, self._new = self._new, None
         return new
