@@ -6,8 +6,16 @@ its own ROS_DOMAIN_ID and local-only discovery, before anything imports rclpy, a
 import os
 
 # Domain ids 1..100 are safe with Fast DDS's default port mapping; pick one from the pid unless the caller
-# set TRL_TEST_DOMAIN_ID on purpose.
-os.environ['ROS_DOMAIN_ID'] = os.environ.get('TRL_TEST_DOMAIN_ID', str(1 + os.getpid() % 100))
+# set TRL_TEST_DOMAIN_ID on purpose. Under pytest-xdist (`./trl test` runs 2 workers) the workers of one run get
+# neighbouring ids from the run's shared id, so they never hear each other either.
+_worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+if _worker.startswith('gw') and _worker[2:].isdigit() and 'PYTEST_XDIST_TESTRUNUID' in os.environ:
+    _workers = max(1, int(os.environ.get('PYTEST_XDIST_WORKER_COUNT', '1')))
+    _base = int(os.environ['PYTEST_XDIST_TESTRUNUID'][:8], 16) % max(1, 100 // _workers)
+    _domain = 1 + (_base * _workers + int(_worker[2:])) % 100
+else:
+    _domain = 1 + os.getpid() % 100
+os.environ['ROS_DOMAIN_ID'] = os.environ.get('TRL_TEST_DOMAIN_ID', str(_domain))
 # Loopback-only DDS sockets, the default env.sh sets too (docs/network.md); TRL_NETWORK=multi-host leaves it out.
 # With that profile discovery is the profile's (SYSTEM_DEFAULT, unicast to 127.0.0.1): LOCALHOST would make
 # rmw_fastrtps add a UDP transport of its own bound to all interfaces.
@@ -18,3 +26,15 @@ if os.environ.get('TRL_NETWORK') != 'multi-host':
 _loopback = os.path.realpath(os.environ.get('FASTRTPS_DEFAULT_PROFILES_FILE', '')) == _profile
 os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'SYSTEM_DEFAULT' if _loopback else 'LOCALHOST'
 os.environ.setdefault('MUJOCO_GL', 'egl')
+
+# The longest tests first: with 2 xdist workers one of them takes the end-to-end run while the other works
+# through the rest, instead of the run's tail waiting for it.
+LONG_FIRST = ('tests/test_trl_train_system.py', 'trl_learning/test/test_a3c.py', 'tests/test_batched_stepping.py',
+              'tests/test_multi_client_loss.py', 'tests/test_service_fuzz.py')
+
+
+def pytest_collection_modifyitems(config, items):
+    def rank(item):
+        path = item.nodeid.split('::')[0]
+        return LONG_FIRST.index(path) if path in LONG_FIRST else len(LONG_FIRST)
+    items.sort(key=rank)  # stable: the order within each file is kept

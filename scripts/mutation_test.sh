@@ -10,13 +10,14 @@
 # and a [mutmut] setup.cfg are copied to the work dir and mutmut (which copies them again into ./mutants) runs
 # there. mutmut is pinned and installed with `pip install --target` into MUT_PKGS, never into the project venv
 # (and not in requirements.lock). It mutates whole files; for a3c.py the score counts only Worker.rollout, Worker.act,
-# Worker.rewards and Worker.loss (the A3C rollout and loss), the rest of the file is listed apart.
+# Worker.record and Worker.rewards (the A3C rollout), the rest of the file is listed apart; the loss is a3c_loss.
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 MUTMUT_VERSION=3.8.1
-MODULES=(kernel hybrid_reward phase_administrator keyframes trl_loop returns a3c)
-TESTS=(kernel hybrid_reward phase_administrator keyframes trl_loop variant_wiring returns a3c_glue mutation_gaps)
-A3C_METHODS='rollout|act|rewards|loss'
+MODULES=(kernel hybrid_reward phase_administrator keyframes trl_loop returns a3c a3c_loss)
+TESTS=(kernel hybrid_reward phase_administrator keyframes trl_loop variant_wiring returns a3c_glue mutation_gaps
+       batched_worker)
+A3C_METHODS='rollout|act|record|rewards'
 
 set +u; . "$ROOT/env.sh"; set -u
 PKGS="${MUT_PKGS:-/tmp/trl-mutmut-pkgs}"
@@ -37,7 +38,7 @@ for meta in sorted(Path('trl_learning').glob('*.py.meta')):
         status = status_by_exit_code[code]
         mod = meta.name[:-len('.py.meta')]
         if mod == 'a3c':
-            mod = 'a3c (Worker.rollout/act/rewards/loss)' if methods.search(name) else 'a3c (rest, not scored)'
+            mod = 'a3c (Worker.rollout/act/record/rewards)' if methods.search(name) else 'a3c (rest, not scored)'
         rows.setdefault(mod, Counter())[status] += 1
         if status not in ('killed', 'caught by type check', 'not checked') and 'rest, not scored' not in mod:
             rows.setdefault('_survivors', Counter())[f'{status}: {name}'] += 1
