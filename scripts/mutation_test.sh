@@ -14,7 +14,8 @@
 set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 MUTMUT_VERSION=3.8.1
-MODULES=(kernel hybrid_reward phase_administrator keyframes trl_loop returns a3c a3c_loss)
+# MUT_MODULES="a3c_loss trl_loop" scores only those (a rerun after a change to them)
+read -r -a MODULES <<< "${MUT_MODULES:-kernel hybrid_reward phase_administrator keyframes trl_loop returns a3c a3c_loss}"
 TESTS=(kernel hybrid_reward phase_administrator keyframes trl_loop variant_wiring returns a3c_glue mutation_gaps
        batched_worker)
 A3C_METHODS='rollout|act|record|rewards'
