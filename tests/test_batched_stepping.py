@@ -8,10 +8,16 @@ sim_node with -p envs:=E hosts E of them under ~/env<k>/).
   that driver's step service and does not hang; the other lanes' steps were answered.
 - A policy_node whose workers have more lanes than their sim node hosts environments exits 2 at start, one line
   naming a3c.envs_per_worker and the missing service.
+- Lanes that are environments of one sim node serving ~/step_batch (check_drivers finds them) step in one
+  StepBatch call per round, only the lanes stepped that round; a refused batch is a DriverRefused and a silent
+  node a ServiceError, both naming step_batch; drivers without ~/step_batch (robot drivers) are stepped per lane.
 - The node suite end to end with envs_per_worker 2: `trl train`'s plan (2 sim nodes with envs:=2, curriculum,
-  tendency, policy) trains, and every lane's episodes come from its own environment.
+  tendency, policy) trains through the sim nodes' ~/step_batch, and every lane's episodes come from its own
+  environment.
 """
+import dataclasses
 import os
+import signal
 import subprocess
 import time
 
@@ -22,7 +28,7 @@ from trl_msgs.srv import Step
 from helpers.ros_proc import REPO, start_process, stop_process
 from helpers.stub_driver import StubDriver
 from trl_common.ros import convert
-from trl_common.ros.driver_client import DriverClient
+from trl_common.ros.driver_client import DriverClient, DriverRefused
 from trl_common.ros.service_link import ServiceError, ServiceLink
 
 pytestmark = pytest.mark.ros
@@ -118,9 +124,10 @@ def test_the_steps_of_e_environments_overlap():
     ('silent', r'worker 0: ServiceError: {p}/env2/step: no answer to \d+ attempts within 6.0 s'),
 ])
 def test_a_worker_whose_driver_refuses_or_hangs_names_it_and_does_not_hang(tmp_path, mode, needle):
-    """Lanes 0 and 1: a sim_node with envs:=2; lane 2: a driver that refuses every step, or never answers."""
+    """Lanes 0 and 1: a sim_node with envs:=2, stepped through its ~/step_batch; lane 2: a driver of its own (no
+    step_batch) that refuses every step, or never answers."""
     from trl_learning.a3c import A3C, A3CConfig
-    from trl_learning.ros.workers import Endpoints, SimEnvFactory
+    from trl_learning.ros.workers import Endpoints, SimEnvFactory, check_drivers
     ns = f'/bad{mode}{os.getpid()}'
     prefix = f'{ns}/sim_node'
     sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-p', 'envs:=2', '-r',
@@ -133,6 +140,9 @@ def test_a_worker_whose_driver_refuses_or_hangs_names_it_and_does_not_hang(tmp_p
             env.reset()
         endpoints = Endpoints(sim_node_format=prefix, curriculum='', tendency='', timeout_s=6.0, retry_after_s=1.0,
                               envs_per_worker=3)
+        batched = check_drivers(probe, endpoints, 1)
+        assert batched == (0, 1)  # the sim node hosts two environments; env2 is another driver's
+        endpoints = dataclasses.replace(endpoints, step_batch_lanes=batched)
         a3c = A3C(A3CConfig(workers=1, envs_per_worker=3, t_max=5), (5, 9, 9), 4)
         started = time.monotonic()
         with pytest.raises(RuntimeError, match=needle.format(p=prefix)):
@@ -144,6 +154,80 @@ def test_a_worker_whose_driver_refuses_or_hangs_names_it_and_does_not_hang(tmp_p
     finally:
         probe.close()
         bad.close()
+        assert stop_process(sim) == 0, (tmp_path / 'sim.log').read_text()[-2000:]
+
+
+@pytest.mark.timeout(120)
+def test_lanes_of_one_sim_node_step_in_one_call_and_drivers_without_step_batch_per_lane(tmp_path):
+    """A sim_node with envs:=3: check_drivers batches its three lanes; each round is one StepBatch call for the
+    lanes stepped in it (lane 1, its episode over, sits one out); a refused batch is a DriverRefused naming
+    step_batch in every lane of the round and steps none; a node that does not answer is a ServiceError naming
+    step_batch after timeout_s. Two stub drivers without ~/step_batch: not batched, each lane its own ~/step."""
+    from trl_learning.ros.workers import Endpoints, SimServiceEnv, WorkerLink, check_drivers
+    ns = f'/batchlanes{os.getpid()}'
+    node = f'{ns}/a/sim_node'
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-p', 'envs:=3', '-r',
+                         f'__ns:={ns}/a'], tmp_path / 'sim.log')
+    stubs = [StubDriver(f'{ns}/b/sim_node/env{k}', 'ok') for k in range(2)]
+    sim_end = Endpoints(sim_node_format=node, curriculum='', tendency='', timeout_s=5.0, retry_after_s=1.0,
+                        envs_per_worker=3)
+    stub_end = dataclasses.replace(sim_end, sim_node_format=f'{ns}/b/sim_node', envs_per_worker=2)
+    probe = ServiceLink('batch_lanes_probe', timeout_s=30.0)
+    link_a = WorkerLink(0, sim_end, node_name='batch_lanes_a')
+    link_b = WorkerLink(0, stub_end, node_name='batch_lanes_b')
+    stopped = False
+    try:
+        drivers = [DriverClient(probe, f'{node}/env{k}') for k in range(3)]
+        for driver in drivers:  # up (its start takes seconds) before the 5 s clock of the links runs
+            driver.reset()
+
+        def counters():
+            return [convert.state_from_msg(d.get_state().state).extra_values[2] for d in drivers]
+        batched = check_drivers(link_a, sim_end, 1)
+        assert batched == (0, 1, 2)
+        assert check_drivers(link_b, stub_end, 1) == ()  # no ~/step_batch: per lane
+        link_a.endpoints = dataclasses.replace(sim_end, step_batch_lanes=batched)
+        envs = [SimServiceEnv(link_a, lane) for lane in range(3)]
+        for env in envs:
+            env.reset_to(None)
+        stepper = link_a.steppers[node]
+        for active in ([0, 1, 2], [0, 1, 2], [0, 2]):
+            for i in active:
+                envs[i].step_async(2)
+            steps = [envs[i].step_wait() for i in active]
+            assert all(s.observation.shape == (9, 9) and 'task' in s.reward_terms for s in steps)
+        assert stepper.calls == 3 and counters() == [3, 2, 3]
+        envs[0].step_async(9)
+        envs[2].step_async(1)
+        for i in (0, 2):  # the whole batch was refused: each lane of the round hears of it
+            with pytest.raises(DriverRefused, match=rf'^{node}/step_batch refused: step_batch: env 0: action 9 '):
+                envs[i].step_wait()
+        assert counters() == [3, 2, 3]
+        envs[1].step_async(2)
+        assert not envs[1].step_wait().terminated and counters() == [3, 3, 3]
+        os.kill(sim.pid, signal.SIGSTOP)
+        stopped = True
+        envs[1].step_async(2)
+        with pytest.raises(ServiceError, match=rf'^{node}/step_batch: no answer to \d+ attempts within 5.0 s'):
+            envs[1].step_wait()
+        os.kill(sim.pid, signal.SIGCONT)
+        stopped = False
+        lanes = [SimServiceEnv(link_b, lane) for lane in range(2)]
+        assert all(env.batch is None for env in lanes)
+        for env in lanes:
+            env.reset_to(None)
+        for _ in range(3):
+            for env in lanes:
+                env.step_async(1)
+            assert all(env.step_wait().reward_terms == {'task': 0.0} for env in lanes)
+        assert [stub.steps for stub in stubs] == [3, 3] and not link_b.steppers
+    finally:
+        if stopped:
+            os.kill(sim.pid, signal.SIGCONT)
+        for lnk in (probe, link_a, link_b):
+            lnk.close()
+        for stub in stubs:
+            stub.close()
         assert stop_process(sim) == 0, (tmp_path / 'sim.log').read_text()[-2000:]
 
 
@@ -209,5 +293,10 @@ def test_the_node_suite_trains_with_two_environments_per_worker(tmp_path):
     assert saved >= 1200 and int(metrics[-1]['env_steps']) <= saved
     assert {int(r['worker']) for r in metrics} == {0, 1, 2, 3}, 'a lane finished no episode'
     assert all(v > 0 for v in counters.values()), counters
+    # the lanes of each sim node were stepped through its ~/step_batch, one call per worker step
+    policy_log = (run / 'logs' / 'policy_node.log').read_text()
+    assert "lanes [0, 1, 2, 3] step through their sim node's ~/step_batch" in policy_log, policy_log[-3000:]
+    for w in range(2):
+        assert 'first ~/step_batch served: envs [0, 1]' in (run / 'logs' / f'sim_worker{w}.log').read_text()
     print(f'\nnode suite, 2 workers x 2 environments, maze5: {len(metrics)} episodes, '
           f'{metrics[-1]["env_steps"]} env steps, {took:.1f} s with start-up')

@@ -170,9 +170,74 @@ def test_a_sim_node_with_three_environments_serves_three_independent_drivers(tmp
         four = ('reset', 'step', 'set_state', 'get_state')
         assert {f'/multi/sim_node/env{k}/{s}' for k in range(3) for s in four} <= services
         assert '/multi/sim_node/step' not in services  # with envs > 1 the node's own name is no driver
+        assert '/multi/sim_node/step_batch' in services  # but it steps its environments in one call
     finally:
         link.close()
         assert stop_process(proc) == 0, (tmp_path / 'multi.log').read_text()
+
+
+def test_step_batch_steps_the_named_environments_once_and_refuses_a_bad_batch_whole(tmp_path):
+    """-p envs:=3, ~/step_batch: one call steps exactly the environments it names, in its order, and answers what
+    single ~/env<k>/step calls on a twin node answer; a repeated request_id is answered from the cache, not
+    stepped again; a malformed batch is refused whole, naming the problem, and changes no environment."""
+    from trl_msgs.srv import StepBatch
+    from trl_common.ros.driver_client import DriverClient
+    from trl_common.ros.service_link import ServiceLink
+    procs = {ns: start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-p', 'envs:=3',
+                                '-r', f'__ns:=/{ns}'], tmp_path / f'{ns}.log') for ns in ('batch', 'twin')}
+    link = ServiceLink('step_batch_client', timeout_s=30.0)
+    try:
+        batch = [DriverClient(link, f'/batch/sim_node/env{k}') for k in range(3)]
+        twin = [DriverClient(link, f'/twin/sim_node/env{k}') for k in range(3)]
+        for env in batch + twin:
+            env.reset()
+        client = link.client(StepBatch, '/batch/sim_node/step_batch')
+        assert client.wait_for_service(timeout_sec=30.0)
+
+        def states(envs):
+            return [list(env.get_state().state.extra_values) for env in envs]  # row, col, steps
+
+        def call(envs, actions, request_id=0):
+            actions = [a if isinstance(a, Action) else Action(discrete=a) for a in actions]
+            request = StepBatch.Request(envs=envs, actions=actions, request_id=request_id)
+            return call_service(link.node, link.executor, client, request)
+
+        def same(got, single):
+            assert (image_from_msg(got.observation.image) == image_from_msg(single.observation.image)).all()
+            assert (list(got.reward.names), list(got.reward.values)) == (list(single.reward.names),
+                                                                         list(single.reward.values))
+            assert (got.terminated, got.truncated) == (single.terminated, single.truncated)
+
+        probe = call([], [])
+        assert probe.success and probe.environments == 3 and not probe.results  # steps nothing
+        assert states(batch) == [[0.0, 3.0, 0.0]] * 3
+        for a2, a0 in ((2, 1), (2, 2), (3, 2), (1, 0), (2, 2)):  # env 1 is never named
+            answer = call([2, 0], [a2, a0])
+            assert answer.success and answer.environments == 3 and len(answer.results) == 2, answer.message
+            same(answer.results[0], twin[2].step(a2))
+            same(answer.results[1], twin[0].step(a0))
+        assert states(batch) == states(twin) and states(batch)[1] == [0.0, 3.0, 0.0]
+        assert states(batch)[0][2] == states(batch)[2][2] == 5.0
+        first = call([0, 1], [2, 2], request_id=4242)
+        stepped = states(batch)
+        again = call([0, 1], [2, 2], request_id=4242)  # a retry after a lost reply: answered, not stepped again
+        assert again == first and states(batch) == stepped
+        assert stepped[0][2] == 6.0 and stepped[1][2] == 1.0
+        for envs, actions, needle in (
+                ([0, 1], [2], 'step_batch: 2 envs but 1 actions'),
+                ([0, 3], [2, 2], 'step_batch: env 3 out of range (this node hosts envs 0 .. 2)'),
+                ([1, 0, 1], [2, 2, 2], 'step_batch: env 1 named twice'),
+                ([0, 2], [2, 9], 'step_batch: env 2: action 9 out of range'),
+                ([2, 1], [1, Action(continuous=[0.5])], 'step_batch: env 1: maze7 takes discrete actions')):
+            refused = call(envs, actions, request_id=0)
+            assert not refused.success and refused.message.startswith(needle), (needle, refused.message)
+            assert not refused.results and states(batch) == stepped, needle  # nothing stepped, not even env 0
+        assert batch[1].step(2).success  # the environments still serve their own ~/step
+    finally:
+        link.close()
+        for ns, proc in procs.items():
+            assert stop_process(proc) == 0, (tmp_path / f'{ns}.log').read_text()
+    assert 'first ~/step_batch served: envs [2, 0]' in (tmp_path / 'batch.log').read_text()
 
 
 def test_sigterm_stops_the_node_cleanly(tmp_path):

@@ -19,10 +19,12 @@ set(msg_files
   "msg/KeyframeSet.msg"
   "msg/TrainingStats.msg"
   "msg/TaskSpec.msg"
+  "msg/StepResult.msg"
 )
 set(srv_files
   "srv/Reset.srv"
   "srv/Step.srv"
+  "srv/StepBatch.srv"
   "srv/SetState.srv"
   "srv/GetState.srv"
   "srv/EvaluateTendency.srv"

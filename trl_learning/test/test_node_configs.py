@@ -98,3 +98,7 @@ def test_each_lane_has_a_driver_of_its_own():
     cells = Endpoints(sim_node_format='/cell{worker}/arm{env}/', envs_per_worker=2)
     assert cells.driver(3) == '/cell1/arm1/'
     assert len({Endpoints(envs_per_worker=4).driver(lane) for lane in range(12)}) == 12  # never shared
+    # batched stepping is only for the lanes that are environments of one sim node (the default format, E > 1)
+    assert [three.batch_node(w) for w in range(2)] == ['/trl/worker0/sim_node', '/trl/worker1/sim_node']
+    assert Endpoints().batch_node(0) is None and robots.batch_node(0) is None and cells.batch_node(1) is None
+    assert three.step_batch_lanes == ()  # none until check_drivers found the nodes' ~/step_batch

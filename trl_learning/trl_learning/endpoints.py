@@ -5,8 +5,14 @@ driver is `sim_node_format` with {worker} = w, {env} = k and {lane} = w * E + k.
 {env} nor {lane} (the default, /trl/worker{worker}/sim_node) is worker w's sim node, and with E > 1 lane k is its
 environment k, the namespace env<k> under it (a sim_node started with -p envs:=E serves /trl/worker0/sim_node/env0/
 step ...). E robots, one driver each: a format with {lane} (/robot{lane}/driver) or {worker} and {env}.
+
+Batched stepping: in that default mapping with E > 1, lane k's environment is environment k of worker w's sim
+node `batch_node(w)`, and a sim node that serves ~/step_batch steps all its lanes in one call. Which lanes do is
+decided once at start (trl_learning.ros.workers.check_drivers, into `step_batch_lanes`); every other lane steps
+its own driver's ~/step.
 """
 import dataclasses
+from typing import Optional, Tuple
 
 PLACEHOLDERS = ('worker', 'env', 'lane')
 
@@ -46,6 +52,15 @@ class Endpoints:
     retry_after_s: float = 1.0
     sample_retry_s: float = 0.05               # wait between SampleStart calls while there is no start
     envs_per_worker: int = 1                   # E: lanes per worker (a3c.envs_per_worker)
+    # lanes that step through their sim node's ~/step_batch (one call per worker step), set by check_drivers
+    step_batch_lanes: Tuple[int, ...] = ()
+
+    def batch_node(self, worker: int) -> Optional[str]:
+        """Worker `worker`'s multi-environment sim node, whose environment k is lane k (the default mapping with
+        E > 1), or None where the lanes' drivers are not environments of one node (E = 1, {env} or {lane})."""
+        if self.envs_per_worker == 1 or '{env}' in self.sim_node_format or '{lane}' in self.sim_node_format:
+            return None
+        return self.sim_node_format.format(worker=worker).rstrip('/')
 
     def driver(self, lane: int) -> str:
         """The driver prefix of lane `lane` (= worker * E + k)."""

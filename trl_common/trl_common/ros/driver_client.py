@@ -73,3 +73,58 @@ class DriverClient:
     def get_state(self, link=None):
         """The driver's current state. The response: state."""
         return self._call(self.GetState, 'get_state', self.GetState.Request(), link)
+
+
+class BatchStepper:
+    """A multi-environment driver's `<node>/step_batch` (trl_msgs/StepBatch: a sim_node with -p envs:=E > 1),
+    shared by the lanes that step its environments: one call per round instead of one per environment.
+
+    `put(env, action)` records a lane's action; the first `take(env)` of a round sends one StepBatch for every
+    environment with an action recorded (those not put this round, e.g. lanes whose episode ended, are not
+    stepped) and hands each its trl_msgs/StepResult; the other lanes' `take` return theirs. A refused batch is a
+    DriverRefused naming the service and quoting the driver; no answer within the link's timeout_s is a
+    ServiceError naming it (ServiceLink), raised by the `take` of every lane of that round. Retries keep the
+    request_id (ServiceLink), so the driver's reply cache never steps a batch twice."""
+
+    def __init__(self, link: ServiceLink, node_prefix: str):
+        from trl_msgs.msg import Action
+        from trl_msgs.srv import StepBatch
+        self.link, self.name = link, f'{node_prefix.rstrip("/")}/step_batch'
+        self.StepBatch, self.Action = StepBatch, Action
+        self._pending = {}  # env -> action, in the order put
+        self._done = {}     # env -> its StepResult, or the exception of its round
+        self.calls = 0      # batches sent (each one round trip)
+
+    def busy(self, env: int) -> bool:
+        return env in self._pending or env in self._done
+
+    def put(self, env: int, action: int) -> None:
+        if self.busy(env):
+            raise RuntimeError(f'{self.name}: env {env} stepped again before its step was taken')
+        self._pending[env] = int(action)
+
+    def take(self, env: int):
+        if env not in self._done:
+            if env not in self._pending:
+                raise RuntimeError(f'{self.name}: env {env}: no step to take (put first)')
+            self._flush()
+        result = self._done.pop(env)
+        if isinstance(result, BaseException):
+            raise result
+        return result
+
+    def _flush(self) -> None:
+        pending, self._pending = self._pending, {}
+        request = self.StepBatch.Request(envs=list(pending),
+                                         actions=[self.Action(discrete=a) for a in pending.values()])
+        self.calls += 1
+        try:
+            response = self.link.call(self.StepBatch, self.name, request)
+            if not response.success:
+                raise DriverRefused(f'{self.name} refused: {response.message}')
+            if len(response.results) != len(pending):
+                raise DriverRefused(f'{self.name}: {len(response.results)} results for {len(pending)} envs')
+        except Exception as exc:  # noqa: B902 (every lane of the round hears of it, in its own take)
+            self._done.update({env: exc for env in pending})
+            return
+        self._done.update(zip(pending, response.results))

@@ -16,6 +16,7 @@ mode eval: load run_dir/policy.pt, run eval_episodes episodes from the task star
 without learning, print and save the success rate, exit.
 Ctrl-C or SIGTERM: the workers finish their update, the checkpoint is saved, exit 0.
 """
+import dataclasses
 import pathlib
 import sys
 import threading
@@ -96,15 +97,17 @@ class PolicyNode:
         probe = self._probe()
         try:
             a3c = self._make_a3c(SimServiceEnv(probe))
-            check_drivers(probe, probe.endpoints, self.a3c_config.workers)  # every lane's, before any worker starts
+            # every lane's driver, before any worker starts; the lanes stepped through their sim node's ~/step_batch
+            batched = check_drivers(probe, probe.endpoints, self.a3c_config.workers)
         finally:
             probe.close()
         self.run = PolicyRun(a3c, self.run_dir, cfg.variant, cfg.stats_window, self.node.get_logger())
         self.stats = self.run.stats
-        endpoints = cfg.endpoints(self.a3c_config.envs_per_worker)
+        endpoints = dataclasses.replace(cfg.endpoints(self.a3c_config.envs_per_worker), step_batch_lanes=batched)
+        how = f"lanes {list(batched)} step through their sim node's ~/step_batch" if batched else 'no batch'
         self.node.get_logger().info(f'training: {self.a3c_config.workers} workers x '
-                                    f'{self.a3c_config.envs_per_worker} environments, variant {cfg.variant}, '
-                                    f'input {a3c.model.input_shape}')
+                                    f'{self.a3c_config.envs_per_worker} environments ({how}), variant '
+                                    f'{cfg.variant}, input {a3c.model.input_shape}')
 
         # the image encoding on the wire is the driver's
         parts = worker_parts(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.spec.image_encoding,

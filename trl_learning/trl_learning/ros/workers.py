@@ -3,7 +3,9 @@
 Each worker process opens one rclpy context and one node (`WorkerLink`) and, through it:
 - steps its own sim node (or robot driver): `SimServiceEnv` is the `env` of trl_learning.a3c (reset_to / step,
   and step_async / step_wait: a worker with E lanes, a3c.envs_per_worker, sends its E steps before it waits for
-  any, so their round trips overlap); lane k of worker w steps the driver `Endpoints.driver(w * E + k)`;
+  any, so their round trips overlap); lane k of worker w steps the driver `Endpoints.driver(w * E + k)`, and
+  the lanes that are environments of one sim node serving ~/step_batch (decided at start by `check_drivers`)
+  share one `BatchStepper`: one StepBatch call per worker step for all of them instead of E Step calls;
 - asks the curriculum node for start states: `CurriculumStartSource` (SampleStart);
 - fetches tendency hints once per rollout: `ServiceHints` (EvaluateTendency), inside the hybrid reward;
 - reports each episode: `OutcomeHook` (ReportOutcome to the curriculum, SubmitEpisodes to the tendency node).
@@ -16,6 +18,7 @@ from typing import Dict, Optional
 
 import numpy as np
 
+from trl_common.ros.driver_client import BatchStepper
 from trl_common.ros.service_link import ServiceError, ServiceLink, new_request_id  # noqa: F401 (re-exported)
 from trl_common.task_types import Step
 from trl_learning.endpoints import Endpoints  # noqa: F401 (re-exported: the workers' endpoints)
@@ -30,6 +33,12 @@ class WorkerLink(ServiceLink):
         super().__init__(node_name or f'policy_worker{worker_id}', endpoints.timeout_s, endpoints.retry_after_s)
         self.worker_id, self.endpoints = worker_id, endpoints
         self.phase_of: Dict[int, int] = {}  # start_id -> phase_index of the ticket (for ReportOutcome)
+        self.steppers: Dict[str, BatchStepper] = {}  # sim node -> the stepper its lanes share
+
+    def stepper(self, node_prefix: str) -> 'BatchStepper':
+        if node_prefix not in self.steppers:
+            self.steppers[node_prefix] = BatchStepper(self, node_prefix)
+        return self.steppers[node_prefix]
 
 
 _LINK: Optional[WorkerLink] = None
@@ -47,7 +56,9 @@ def link(worker_id: Optional[int] = None, endpoints: Optional[Endpoints] = None)
 
 class SimServiceEnv:
     """A sim node (or a robot driver) as the A3C worker's environment, through the driver's four services. One
-    per lane, each with its own DriverClient (whose one Step request is reused: one step in flight per env)."""
+    per lane, each with its own DriverClient (whose one Step request is reused: one step in flight per env). A
+    lane in `Endpoints.step_batch_lanes` steps (step_async / step_wait) through its worker's sim node's
+    ~/step_batch, shared with the node's other lanes (`BatchStepper`); its reset and set_state stay its own."""
 
     def __init__(self, worker_link: WorkerLink, lane: Optional[int] = None):
         from trl_common.ros.driver_client import DriverClient
@@ -57,6 +68,13 @@ class SimServiceEnv:
         self.lane = worker_link.worker_id * endpoints.envs_per_worker if lane is None else lane
         self.prefix = endpoints.driver(self.lane)
         self.driver = DriverClient(worker_link, self.prefix)
+        self.batch, self.env_index = None, self.lane % endpoints.envs_per_worker
+        if self.lane in endpoints.step_batch_lanes:
+            self.batch = worker_link.stepper(endpoints.batch_node(endpoints.worker_of(self.lane)))
+
+    def _idle(self, what: str) -> None:
+        if self.batch is not None and self.batch.busy(self.env_index):
+            raise RuntimeError(f'{self.prefix}: {what} while its batched step is in flight (step_wait first)')
 
     @staticmethod
     def _image(observation):
@@ -65,6 +83,7 @@ class SimServiceEnv:
 
     def reset_to(self, start) -> np.ndarray:
         """`start`: None (task start) or a trl_msgs/TaskState from the curriculum."""
+        self._idle('reset_to')
         response = self.driver.reset() if start is None else self.driver.set_state(start)
         return self._image(response.observation)
 
@@ -73,14 +92,22 @@ class SimServiceEnv:
         return Step(self._image(r.observation), terms, bool(r.terminated), bool(r.truncated))
 
     def step(self, action: int) -> Step:
+        self._idle('step')
         return self._as_step(self.driver.step(action))
 
     def step_async(self, action: int) -> None:
-        """Send the step; `step_wait` takes its answer (other lanes' steps are sent in between)."""
-        self.driver.step_async(action)
+        """Send the step (a batched lane: record it for its node's next StepBatch); `step_wait` takes its answer
+        (other lanes' steps are sent in between)."""
+        if self.batch is not None:
+            self.batch.put(self.env_index, action)
+        else:
+            self.driver.step_async(action)
 
     def step_wait(self) -> Step:
-        """The answer to step_async: DriverRefused or ServiceError naming this driver's step service."""
+        """The answer to step_async: DriverRefused or ServiceError naming this driver's step service (a batched
+        lane: its node's step_batch service; the first lane to wait sends the batch)."""
+        if self.batch is not None:
+            return self._as_step(self.batch.take(self.env_index))
         return self._as_step(self.driver.step_wait())
 
 
@@ -99,7 +126,9 @@ def check_drivers(worker_link: ServiceLink, endpoints: Endpoints, workers: int,
     """Before training: every lane's driver serves `services` (all waited for at once, up to the link's
     timeout_s). A driver missing while another lane of its worker has one (a sim_node started with fewer
     environments than a3c.envs_per_worker) is a ValueError naming the parameter and the service (the node exits
-    2); a worker none of whose drivers is up is a ServiceError naming the service, as for any peer not there."""
+    2); a worker none of whose drivers is up is a ServiceError naming the service, as for any peer not there.
+    Returns the lanes that step through their sim node's ~/step_batch (`Endpoints.step_batch_lanes`, see
+    `batch_lanes`)."""
     from trl_msgs.srv import Reset, SetState, Step
     types = {'reset': Reset, 'set_state': SetState, 'step': Step}
     e = endpoints.envs_per_worker
@@ -115,7 +144,7 @@ def check_drivers(worker_link: ServiceLink, endpoints: Endpoints, workers: int,
             break
         worker_link.executor.spin_once(timeout_sec=0.05)
     if not missing:
-        return
+        return batch_lanes(worker_link, endpoints, workers)
     lane, name = missing[0]
     w = endpoints.worker_of(lane)
     found = sorted({ln for ln, _ in set(wanted) - set(missing) if endpoints.worker_of(ln) == w})
@@ -125,6 +154,28 @@ def check_drivers(worker_link: ServiceLink, endpoints: Endpoints, workers: int,
                      f'service {name} after {worker_link.timeout_s} s; lane {found[0] - w * e} has '
                      f'{endpoints.driver(found[0])}): start its sim_node with -p envs:={e} or more, or point '
                      f'sim_node_format = {endpoints.sim_node_format!r} at a driver per lane')
+
+
+def batch_lanes(worker_link: ServiceLink, endpoints: Endpoints, workers: int, grace_s: float = 2.0) -> tuple:
+    """The lanes that can step through their worker's sim node's ~/step_batch: in the default mapping with E > 1
+    (`Endpoints.batch_node`), where the node serves it (looked for up to `grace_s` after its lanes' services were
+    found), environments k below the count the node reports to an empty StepBatch (the probe steps nothing).
+    Any other lane (a robot driver, a format with {env} or {lane}, a node without the service, a lane served by
+    another driver) steps its own ~/step."""
+    from trl_msgs.srv import StepBatch
+    e = endpoints.envs_per_worker
+    nodes = {w: endpoints.batch_node(w) for w in range(workers)}
+    clients = {w: worker_link.client(StepBatch, f'{node}/step_batch') for w, node in nodes.items() if node}
+    deadline = time.monotonic() + min(grace_s, worker_link.timeout_s)
+    while clients and not all(c.service_is_ready() for c in clients.values()) and time.monotonic() < deadline:
+        worker_link.executor.spin_once(timeout_sec=0.05)
+    lanes = []
+    for w, client in clients.items():
+        if client.service_is_ready():
+            probe = worker_link.call(StepBatch, f'{nodes[w]}/step_batch', StepBatch.Request())
+            if probe.success:
+                lanes += [w * e + k for k in range(min(e, int(probe.environments)))]
+    return tuple(lanes)
 
 
 @dataclasses.dataclass

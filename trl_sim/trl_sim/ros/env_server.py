@@ -74,12 +74,22 @@ class EnvServer:
         return self.task.action_spec.check(int(action.discrete))
 
     def _step(self, request, response):
-        result = self.task.step(self._action(request.action))
-        response.observation = self._observation(result.observation)
-        response.reward = ros_convert.reward_msg(result.reward_terms)
-        response.terminated, response.truncated = bool(result.terminated), bool(result.truncated)
+        self.step_into(self._action(request.action), response)
         response.success = True
         return response
+
+    def check_action(self, action: Action) -> int:
+        """The discrete action index of `action`, or ValueError naming the problem (nothing changes)."""
+        return self._action(action)
+
+    def step_into(self, action: int, out):
+        """Step with a checked action (`check_action`) and fill `out` (a Step response or a trl_msgs/StepResult:
+        observation, reward, terminated, truncated); the node's ~/step_batch steps its environments with it."""
+        result = self.task.step(action)
+        out.observation = self._observation(result.observation)
+        out.reward = ros_convert.reward_msg(result.reward_terms)
+        out.terminated, out.truncated = bool(result.terminated), bool(result.truncated)
+        return out
 
     def _set_state(self, request, response):
         obs = self.task.set_state(ros_convert.state_from_msg(request.state))

@@ -17,14 +17,22 @@ Topics:
   action, like a driver's control loop, and starts a new episode when one ends.
 With -p envs:=E (E > 1) the node hosts E environments of the task, environment k with all of the above under
 ~/env<k>/ (~/env0/step, ~/env0/task_spec, ...) and its own task object, reset seed and reply caches; the task
-spec is latched on ~/task_spec as well (trl_sim.sim_envs).
+spec is latched on ~/task_spec as well (trl_sim.sim_envs), and the node also serves
+  ~/step_batch  trl_msgs/srv/StepBatch  one call steps the named environments (envs[i] takes actions[i]): a
+                learner with E lanes on this node makes one round trip per step instead of E. The whole batch is
+                checked before any environment steps; a malformed one is refused and changes nothing.
+With one environment there is no ~/step_batch (nothing to batch; the node is then exactly a robot driver).
 The node only translates messages; the task logic is trl_sim's pure core.
 """
 import sys
 
 from rclpy.node import Node
 
-from trl_common.ros.node_runtime import declare_config, run_node
+from trl_msgs.msg import StepResult
+from trl_msgs.srv import StepBatch
+
+from trl_common.reply_cache import ReplyCache
+from trl_common.ros.node_runtime import declare_config, guarded, run_node
 from trl_common.ros.task_spec import publish_task_spec
 from trl_sim.ros.env_server import EnvServer
 from trl_sim.sim_config import SimNodeConfig
@@ -44,10 +52,43 @@ class SimNode(Node):
                      for task, ns in zip(make_envs(cfg), env_namespaces(cfg.envs))]
         if cfg.envs > 1:
             self.spec_pub = publish_task_spec(self, self.envs[0].task.spec())
+            self.batches = 0  # ~/step_batch calls that stepped (the first is logged: a learner batches its lanes)
+            self.create_service(StepBatch, '~/step_batch',
+                                guarded(self.get_logger(), self._step_batch, ReplyCache()))
         if free_run:
             self.create_timer(1.0 / cfg.rate_hz, self._free_run_tick)
         where = f'{cfg.envs} environments under ~/env0 .. ~/env{cfg.envs - 1}' if cfg.envs > 1 else 'one environment'
         self.get_logger().info(f'{self.envs[0].task.name} ready ({cfg.mode}, {where})')
+
+    def _step_batch(self, request, response):
+        """Every entry checked before any environment steps: a refusal changes nothing."""
+        envs, actions = [int(k) for k in request.envs], list(request.actions)
+        response.environments = len(self.envs)
+        if len(envs) != len(actions):
+            raise ValueError(f'step_batch: {len(envs)} envs but {len(actions)} actions (one action per env)')
+        checked = {}  # env -> its action index, in the request's order
+        for k, action in zip(envs, actions):
+            if not 0 <= k < len(self.envs):
+                raise ValueError(f'step_batch: env {k} out of range (this node hosts envs 0 .. {len(self.envs) - 1})')
+            if k in checked:
+                raise ValueError(f'step_batch: env {k} named twice')
+            try:
+                checked[k] = self.envs[k].check_action(action)
+            except ValueError as exc:
+                raise ValueError(f'step_batch: env {k}: {exc}') from None
+        results = []
+        for k, a in checked.items():
+            try:
+                results.append(self.envs[k].step_into(a, StepResult()))
+            except Exception as exc:  # a fault after the checks (not a bad request): name the environment
+                raise RuntimeError(f'step_batch: env {k}: {type(exc).__name__}: {exc} (envs before it in the '
+                                   f'batch have stepped)') from exc
+        response.results = results
+        response.success = True
+        self.batches += bool(envs)  # an empty batch (a learner's probe) steps nothing
+        if envs and self.batches == 1:
+            self.get_logger().info(f'first ~/step_batch served: envs {envs}')
+        return response
 
     def _free_run_tick(self):
         for env in self.envs:
