@@ -195,3 +195,24 @@ def test_one_hint_call_serves_every_lane_and_each_lane_gets_its_own_hints():
         tendency = out - np.array(r.task_rewards)
         expected = 0.5 * np.array([hint(o) for o in r.next_observations])
         assert np.all((tendency == 0) | np.isclose(tendency, expected)) and np.any(tendency != 0)
+
+
+@pytest.mark.parametrize('encoding, shared', [('maze_codes', True), (None, False)])
+def test_the_kernel_gets_the_networks_frames_only_when_it_takes_the_same_encoding(monkeypatch, encoding, shared):
+    """A shaper with another encoding (None: kernel.normalise of the raw frames) must get the raw frames, not the
+    network's one-hot ones."""
+    from trl_learning.hybrid_reward import HybridReward
+    from trl_learning.trl_config import TRLConfig
+    given = []
+    shape = HybridReward.shape
+
+    def spy(self, obs, task, kernel_inputs=None, hints=None):
+        given.append(kernel_inputs)
+        return shape(self, obs, task, kernel_inputs, hints)
+    monkeypatch.setattr(HybridReward, 'shape', spy)
+    [w] = _lanes(1)
+    w.shaper = HybridReward(TRLConfig(variant='rcg'), 50, observation_encoding=encoding)
+    w.run_update()
+    assert len(given) == 1 and (given[0] is not None) == shared
+    if shared:
+        assert given[0].shape == (5, 5, 9, 9)  # t_max frames, one-hot
