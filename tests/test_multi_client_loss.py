@@ -12,17 +12,14 @@ import json
 import os
 import select
 import subprocess
-import threading
 import time
 
 import pytest
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
 from trl_msgs.msg import Action
 from trl_msgs.srv import Step
 
 from helpers.ros_proc import REPO, python, start_process, stop_process
+from helpers.thread_node import ThreadNode
 from trl_learning.ros.workers import Endpoints, ServiceError, WorkerLink
 from trl_common.ros.node_runtime import guarded
 from trl_common.reply_cache import ReplyCache
@@ -78,16 +75,12 @@ def test_four_clients_on_one_sim_node_lose_no_episode(tmp_path):
     assert all(r['calls'] >= 500 for r in results), results
 
 
-class LossyStepServer:
+class LossyStepServer(ThreadNode):
     """A Step service in a context of its own, spun in a daemon thread. The first reply to every 3rd request_id
     (the 3rd, 6th, ... id it sees) is never sent; `acts` counts the handler's runs per request_id."""
 
     def __init__(self, name, cache):
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node('lossy_step_server', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
+        super().__init__('lossy_step_server')
         self.acts, self.ids, self.dropped = {}, [], 0
         self._current = None  # request_id of the request whose reply is being sent (one executor thread)
         self._replied = set()
@@ -110,9 +103,7 @@ class LossyStepServer:
                 return
             send(response, header)
         self.service.send_response = lossy_send
-        self._stop = threading.Event()
-        self.thread = threading.Thread(target=self._spin, name='lossy_step_server', daemon=True)
-        self.thread.start()
+        self.start('lossy_step_server')
 
     def _step(self, request, response):
         rid = int(request.request_id)
@@ -120,18 +111,6 @@ class LossyStepServer:
         response.success = True
         response.message = f'acted on {request.action.discrete}'
         return response
-
-    def _spin(self):
-        while not self._stop.is_set():
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self):
-        self._stop.set()
-        self.thread.join(timeout=10)
-        assert not self.thread.is_alive(), 'the server thread did not stop'
-        self.executor.shutdown()
-        self.node.destroy_node()  # before its context (Fast DDS teardown, see helpers.ros_proc.ros_client)
-        rclpy.shutdown(context=self.context)
 
 
 def lost_reply_run(calls=30, cache_factory=ReplyCache, retry_after_s=0.2, timeout_s=10.0):

@@ -6,29 +6,22 @@ with a reason; 'silent' never sends its reply (a driver that hangs or whose repl
 the first reply to every request_id (the retry with the same id is answered). `steps` counts the step requests
 it received (retries included); 'slow' answers after `delay_s`. reset, set_state and get_state always answer.
 """
-import threading
 import time
 
 import numpy as np
-import rclpy
-from rclpy.executors import SingleThreadedExecutor
-from rclpy.signals import SignalHandlerOptions
 from trl_msgs.srv import GetState, Reset, SetState, Step
 
+from helpers.thread_node import ThreadNode
 from trl_common.ros import convert
 
 
-class StubDriver:
+class StubDriver(ThreadNode):
     def __init__(self, prefix: str, step: str = 'ok', delay_s: float = 0.0):
         assert step in ('ok', 'refuse', 'silent', 'lossy', 'slow'), step
+        super().__init__('stub_driver')
         self.delay_s = delay_s
         self._replied, self._current = set(), None
         self.prefix, self.mode, self.steps = prefix.rstrip('/'), step, 0
-        self.context = rclpy.Context()
-        rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node('stub_driver', context=self.context)
-        self.executor = SingleThreadedExecutor(context=self.context)
-        self.executor.add_node(self.node)
         view = np.zeros((9, 9), dtype=np.uint8)
         view[4, 4] = 2  # an agent in the middle of free cells
         self.observation = convert.observation_msg(view, 'mono8')
@@ -46,9 +39,7 @@ class StubDriver:
                     send(response, header)
                 self._replied.add(self._current)
             step_service.send_response = lose_the_first
-        self._stop = threading.Event()
-        self.thread = threading.Thread(target=self._spin, name=f'stub_driver {prefix}', daemon=True)
-        self.thread.start()
+        self.start(f'stub_driver {prefix}')
 
     def _reset(self, request, response):
         response.observation, response.success = self.observation, True
@@ -73,15 +64,3 @@ class StubDriver:
         response.observation, response.success = self.observation, True
         response.reward = convert.reward_msg({'task': 0.0})
         return response
-
-    def _spin(self):
-        while not self._stop.is_set():
-            self.executor.spin_once(timeout_sec=0.05)
-
-    def close(self):
-        self._stop.set()
-        self.thread.join(timeout=10)
-        assert not self.thread.is_alive(), 'the stub driver thread did not stop'
-        self.executor.shutdown()
-        self.node.destroy_node()  # before its context (Fast DDS teardown, see helpers.ros_proc.ros_client)
-        rclpy.shutdown(context=self.context)
