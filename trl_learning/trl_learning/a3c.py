@@ -242,15 +242,16 @@ class Worker:
         # Truncated backprop through time: the LSTM state carries over, its gradient does not.
         self.lstm_state = tuple(s.detach() for s in self.lstm_state)
         r = Rollout([], [], self.lstm_state, [], [], False, False, 0.0)
+        device = self.device  # looked up once per rollout, not per step
         with torch.no_grad():
             for _ in range(self.config.t_max):
                 x = self.x
-                logits, _, self.lstm_state = self.local(x.to(self.device), self.lstm_state)
+                logits, _, self.lstm_state = self.local(x.to(device), self.lstm_state)
                 action = int(sample_actions(logits)[0])
                 if self.act(r, x, action):
                     break
             if not r.terminated:
-                _, v, _ = self.local(self.x.to(self.device), self.lstm_state)
+                _, v, _ = self.local(self.x.to(device), self.lstm_state)
                 r.bootstrap = float(v[0])
         return r
 
