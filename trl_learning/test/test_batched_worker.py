@@ -95,7 +95,11 @@ def test_a3c_trains_with_several_environments_per_worker():
     a3c = A3C(A3CConfig(workers=2, envs_per_worker=3, t_max=10, seed=0), SHAPE, 4)
     outcomes = a3c.train(MazeFactory(7, 30, layout_seed=3), 600, timeout_s=300)
     assert a3c.global_steps >= 600 and outcomes
-    assert {o.worker for o in outcomes} <= set(range(6)) and len({o.worker for o in outcomes}) >= 4  # lanes 0..5
+    lanes = {o.worker for o in outcomes}
+    # Outcomes are labelled by lane (worker * E + k), not by worker. Which worker gets the steps is up to the
+    # scheduler (under load one may start late and take none), but >= 600 steps means one worker took >= 300, so
+    # each of its 3 lanes (episodes <= 30 steps) finished an episode.
+    assert lanes <= set(range(6)) and len(lanes) >= 3 and (lanes >= {0, 1, 2} or lanes >= {3, 4, 5})
     with pytest.raises(ValueError, match='envs_per_worker = 0'):
         A3CConfig(envs_per_worker=0).validate()
 
