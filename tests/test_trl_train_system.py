@@ -119,8 +119,13 @@ def test_one_run_ctrl_c_each_node_sigkilled_then_resumed_to_the_task_start(tmp_p
     killed = _kill_each_node_once(run, tmp_path)
     resumed = subprocess.run([TRL, 'train', '--resume', str(run), '--record'], capture_output=True, text=True,
                              timeout=480)
-    assert resumed.returncode == 0, resumed.stdout[-3000:] + resumed.stderr[-2000:]
-    assert '(resumed)' in resumed.stdout and 'curriculum done' in resumed.stdout
+    # the final evaluation (10 episodes) judges the run: after a final window of 10 at >= 80 % it can still
+    # come out below 80 %; then exit 1 with the NOT MASTERED line, never a silent 0
+    verdict = json.loads((run / 'summary.json').read_text())
+    assert resumed.returncode == (0 if verdict['mastered'] else 1), resumed.stdout[-3000:] + resumed.stderr[-2000:]
+    assert verdict['mastered'] == (verdict['eval_success_rate'] >= 0.8)
+    assert ('NOT MASTERED' in resumed.stdout) != verdict['mastered']
+    assert '(resumed)' in resumed.stdout and 'the curriculum is done' in resumed.stdout
     assert 'from the task start succeed' in resumed.stdout
     assert not no_orphans(run)
     assert listing(original) == untouched

@@ -27,6 +27,7 @@ from torch import nn
 from trl_common.task_types import Step
 from trl_learning.a3c_loss import lanes_loss
 from trl_learning.networks import ActorCritic, build_network, encode_observation, encode_observations
+from trl_learning.task_start_eval import EpisodePolicy, TaskStartCurve, evaluate_policy
 
 
 @dataclasses.dataclass
@@ -145,6 +146,25 @@ def sample_actions(logits: torch.Tensor) -> torch.Tensor:
     """One action per row of logits, drawn from softmax(logits) (what Categorical(logits=).sample() does,
     without building a distribution object per step)."""
     return torch.multinomial(torch.softmax(logits, dim=-1), 1).squeeze(-1)
+
+
+class ModelPolicy(EpisodePolicy):
+    """A network acting alone (no update): its LSTM state reset at every episode, actions sampled from its
+    softmax as in training. What evaluation from the task start drives."""
+
+    def __init__(self, model: ActorCritic, observation_encoding: str):
+        self.model, self.encoding = model, observation_encoding
+        self.state = None
+
+    def begin(self) -> None:
+        self.device = next(self.model.parameters()).device
+        self.state = tuple(s.to(self.device) for s in self.model.initial_state())
+
+    def act(self, observation) -> int:
+        x = torch.from_numpy(encode_observation(observation, self.encoding)).unsqueeze(0).to(self.device)
+        with torch.no_grad():
+            logits, _, self.state = self.model(x, self.state)
+        return int(sample_actions(logits)[0])
 
 
 class TaskStartSource:
@@ -427,8 +447,24 @@ class BatchedWorker:
         return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards)) if o]
 
 
+def _evaluate_if_due(lane: Worker, plan, counter, stop, evals) -> None:
+    """Worker 0's task-start evaluation (trl_learning.task_start_eval): when the shared count has passed the
+    mark and lane 0's episode has just ended, `episodes` episodes from the task start on lane 0's environment
+    with the weights just pulled; the result goes to the parent, and the mark moves past the count."""
+    every, episodes, mark = plan
+    if counter.value < mark.value or lane.obs is not None:
+        return
+    at = counter.value
+    pull(lane.local, lane.shared)
+    result = evaluate_policy(lane.env, ModelPolicy(lane.local, lane.config.observation_encoding), episodes,
+                             should_stop=stop.is_set)
+    if result['episodes'] == episodes:  # an evaluation cut short by a stop is not a point of the curve
+        evals.put((at, result))
+    mark.value = (at // every + 1) * every
+
+
 def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper_factory, start_source,
-                 hook_factory, counter, lock, stop_at, stop, outcomes, errors):
+                 hook_factory, counter, lock, stop_at, stop, outcomes, errors, eval_plan=None, evals=None):
     import os
     import signal
     from trl_learning.process_life import die_with_parent, watch_worker
@@ -458,6 +494,8 @@ def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper
             for outcome in (ended if isinstance(ended, list) else [ended] if ended else []):
                 outcome.global_steps, outcome.wall_time = total, time.time()
                 outcomes.put(outcome)
+            if eval_plan is not None and worker_id == 0:
+                _evaluate_if_due(worker if e == 1 else worker.lanes[0], eval_plan, counter, stop, evals)
     except BaseException as exc:  # noqa: B902 - reported to the parent, which raises it
         import traceback
         errors.put(f'worker {worker_id}: {type(exc).__name__}: {exc}\n{traceback.format_exc()}')
@@ -478,40 +516,30 @@ class A3C:
     def evaluate(self, env, episodes: int, should_stop: Optional[Callable[[], bool]] = None) -> dict:
         """Run the current model from the task start for `episodes` episodes on `env` (reset_to(None) / step),
         with sampled actions as in training (our choice: the paper's curves are of the stochastic policy), and
-        nothing updated. Success = terminated with a positive task return. Returns episodes (run),
-        successes, success_rate, mean_steps."""
-        worker = Worker(0, self.config, self.model, None, env)
-        worker.local = self.model  # act with the model itself; no update is ever made
-        run = successes = steps = 0
-        for _ in range(episodes):
-            if should_stop is not None and should_stop():
-                break
-            worker.obs, task_return = None, 0.0
-            while True:
-                r = worker.rollout()
-                task_return += sum(r.task_rewards)
-                if r.terminated or r.truncated:
-                    break
-            run += 1
-            successes += int(r.terminated and task_return > 0)
-            steps += worker.episode_steps
-        return {'episodes': run, 'successes': successes, 'success_rate': successes / max(1, run),
-                'mean_steps': steps / max(1, run)}
+        nothing updated (trl_learning.task_start_eval.evaluate_policy). Returns episodes (run), successes,
+        success_rate, mean_steps."""
+        return evaluate_policy(env, ModelPolicy(self.model, self.config.observation_encoding), episodes, should_stop)
 
     def train(self, env_factory: Callable[[int], Any], steps: int, shaper_factory: Optional[Callable] = None,
               start_source=None, outcome_sink: Optional[Callable[[EpisodeOutcome], None]] = None,
               timeout_s: float = 3600.0, hook_factory: Optional[Callable[[int], EpisodeHook]] = None,
-              should_stop: Optional[Callable[[], bool]] = None) -> List[EpisodeOutcome]:
+              should_stop: Optional[Callable[[], bool]] = None,
+              curve: Optional[TaskStartCurve] = None) -> List[EpisodeOutcome]:
         """Run the workers until `steps` more env steps are done, or `should_stop()` (polled every 0.1 s) says
         so: the workers then finish their current update and exit. Factories and the start source must pickle
-        (worker processes are spawned, not forked: safe with threads, rclpy and torch)."""
+        (worker processes are spawned, not forked: safe with threads, rclpy and torch). `curve` (on): worker 0
+        evaluates from the task start at its marks, and each result is added to it here."""
         ctx = multiprocessing.get_context('spawn')
         counter, lock, stop = ctx.Value('q', self.global_steps), ctx.Lock(), ctx.Event()
-        outcomes, errors = ctx.Queue(), ctx.Queue()
+        outcomes, errors, evals = ctx.Queue(), ctx.Queue(), ctx.Queue()
+        eval_plan = None
+        if curve is not None and curve.on:
+            eval_plan = (curve.every_steps, curve.episodes, ctx.Value('q', curve.next_mark))
         stop_at = self.global_steps + steps
         procs = [ctx.Process(target=_worker_main, daemon=True,
                              args=(w, self.config, self.model, self.optimizer, env_factory, shaper_factory,
-                                   start_source, hook_factory, counter, lock, stop_at, stop, outcomes, errors))
+                                   start_source, hook_factory, counter, lock, stop_at, stop, outcomes, errors,
+                                   eval_plan, evals))
                  for w in range(self.config.workers)]
         for p in procs:
             p.start()
@@ -523,6 +551,7 @@ class A3C:
                     stop.set()
                 if not errors.empty():
                     stop.set()  # one worker failed: stop the others rather than train on without it
+                self._take_evals(evals, curve)
                 try:
                     outcome = outcomes.get(timeout=0.1)
                 except queue_module.Empty:
@@ -544,6 +573,16 @@ class A3C:
                     p.terminate()
             self.global_steps = counter.value  # also when interrupted: a checkpoint then counts what was done
             self.episodes += len(results)
+            self._take_evals(evals, curve)
         if not errors.empty():
             raise RuntimeError(errors.get())
         return results
+
+    @staticmethod
+    def _take_evals(evals, curve: Optional[TaskStartCurve]) -> None:
+        while curve is not None:
+            try:
+                at, result = evals.get_nowait()
+            except queue_module.Empty:
+                return
+            curve.add(at, result)

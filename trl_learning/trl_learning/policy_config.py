@@ -40,8 +40,13 @@ class PolicyNodeConfig:
     """Save run_dir/policy.pt every this many env steps (the workers are restarted from it)."""
     run_dir: str = ''
     """Folder of policy.pt, metrics.csv and eval.json; empty: nothing is saved (and eval is refused)."""
-    eval_episodes: int = 50
-    """Episodes of mode eval."""
+    eval_every_steps: int = 10000
+    """Mode train: evaluate the policy from the task start every this many env steps (worker 0, between its
+    episodes, on its own driver; sampled actions, as in training) and append a row to run_dir/task_start_eval.csv:
+    the y-axis of the learning curves. 0: off."""
+    eval_episodes: int = 20
+    """Episodes of each evaluation from the task start: a point of the task-start curve (mode train), or the
+    whole of mode eval (`trl train` and `trl eval` ask for their trl_train.eval_episodes)."""
     stats_window: int = 50
     """Episodes in the success-rate window of ~/stats."""
     tendency_scale: float = 1e-3
@@ -55,6 +60,8 @@ class PolicyNodeConfig:
             raise ValueError(f"parameter mode = {self.mode!r}: 'train' or 'eval'")
         if self.variant not in VARIANTS:
             raise ValueError(f'parameter variant = {self.variant!r}: one of {VARIANTS}')
+        if self.eval_every_steps < 0:
+            raise ValueError(f'parameter eval_every_steps = {self.eval_every_steps}: must be >= 0 (0 = off)')
         for name in ('checkpoint_every_steps', 'eval_episodes', 'stats_window'):
             if getattr(self, name) < 1:
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')

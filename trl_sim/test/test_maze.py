@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from trl_sim.maze import (AGENT, EXIT, FREE, OUTSIDE, WALL, MODELS, Maze, generate_layout, load_layout, solve)
+from trl_sim.maze import (AGENT, EXIT, FREE, MOVES, OUTSIDE, WALL, MODELS, Maze, generate_layout, load_layout, solve)
 from trl_sim.task_api import TaskState
 
 
@@ -163,3 +163,26 @@ def test_bad_maze_keyframes_are_refused(tmp_path):
         bad.write_text(text)
         with pytest.raises(ValueError, match=needle):
             load_keyframes(Maze(7), bad)
+
+
+def test_misleading_keyframes_lie_on_detours_far_from_the_solution_path_and_apart():
+    """The keyframes experiment's misleading states: free cells off the start-exit shortest path (each a real
+    detour: walking there from the path's nearest cell takes the given steps), placeable, at least n / 4 apart."""
+    from trl_sim.maze import misleading_keyframes
+    maze = Maze(40)
+    path = {maze.start}
+    cell = maze.start
+    for a in solve(maze):
+        cell = (cell[0] + MOVES[a][0], cell[1] + MOVES[a][1])
+        path.add(cell)
+    named = misleading_keyframes(maze, 4)
+    cells = [tuple(int(v) for v in s.extra_values[:2]) for _, s in named]  # extras row, col, steps
+    assert len(set(cells)) == 4 and not set(cells) & path
+    assert all(abs(a[0] - b[0]) + abs(a[1] - b[1]) >= 10 for i, a in enumerate(cells) for b in cells[i + 1:])
+    for (name, state), (r, c) in zip(named, cells):
+        maze.set_state(state)  # placeable
+        assert maze.pos == (r, c) and name.startswith('misleading')
+        off = int(name.split('_')[3])
+        assert off >= 10  # deep in a dead end, not next to the path
+    with pytest.raises(ValueError, match='detour cells'):
+        misleading_keyframes(Maze(5, layout_seed=0), 4, min_apart=10)

@@ -247,3 +247,41 @@ def load_keyframes(maze: Maze, path=None) -> list:
             raise ValueError(f'{path}: keyframe {i} ({name}): {exc}') from exc
         out.append((name, state))
     return out
+
+
+def misleading_keyframes(maze: Maze, count: int, min_apart: Optional[int] = None) -> list:
+    """`count` misleading keyframes for the keyframes experiment (paper Fig. 6, 10): states on a detour, the free
+    cells farthest (in steps through the maze) from the shortest path between the start and the exit, so
+    deep in dead ends. Picked greedily, farthest first, each at least `min_apart` cells (Manhattan; default
+    n / 4) from those already picked. Returns [(name, TaskState)] as load_keyframes does; ValueError when the
+    maze has too few such cells."""
+    from collections import deque
+    saved = maze.pos
+    maze.pos = maze.start
+    try:
+        path, cell = [maze.start], maze.start
+        for a in solve(maze):
+            cell = (cell[0] + MOVES[a][0], cell[1] + MOVES[a][1])
+            path.append(cell)
+    finally:
+        maze.pos = saved
+    distance = {c: 0 for c in path}
+    queue = deque(path)
+    while queue:  # breadth-first from the whole path at once: each cell's steps to its nearest path cell
+        cell = queue.popleft()
+        for dr, dc in MOVES:
+            nxt = (cell[0] + dr, cell[1] + dc)
+            if 0 <= nxt[0] < maze.n and 0 <= nxt[1] < maze.n and maze.grid[nxt] == FREE and nxt not in distance:
+                distance[nxt] = distance[cell] + 1
+                queue.append(nxt)
+    apart = max(1, maze.n // 4) if min_apart is None else min_apart
+    picked = []
+    for cell in sorted((c for c, d in distance.items() if d > 0), key=lambda c: (-distance[c], c)):
+        if all(abs(cell[0] - p[0]) + abs(cell[1] - p[1]) >= apart for p in picked):
+            picked.append(cell)
+            if len(picked) == count:
+                break
+    if len(picked) < count:
+        raise ValueError(f'{maze.name}: only {len(picked)} detour cells {apart} apart, {count} asked for')
+    return [(f'misleading{i}_row{r}_col{c}_{distance[(r, c)]}_steps_off_path', maze.cell_state(r, c))
+            for i, (r, c) in enumerate(picked)]

@@ -19,6 +19,8 @@ trl_train:
     success_rollouts: 10
 /**/policy_node:
   ros__parameters:
+    eval_every_steps: 5000     # the task-start curve (task_start_eval.csv)
+    eval_episodes: 10
     a3c:
       network: mujoco
       learning_rate: 0.0001

@@ -19,6 +19,8 @@ trl_train:
     success_rollouts: 10
 /**/policy_node:
   ros__parameters:
+    eval_every_steps: 100000     # the task-start curve (task_start_eval.csv)  # failing episodes run their 10,000 steps
+    eval_episodes: 5
     a3c:
       network: maze
       learning_rate: 0.0005

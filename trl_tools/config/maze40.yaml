@@ -20,6 +20,8 @@ trl_train:
     phase_episode_budget: 5000
 /**/policy_node:
   ros__parameters:
+    eval_every_steps: 25000     # the task-start curve (task_start_eval.csv)  # failing episodes run their 1,600 steps: keep them few
+    eval_episodes: 10
     a3c:
       network: maze
       learning_rate: 0.0005

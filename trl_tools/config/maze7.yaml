@@ -5,7 +5,7 @@
 trl_train:
   task: maze7
   workers: 2                 # A3C workers, each with its own sim node
-  variant: trl               # trl | rcg | plain
+  variant: trl               # trl | rcg | plain | plain_a3c (no curriculum)
   keyframes: ''              # '' none, 'shipped' the task's keyframe file, or a path (trl_common.state_files)
   record_topics: [/trl/curriculum_node/phase_status, /trl/policy_node/stats, /trl/worker0/sim_node/image_raw]
   max_minutes: 15.0          # stop with an error when the curriculum is not done by then
@@ -27,6 +27,8 @@ trl_train:
     final_window: 50          # the last 50 task-start episodes must succeed >= 80 %
 /**/policy_node:
   ros__parameters:
+    eval_every_steps: 2000     # the task-start curve (task_start_eval.csv)  # at most 20 x 100 steps each
+    eval_episodes: 20
     checkpoint_every_steps: 20000
     a3c:
       network: maze

@@ -276,3 +276,33 @@ def test_a_supervisor_given_a_runs_params_yaml_hands_the_nodes_absolute_paths(tm
     assert sup.params_file == run.resolve() / launch_plan.SESSION_PARAMS
     nodes = yaml.safe_load(sup.params_file.read_text())
     assert nodes['/**/policy_node']['ros__parameters']['run_dir'] == str(run.resolve())
+
+
+def test_plain_a3c_starts_no_curriculum_and_a_budget_and_until_reach_the_policy_node(tmp_path):
+    """--variant plain_a3c: only the sim nodes and the policy node, whose episodes all start at the task start
+    (curriculum ''); --budget-steps is the policy node's max_env_steps; plain_a3c always ends on the task-start
+    curve. A resumed run keeps both, and bad values are refused naming the flag."""
+    cfg = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'r', variant='plain_a3c',
+                              max_env_steps=5000)
+    assert [n.name for n in launch_plan.plan(cfg)] == ['sim_worker0', 'sim_worker1', 'policy_node']
+    policy = cfg.params('policy_node')
+    assert policy['curriculum'] == '' and policy['variant'] == 'plain' and policy['max_env_steps'] == 5000
+    assert launch_plan.until(cfg) == 'task_start' and not launch_plan.uses_curriculum(cfg)
+    trl = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'r2', until_='task_start')
+    assert launch_plan.until(trl) == 'task_start' and trl.params('policy_node')['max_env_steps'] == 0
+    assert 'curriculum' not in trl.params('policy_node')  # the default: the curriculum node
+    assert launch_plan.until(launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'r3')) == 'curriculum'
+    for kw, message in (({'max_env_steps': -1}, '--budget-steps -1'), ({'until_': 'never'}, '--until never'),
+                        ({'variant': 'a3c'}, '--variant a3c: one of trl, rcg, plain, plain_a3c')):
+        with pytest.raises(ValueError, match=message):
+            launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'bad', **kw)
+
+    assert train.train('maze7', runs_root=str(tmp_path / 'runs'), dry_run=True, variant='plain_a3c',
+                       budget_steps=3000) == 0
+    [run] = (tmp_path / 'runs').iterdir()
+    saved = launch_plan.read_run_config(run)  # no curriculum section needed to read it back
+    assert saved.launcher['variant'] == 'plain_a3c' and saved.launcher['max_env_steps'] == 3000
+    with pytest.raises(ValueError, match='--budget-steps 10: the run was made with 3000'):
+        train.prepare(None, budget_steps=10, resume=str(run))
+    with pytest.raises(ValueError, match='--until curriculum: the run was made with task_start'):
+        train.prepare(None, until='curriculum', resume=str(run))

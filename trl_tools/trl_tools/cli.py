@@ -38,7 +38,14 @@ def _train(args) -> int:
     from trl_tools import train
     task = args.task or (None if args.resume else DEFAULT_TASK)
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
-                       args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker)
+                       args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker,
+                       args.budget_steps, args.until)
+
+
+def _experiment(args) -> int:
+    from trl_tools import experiment
+    return experiment.experiment(args.name, args.seeds, args.tasks, args.budget_steps, args.variants, args.resume,
+                                 args.workers, args.envs_per_worker, args.max_minutes, args.results)
 
 
 def _eval(args) -> int:
@@ -58,7 +65,13 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--envs-per-worker', type=int, metavar='E',
                    help='environments each worker acts for (the policy node\'s a3c.envs_per_worker; each worker\'s '
                    'sim node then hosts E, -p envs:=E; default: the config\'s, else 1)')
-    t.add_argument('--variant', choices=['trl', 'rcg', 'plain'], help='curriculum variant (default: the config)')
+    t.add_argument('--variant', choices=['trl', 'rcg', 'plain', 'plain_a3c'],
+                   help='curriculum variant (default: the config): trl (tendency, no history), rcg (history, no '
+                   'tendency), plain (neither), plain_a3c (no curriculum: every episode from the task start)')
+    t.add_argument('--budget-steps', type=int, metavar='S', help='stop after S env steps in all (default: the '
+                   "config's max_env_steps, else none); the final evaluation then judges the run")
+    t.add_argument('--until', choices=['curriculum', 'task_start'], help='end when the curriculum is done (the '
+                   'default), or when the task-start curve (task_start_eval.csv) reaches the mastery threshold')
     t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')
     t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')
     t.add_argument('--runs', default='runs', help='folder for new run folders (default: runs)')
@@ -68,6 +81,22 @@ def build_parser() -> argparse.ArgumentParser:
                    'start nothing (for ros2 launch trl_tools trl_train.launch.py '
                    'params_file:=<run>/params.session.yaml); with --resume RUN: check RUN, start nothing')
     t.set_defaults(func=_train)
+    x = sub.add_parser('experiment', help='run one of the paper\'s experiments (several trainings through the node '
+                       'suite) and write results/<name>/: runs.csv, summary.md, figures')
+    x.add_argument('name', nargs='?', help='ablation, phase-admin, keyframes or grasp (trl_tools.experiment)')
+    x.add_argument('--seeds', type=int, metavar='N', help='seeds per variant (default: the experiment\'s)')
+    x.add_argument('--tasks', nargs='+', metavar='TASK', help='task configs to run it on (default: the '
+                   'experiment\'s; a name or a config file)')
+    x.add_argument('--variants', nargs='+', metavar='V', help='only these of the experiment\'s variants')
+    x.add_argument('--budget-steps', type=int, metavar='S', help='env steps per run (default: the experiment\'s)')
+    x.add_argument('--workers', type=int, help='A3C workers per run (default: the task config\'s)')
+    x.add_argument('--envs-per-worker', type=int, metavar='E', help='environments per worker (default: the '
+                   'task config\'s)')
+    x.add_argument('--max-minutes', type=float, help='time budget of each run (default: the task config\'s)')
+    x.add_argument('--resume', metavar='RESULTS', help='go on with the experiment in this folder; finished runs '
+                   'are kept')
+    x.add_argument('--results', default='results', help='folder for new experiments (default: results)')
+    x.set_defaults(func=_experiment)
     e = sub.add_parser('eval', help='run a trained policy from the task start and print its success rate')
     e.add_argument('run', help='the run folder of trl train')
     e.add_argument('--episodes', type=int, help='episodes (default: the run config\'s eval_episodes)')

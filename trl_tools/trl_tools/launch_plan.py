@@ -20,7 +20,14 @@ from typing import Dict, List, Optional
 
 import yaml
 
-LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 'max_minutes', 'eval_episodes'}
+LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 'max_minutes', 'eval_episodes',
+                 'max_env_steps', 'until'}
+# the curriculum's variants (TRLConfig.variant), and plain_a3c: no curriculum at all, every episode from the task
+# start (no curriculum or tendency node; the reference that shows why a curriculum is needed)
+RUN_VARIANTS = ('trl', 'rcg', 'plain', 'plain_a3c')
+# when a run ends: 'curriculum' when the curriculum is done (then the final evaluation judges it), 'task_start'
+# when the task-start curve (task_start_eval.csv) reaches the mastery threshold (plain_a3c always)
+UNTIL = ('curriculum', 'task_start')
 NODE_SECTIONS = ('sim_node', 'tendency_node', 'curriculum_node', 'policy_node')
 # node parameters that name a place in the run folder: relative to it in params.yaml, absolute for the nodes
 RUN_PATHS = {'tendency_node': ('run_dir',), 'curriculum_node': ('run_dir', 'goal_file', 'keyframes_file'),
@@ -131,13 +138,32 @@ def envs_per_worker(cfg: TaskConfig) -> int:
     return value
 
 
+def uses_curriculum(cfg: TaskConfig) -> bool:
+    return cfg.launcher.get('variant', 'trl') != 'plain_a3c'
+
+
+def until(cfg: TaskConfig) -> str:
+    return 'task_start' if not uses_curriculum(cfg) else str(cfg.launcher.get('until', 'curriculum'))
+
+
 def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = None,
             variant: Optional[str] = None, record: bool = False,
-            envs: Optional[int] = None) -> TaskConfig:
+            envs: Optional[int] = None, max_env_steps: Optional[int] = None,
+            until_: Optional[str] = None) -> TaskConfig:
     """A copy with the command-line overrides and the run folder's paths filled in, relative to the run folder
     (`run_dir` is where it will be; session_config makes them absolute for the nodes). `envs`: the policy node's
-    a3c.envs_per_worker (--envs-per-worker)."""
+    a3c.envs_per_worker (--envs-per-worker); `max_env_steps`: the budget (--budget-steps, 0 = none); `until_`:
+    when the run ends (UNTIL)."""
     out = copy.deepcopy(cfg)
+    if max_env_steps is not None:
+        out.launcher['max_env_steps'] = max_env_steps
+    if until_ is not None:
+        out.launcher['until'] = until_
+    budget = out.launcher.get('max_env_steps', 0)
+    if isinstance(budget, bool) or not isinstance(budget, int) or budget < 0:
+        raise ValueError(f'--budget-steps {budget}: must be an integer >= 0 (0 = no budget)')
+    if out.launcher.get('until', 'curriculum') not in UNTIL:
+        raise ValueError(f"--until {out.launcher.get('until')}: one of {', '.join(UNTIL)}")
     if envs is not None:
         if isinstance(envs, bool) or not isinstance(envs, int) or envs < 1:
             raise ValueError(f'--envs-per-worker {envs}: must be >= 1')
@@ -154,8 +180,8 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
     w, v = int(out.launcher.get('workers', 2)), str(out.launcher.get('variant', 'trl'))
     if w < 1:
         raise ValueError(f'--workers {w}: must be >= 1')
-    if v not in ('trl', 'rcg', 'plain'):
-        raise ValueError(f"--variant {v}: one of trl, rcg, plain")
+    if v not in RUN_VARIANTS:
+        raise ValueError(f"--variant {v}: one of {', '.join(RUN_VARIANTS)}")
     # run-folder paths relative to the run folder (params.yaml stays valid when the folder moves)
     out.params('tendency_node')['run_dir'] = '.'
     curriculum = out.params('curriculum_node')
@@ -163,7 +189,10 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
     if out.launcher.get('keyframes'):
         curriculum['keyframes_file'] = 'keyframes.yaml'
     policy = out.params('policy_node')
-    policy.update(run_dir='.', variant=v)
+    policy.update(run_dir='.', variant='plain' if v == 'plain_a3c' else v, max_env_steps=budget)
+    if v == 'plain_a3c':
+        policy['curriculum'] = ''  # every episode from the task start
+        curriculum['variant'] = 'plain'  # (not started; kept valid so the file still reads as a ROS param file)
     policy.setdefault('a3c', {})['workers'] = w
     return out
 
@@ -275,13 +304,15 @@ def read_run_config(run_dir: pathlib.Path) -> TaskConfig:
     trl_train = launch['trl_train']
     workers, variant = trl_train.get('workers', 2), trl_train.get('variant', 'trl')
     if not isinstance(trl_train.get('task'), str) or isinstance(workers, bool) or not isinstance(workers, int) \
-            or workers < 1 or variant not in ('trl', 'rcg', 'plain'):
+            or workers < 1 or variant not in RUN_VARIANTS:
         raise ValueError(f'{launcher}: corrupt (task {trl_train.get("task")!r}, workers {workers!r}, variant '
                          f'{variant!r})')
     missing = _first_missing_value(sections)
     if missing is not None:
         raise ValueError(f'{params}: corrupt (parameter {missing} has no value)')
     needed = {'sim_node': (), 'curriculum_node': ('run_dir', 'goal_file'), 'policy_node': ('run_dir',)}
+    if variant == 'plain_a3c':
+        del needed['curriculum_node']
     if variant == 'trl':
         needed['tendency_node'] = ('run_dir',)
     for node, keys in needed.items():
@@ -309,10 +340,12 @@ def plan(cfg: TaskConfig, eval_only: bool = False) -> List[NodeLaunch]:
              for w in range(workers)]
     if eval_only:
         return nodes[:1]
-    nodes.append(NodeLaunch('sim_curriculum', 'trl_sim', 'sim_node', '/trl/curriculum'))
+    if uses_curriculum(cfg):
+        nodes.append(NodeLaunch('sim_curriculum', 'trl_sim', 'sim_node', '/trl/curriculum'))
     if cfg.launcher.get('variant', 'trl') == 'trl':
         nodes.append(NodeLaunch('tendency_node', 'trl_learning', 'tendency_node', '/trl'))
-    nodes.append(NodeLaunch('curriculum_node', 'trl_learning', 'curriculum_node', '/trl'))
+    if uses_curriculum(cfg):
+        nodes.append(NodeLaunch('curriculum_node', 'trl_learning', 'curriculum_node', '/trl'))
     if cfg.launcher.get('record'):
         topics = [str(t) for t in cfg.launcher.get('record_topics') or []]
         # the bag folder: the launcher sets launcher['bag'] to an absolute path in the run folder (bag, bag-2 ...)

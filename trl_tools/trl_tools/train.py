@@ -135,7 +135,10 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
 
 
 def prepare(task: Optional[str], workers=None, variant=None, record=False, resume=None,
-            runs_root='runs', envs=None) -> (pathlib.Path, launch_plan.TaskConfig):
+            runs_root='runs', envs=None, budget_steps=None, until=None,
+            run_dir=None) -> (pathlib.Path, launch_plan.TaskConfig):
+    """The run folder and its config: a resumed one checked, or a new one made (`run_dir`: its place; default:
+    a new folder under runs_root)."""
     if resume:
         run_dir = pathlib.Path(resume)
         cfg = check_resumable(run_dir)
@@ -143,14 +146,16 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
             raise ValueError(f'--resume {run_dir}: that run is of task {cfg.name}, not {task}')
         for flag, value, saved in (('--workers', workers, cfg.launcher.get('workers')),
                                    ('--variant', variant, cfg.launcher.get('variant')),
-                                   ('--envs-per-worker', envs, launch_plan.envs_per_worker(cfg))):
+                                   ('--envs-per-worker', envs, launch_plan.envs_per_worker(cfg)),
+                                   ('--budget-steps', budget_steps, cfg.launcher.get('max_env_steps', 0)),
+                                   ('--until', until, launch_plan.until(cfg))):
             if value is not None and value != saved:
                 raise ValueError(f'{flag} {value}: the run was made with {saved}; a resume keeps its config')
         cfg.launcher['record'] = bool(record)
         return run_dir, cfg
     cfg = launch_plan.task_config(task)
-    run_dir = launch_plan.new_run_dir(runs_root, cfg.name)
-    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs)
+    run_dir = pathlib.Path(run_dir) if run_dir else launch_plan.new_run_dir(runs_root, cfg.name)
+    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs, budget_steps, until)
     try:
         run_dir.mkdir(parents=True)
     except OSError as exc:
@@ -229,7 +234,8 @@ def tail_metrics(path: pathlib.Path, rows: int = 50) -> list:
     return out
 
 
-def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float) -> str:
+def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curriculum: bool = True) -> str:
+    from trl_learning.task_start_eval import CURVE_FILE, read_curve
     status = read_json(run_dir / 'status.json') or {}
     rows = tail_metrics(run_dir / 'metrics.csv')
     steps = int(rows[-1]['env_steps']) if rows else 0
@@ -238,16 +244,20 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float) -> str
     hint_rate = sum(r['hinted_steps'] for r in rows) / step_sum if step_sum else 0.0
     rate = steps / elapsed if elapsed > 0 else 0.0
     state = status.get('state', 'starting')
-    line = (f'[{elapsed:5.0f} s] phase {status.get("phase_index", 0)} {state} (K {status.get("k", 0)}, '
-            f'x {status.get("step_size", 0)}): start-set success {100 * status.get("success_rate", 0):.0f} % | '
-            f'env steps {steps:,} ({rate:.0f}/s) | last {len(rows)} episodes {100 * success:.0f} % | '
-            f'hint rate {hint_rate:.2f}')
+    curve = read_curve(run_dir / CURVE_FILE)
+    at_start = (f'task start {100 * curve[-1].success_rate:.0f} % (at {curve[-1].env_steps:,})' if curve
+                else 'task start not evaluated yet')
+    head = (f'phase {status.get("phase_index", 0)} {state} (K {status.get("k", 0)}, x {status.get("step_size", 0)}): '
+            f'start-set success {100 * status.get("success_rate", 0):.0f} %' if curriculum
+            else 'no curriculum (every episode from the task start)')
+    line = (f'[{elapsed:5.0f} s] {head} | env steps {steps:,} ({rate:.0f}/s) | last {len(rows)} episodes '
+            f'{100 * success:.0f} % | {at_start} | hint rate {hint_rate:.2f}')
     progress = float(status.get('progress') or 0.0)
-    if state in ('final', 'done'):
+    if curriculum and state in ('final', 'done'):
         line += ' | ETA: final stage (task-start episodes until the mastery threshold)'
-    elif progress >= 0.05:  # rough: the distance the phases have covered from the goal to the task start
+    elif curriculum and progress >= 0.05:  # rough: the distance the phases have covered from goal to task start
         line += f' | ETA ~{elapsed * (1 - progress) / progress / 60:.1f} min ({100 * progress:.0f} % of the way)'
-    else:
+    elif curriculum:
         line += ' | ETA: unknown yet'
     return line + f' | budget left {max(0.0, budget_s - elapsed) / 60:.1f} min'
 
@@ -255,18 +265,39 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float) -> str
 # ---------------------------------------------------------------------------------------------- train
 def train(task: Optional[str], workers=None, variant=None, record=False, resume=None, runs_root='runs',
           max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False,
-          envs: Optional[int] = None) -> int:
-    """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1)."""
+          envs: Optional[int] = None, budget_steps: Optional[int] = None, until: Optional[str] = None,
+          run_dir: Optional[str] = None) -> int:
+    """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1).
+    `budget_steps`: stop after this many env steps (0: no budget); `until`: 'curriculum' (end when the
+    curriculum is done) or 'task_start' (end when the task-start curve reaches the mastery threshold; the
+    curriculum, once done, keeps handing out the task start). Either way the final evaluation from the task start
+    judges the run: exit 0 only when it reaches the mastery threshold. `run_dir`: the new run's folder (default:
+    a new one under runs_root)."""
     try:
-        return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs)
+        return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
+                      budget_steps, until, run_dir)
     except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
         print(f'trl train: {exc}', file=sys.stderr)
         return 1
 
 
-def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs) -> int:
+def mastery_threshold(cfg: launch_plan.TaskConfig) -> float:
+    """The curriculum's mastery threshold (TRLConfig's default when the config leaves it out): also the bar of
+    the task-start curve and of the final evaluation."""
+    from trl_learning.trl_config import TRLConfig
+    return float(cfg.params('curriculum_node').get('mastery_threshold', TRLConfig().mastery_threshold))
+
+
+def curve_reached(run_dir: pathlib.Path, threshold: float):
+    """The first point of task_start_eval.csv at or above `threshold`, or None."""
+    from trl_learning.task_start_eval import CURVE_FILE, read_curve
+    return next((p for p in read_curve(run_dir / CURVE_FILE) if p.success_rate >= threshold), None)
+
+
+def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
+           budget_steps, until, run_dir) -> int:
     try:
-        run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs)
+        run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs, budget_steps, until, run_dir)
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
@@ -286,18 +317,27 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             _print('  ' + ' '.join(spec.command(params)))
         return 0
     budget_s = 60.0 * float(max_minutes if max_minutes is not None else cfg.launcher.get('max_minutes', 15.0))
+    budget_steps = int(cfg.launcher.get('max_env_steps', 0))
+    end_on, threshold = launch_plan.until(cfg), mastery_threshold(cfg)
     sup = Supervisor(run_dir, params)
     envs_note = f' x {launch_plan.envs_per_worker(cfg)} environments' if launch_plan.envs_per_worker(cfg) > 1 else ''
     _print(f'trl train: {cfg.name}, variant {cfg.launcher.get("variant")}, {cfg.launcher.get("workers")} workers'
-           f'{envs_note}; run folder {run_dir}{" (resumed)" if resume else ""}')
+           f'{envs_note}; run folder {run_dir}{" (resumed)" if resume else ""}'
+           + (f'; until the task-start curve reaches {threshold:.0%}' if end_on == 'task_start' else '')
+           + (f'; budget {budget_steps:,} env steps' if budget_steps else ''))
     start = time.monotonic()
     launched_at = time.time()
     last_progress = 0.0
+    curriculum_done_said = False
     try:
         for spec in nodes:
             sup.start(spec)
+        policy = next(r for r in sup.running if r.spec.name == 'policy_node')
         while True:
             dead = sup.dead()
+            if dead is policy and dead.proc.returncode == 0 and budget_steps:
+                ended = f'the budget of {budget_steps:,} env steps is spent'
+                break
             if dead is not None:
                 _print(_node_ended(run_dir, dead))
                 sup.stop_all()
@@ -306,13 +346,25 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             elapsed = time.monotonic() - start
             if time.monotonic() - last_progress >= PROGRESS_EVERY_S:
                 last_progress = time.monotonic()
-                _print(progress_line(run_dir, elapsed, budget_s))
+                _print(progress_line(run_dir, elapsed, budget_s, launch_plan.uses_curriculum(cfg)))
             if status.get('state') == 'done':
-                break
+                if end_on == 'curriculum':
+                    ended = 'the curriculum is done'
+                    break
+                if not curriculum_done_said:
+                    curriculum_done_said = True
+                    _print(f'trl train: curriculum done; training on from the task start until the task-start '
+                           f'curve reaches {threshold:.0%}')
             if status.get('state') == 'failed':
                 _print(f'trl train: the curriculum failed: {status.get("message")}')
                 sup.stop_all()
                 return 1
+            if end_on == 'task_start':
+                point = curve_reached(run_dir, threshold)
+                if point is not None:
+                    ended = (f'the task-start curve reached {100 * point.success_rate:.0f} % at '
+                             f'{point.env_steps:,} env steps')
+                    break
             if elapsed > budget_s:
                 _print(f'trl train: not done after {budget_s / 60:.1f} min (the time budget); stopped. '
                        f'Continue with: trl train --resume {run_dir}')
@@ -321,8 +373,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
                 return 1
             time.sleep(0.2)
         wall = time.monotonic() - start
-        policy = next(r for r in sup.running if r.spec.name == 'policy_node')
-        code = sup.stop(policy)  # saves policy.pt
+        code = sup.stop(policy)  # saves policy.pt (or takes the exit code of one that ended at its budget)
         if code != 0:
             full = no_space_note(run_dir, policy.log)
             _print(f'trl train: {full} (policy_node {exit_reason(code)} while stopping)' if full else
@@ -331,7 +382,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             return 1
         rows = tail_metrics(run_dir / 'metrics.csv', 1)
         steps = int(rows[-1]['env_steps']) if rows else 0
-        _print(f'trl train: curriculum done in {wall:.0f} s, {steps:,} env steps; evaluating from the task start')
+        _print(f'trl train: {ended}, after {wall:.0f} s and {steps:,} env steps; evaluating from the task start')
         episodes = int(eval_episodes or cfg.launcher.get('eval_episodes', 50))
         result = run_eval(sup, run_dir, episodes)
     except KeyboardInterrupt:
@@ -342,11 +393,20 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
         sup.stop_all()
     if not finish_plots(run_dir) or result is None:
         return 1
+    reached = curve_reached(run_dir, threshold)
+    mastered = result['success_rate'] >= threshold
     summary = {'task': cfg.name, 'variant': cfg.launcher.get('variant'), 'workers': cfg.launcher.get('workers'),
-               'wall_s': round(wall, 1), 'env_steps': steps, 'eval_success_rate': result['success_rate']}
+               'wall_s': round(wall, 1), 'env_steps': steps, 'ended': ended,
+               'eval_success_rate': result['success_rate'], 'eval_episodes': result['episodes'],
+               'mastery_threshold': threshold, 'mastered': mastered,
+               'curve_steps_to_threshold': reached.env_steps if reached else None}
     atomic_text_save(json.dumps(summary, indent=2) + '\n', run_dir / 'summary.json')
-    _print(f'trl train: done. {cfg.name}: {100 * result["success_rate"]:.0f} % of {result["episodes"]} episodes '
-           f'from the task start succeed, after {wall:.0f} s and {steps:,} env steps. Run folder: {run_dir}')
+    line = (f'{cfg.name}: {100 * result["success_rate"]:.0f} % of {result["episodes"]} episodes from the task start '
+            f'succeed, after {wall:.0f} s and {steps:,} env steps. Run folder: {run_dir}')
+    if not mastered:  # the final evaluation is the judge, not the curriculum's window
+        _print(f'trl train: NOT MASTERED: {line} (below the mastery threshold {threshold:.0%})')
+        return 1
+    _print(f'trl train: done. {line}')
     return 0
 
 

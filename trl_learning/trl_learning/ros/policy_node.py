@@ -11,7 +11,8 @@ publishes statistics and keeps the checkpoint.
 
 Topic: ~/stats (trl_msgs/TrainingStats), once a second.
 Files in run_dir: policy.pt (checkpoint every checkpoint_every_steps and at the end, atomic; a run with one
-resumes from it), metrics.csv (one row per episode), eval.json (mode eval).
+resumes from it), metrics.csv (one row per episode), task_start_eval.csv (every eval_every_steps env steps,
+eval_episodes episodes from the task start: trl_learning.task_start_eval), eval.json (mode eval).
 mode eval: load run_dir/policy.pt, run eval_episodes episodes from the task start on worker 0's sim node
 without learning, print and save the success rate, exit.
 Ctrl-C or SIGTERM: the workers finish their update, the checkpoint is saved, exit 0.
@@ -27,6 +28,7 @@ from trl_learning.networks import encode_observation
 from trl_learning.policy_config import PolicyNodeConfig, check_a3c
 from trl_learning.ros.workers import SimServiceEnv, WorkerLink, check_drivers, worker_parts
 from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
+from trl_learning.task_start_eval import CURVE_FILE, TaskStartCurve
 from trl_learning.trl_config import TRLConfig
 from trl_common.ros.node_runtime import declare_checked, declare_config, field_docs, run_working_node
 from trl_common.ros.task_spec import receive_task_spec
@@ -113,9 +115,12 @@ class PolicyNode:
         parts = worker_parts(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.spec.image_encoding,
                              self.a3c_config.observation_encoding)
 
+        curve = TaskStartCurve(self.run_dir / CURVE_FILE if self.run_dir else None, cfg.eval_every_steps,
+                               cfg.eval_episodes)
+
         def chunk(steps):
             a3c.train(steps=steps, **parts, outcome_sink=self.on_outcome, timeout_s=7 * 24 * 3600.0,
-                      should_stop=self.should_stop)
+                      should_stop=self.should_stop, curve=curve)
         try:
             self.run.train(chunk, cfg.checkpoint_every_steps, cfg.max_env_steps, self.should_stop)
         finally:

@@ -1,0 +1,151 @@
+"""Task-start success during training (no rclpy): the y-axis of every learning curve, as in the paper's figures.
+
+The training statistics (metrics.csv, the "last 50 episodes") count episodes from wherever the curriculum put
+the robot, so they mix easy starts near the goal with hard ones. This module measures the policy from the task
+start only: every `every_steps` env steps, `episodes` episodes with nothing learned, and appends a row to
+task_start_eval.csv.
+
+Who evaluates: worker 0 of A3C.train, in its own process, on its own environment (lane 0), with the weights it
+has just pulled: when the shared step count has passed the next mark and its episode has just ended (so no
+training episode is cut short, and a driver never serves two callers). The other workers train on meanwhile;
+the point's env_steps is the count when the evaluation began, its policy the one pulled then.
+
+Our choice (the paper does not say how its curves were measured): actions are sampled from the policy, as in
+training, not taken greedily; the curve is the success rate of the stochastic policy the workers train.
+"""
+import csv
+import dataclasses
+import os
+import pathlib
+import time
+from typing import Callable, List, Optional
+
+from trl_learning.checkpoint import no_space_error
+
+CURVE_FILE = 'task_start_eval.csv'
+CURVE_FIELDS = ['wall_time', 'env_steps', 'episodes', 'successes', 'success_rate', 'mean_steps']
+
+
+class EpisodePolicy:
+    """What evaluate_policy drives: begin() at every episode's start, act(observation) -> action index."""
+
+    def begin(self) -> None:
+        raise NotImplementedError
+
+    def act(self, observation) -> int:
+        raise NotImplementedError
+
+
+def evaluate_policy(env, policy: EpisodePolicy, episodes: int,
+                    should_stop: Optional[Callable[[], bool]] = None) -> dict:
+    """Run `episodes` episodes from the task start (`env.reset_to(None)`, then `env.step(action)` until
+    terminated or truncated); nothing is learned. Success = terminated with a positive task return (the
+    workers' rule). Returns episodes (run; fewer when should_stop() said so), successes, success_rate,
+    mean_steps."""
+    if episodes < 1:
+        raise ValueError(f'evaluate_policy: episodes = {episodes}: must be >= 1')
+    run = successes = steps = 0
+    for _ in range(episodes):
+        if should_stop is not None and should_stop():
+            break
+        obs = env.reset_to(None)
+        policy.begin()
+        task_return, n = 0.0, 0
+        while True:
+            step = env.step(policy.act(obs))
+            obs, n = step.observation, n + 1
+            task_return += float(step.reward_terms.get('task', step.reward))
+            if step.terminated or step.truncated:
+                break
+        run += 1
+        successes += int(step.terminated and task_return > 0)
+        steps += n
+    return {'episodes': run, 'successes': successes, 'success_rate': successes / max(1, run),
+            'mean_steps': steps / max(1, run)}
+
+
+@dataclasses.dataclass
+class CurvePoint:
+    wall_time: float
+    env_steps: int
+    episodes: int
+    successes: int
+    success_rate: float
+    mean_steps: float
+
+
+def read_curve(path) -> List[CurvePoint]:
+    """The rows of a task_start_eval.csv (a half-written last row is skipped); [] when there is no file."""
+    points = []
+    try:
+        with open(path, newline='') as f:
+            for row in csv.DictReader(f):
+                try:
+                    points.append(CurvePoint(float(row['wall_time']), int(row['env_steps']), int(row['episodes']),
+                                             int(row['successes']), float(row['success_rate']),
+                                             float(row['mean_steps'])))
+                except (KeyError, TypeError, ValueError):
+                    continue
+    except FileNotFoundError:
+        return []
+    return points
+
+
+def steps_to_reach(points: List[CurvePoint], threshold: float) -> Optional[int]:
+    """Env steps of the first evaluation at or above `threshold`; None when none reached it."""
+    return next((p.env_steps for p in points if p.success_rate >= threshold), None)
+
+
+class TaskStartCurve:
+    """Task-start evaluations at every multiple of `every_steps` env steps (every_steps 0: off), appended to
+    `path` (task_start_eval.csv; one row each, flushed, so a crash loses at most that row; a resumed run goes on
+    after its last row). A3C.train's worker 0 runs them (`next_mark` says when) and `add` records each."""
+
+    def __init__(self, path: Optional[pathlib.Path], every_steps: int, episodes: int):
+        if every_steps < 0:
+            raise ValueError(f'eval_every_steps = {every_steps}: must be >= 0 (0 = off)')
+        if every_steps and episodes < 1:
+            raise ValueError(f'eval_episodes = {episodes}: must be >= 1')
+        self.path, self.every_steps, self.episodes = path, every_steps, episodes
+        if path is not None and path.exists():
+            data = path.read_bytes()
+            if data and not data.endswith(b'\n'):  # a row cut short by a crash: dropped, not glued to the next
+                with open(path, 'r+b') as f:
+                    f.truncate(data.rfind(b'\n') + 1)
+        self.points = read_curve(path) if path is not None else []
+
+    @property
+    def on(self) -> bool:
+        return self.every_steps > 0
+
+    def mark_after(self, env_steps: int) -> int:
+        """The first multiple of every_steps above `env_steps`: when the next evaluation is due."""
+        return (env_steps // self.every_steps + 1) * self.every_steps
+
+    @property
+    def next_mark(self) -> int:
+        """Env steps at which the next evaluation is due (after the last recorded one)."""
+        return self.mark_after(self.points[-1].env_steps if self.points else 0)
+
+    def add(self, env_steps: int, result: dict) -> CurvePoint:
+        """Record one evaluation (evaluate_policy's dict) made at `env_steps`."""
+        point = CurvePoint(time.time(), int(env_steps), int(result['episodes']), int(result['successes']),
+                           float(result['success_rate']), float(result['mean_steps']))
+        self.points.append(point)
+        if self.path is not None:
+            try:
+                self._append(point)
+            except OSError as exc:
+                raise no_space_error(exc, self.path) or exc
+        return point
+
+    def _append(self, p: CurvePoint) -> None:
+        new = not self.path.exists() or self.path.stat().st_size == 0
+        with open(self.path, 'a', newline='') as f:
+            writer = csv.writer(f)
+            if new:
+                writer.writerow(CURVE_FIELDS)
+            writer.writerow([f'{p.wall_time:.3f}', p.env_steps, p.episodes, p.successes, f'{p.success_rate:.4f}',
+                             f'{p.mean_steps:.2f}'])
+            f.flush()
+            os.fsync(f.fileno())

@@ -1,0 +1,266 @@
+"""`trl experiment NAME`: one of the paper's experiments as a set of `trl train` runs through the node suite, and
+its report (trl_tools.experiment_report).
+
+    trl experiment ablation [--seeds 3] [--tasks maze40] [--budget-steps 700000] [--variants trl rcg]
+    trl experiment --resume results/ablation
+
+results/<name>/ holds experiment.json (the plan: tasks, variants, seeds, budget; a resume keeps it),
+configs/<run>.yaml (each run's task config: the shipped one with the variant's and the seed's overrides, what
+`trl train` was given), one run folder per run (<task>-<variant>-seed<k>, a `trl train` run folder plus
+experiment_run.json: its exit code and wall time), runs.csv (one row per finished run, made from its folder
+alone: experiment_report.run_row), summary.md and the figures.
+
+Every run ends when its task-start curve (task_start_eval.csv) reaches the mastery threshold or when the step
+budget is spent (`trl train --until task_start --budget-steps S`); a curriculum that is done before then keeps
+training from the task start. The final evaluation from the task start gives final_success.
+An interrupted experiment resumes with --resume: finished runs (a row in runs.csv) are kept, an unfinished run's
+folder is started again from scratch (its partial curve would not be comparable).
+"""
+import copy
+import dataclasses
+import json
+import pathlib
+import shutil
+import sys
+import time
+from typing import Callable, Dict, List, Optional
+
+import yaml
+
+from trl_tools import launch_plan
+
+
+@dataclasses.dataclass
+class Variant:
+    name: str                          # runs.csv's variant
+    launcher: Dict                     # trl_train overrides
+    params: Dict = dataclasses.field(default_factory=dict)  # node -> {parameter: value}
+    about: str = ''
+
+
+@dataclasses.dataclass
+class Experiment:
+    name: str
+    paper: str                         # what of the paper it reproduces
+    tasks: List[str]
+    variants: List[Variant]
+    seeds: int = 3
+    budget_steps: int = 700_000
+    about: str = ''
+
+    def variant(self, name: str) -> Variant:
+        for v in self.variants:
+            if v.name == name:
+                return v
+        raise ValueError(f"experiment {self.name}: unknown variant '{name}'; known: "
+                         f"{', '.join(v.name for v in self.variants)}")
+
+
+def _fixed(x: int) -> Variant:
+    return Variant(f'fixed{x}', {'variant': 'trl'},
+                   {'curriculum_node': {'step_size_mode': 'fixed', 'fixed_step_size': x}},
+                   f'TRL with a fixed walk length x = {x} instead of Eq. 4')
+
+
+EXPERIMENTS = {e.name: e for e in [
+    Experiment('ablation', 'Fig. 3', ['maze40'], [
+        Variant('trl', {'variant': 'trl'}, about='tendency reward, no history (the paper\'s method)'),
+        Variant('rcg', {'variant': 'rcg'}, about='reverse curriculum generation: history, no tendency '
+                '(Florensa et al. 2017)'),
+        Variant('neither', {'variant': 'plain'}, about='the curriculum with neither tendency nor history'),
+        Variant('plain_a3c', {'variant': 'plain_a3c'}, about='A3C from the task start, no curriculum'),
+    ], about='what the tendency reward and the history each bring'),
+    Experiment('phase-admin', 'Fig. 4', ['maze40'], [
+        Variant('administrator', {'variant': 'trl'}, {'curriculum_node': {'step_size_mode': 'administrator'}},
+                'x_i from Eq. 4'),
+        _fixed(5), _fixed(10),
+    ], about='the phase administrator (Eq. 4) against fixed walk lengths'),
+    Experiment('keyframes', 'Fig. 6 and 10', ['maze100'], [
+        Variant('keyframes', {'variant': 'trl', 'keyframes': 'shipped'}, about='the 8 shipped keyframes'),
+        Variant('misleading', {'variant': 'trl', 'keyframes': 'misleading'},
+                about='the 8 shipped keyframes and 4 misleading ones (dead ends off the solution path, '
+                'trl_sim.maze.misleading_keyframes)'),
+    ], budget_steps=3_000_000, about='robustness to misleading keyframes'),
+    Experiment('grasp', 'Sec. 5.4', ['grasp'], [
+        Variant('trl', {'variant': 'trl', 'keyframes': 'shipped'}, about='TRL with the 5 shipped keyframes'),
+    ], seeds=1, budget_steps=2_000_000, about='the grasp task trained to 80 % task-start success'),
+]}
+
+RESULTS_ROOT = 'results'
+SEED_PARAMS = {'policy_node': ('a3c', 'seed'), 'curriculum_node': (None, 'seed'), 'tendency_node': (None, 'seed')}
+
+
+@dataclasses.dataclass
+class Plan:
+    experiment: str
+    tasks: List[str]
+    variants: List[str]
+    seeds: List[int]
+    budget_steps: int
+    workers: Optional[int] = None
+    envs_per_worker: Optional[int] = None
+    max_minutes: Optional[float] = None
+
+    def runs(self):
+        for task in self.tasks:
+            for variant in self.variants:
+                for seed in self.seeds:
+                    yield task, variant, seed
+
+
+def run_name(task: str, variant: str, seed: int) -> str:
+    from trl_tools.experiment_report import task_name
+    return f'{task_name(task)}-{variant}-seed{seed}'
+
+
+def minimum_budget(task: str) -> int:
+    """The smallest step budget that evaluates from the task start at least once: the task's eval_every_steps."""
+    cfg = launch_plan.task_config(task)
+    from trl_learning.policy_config import PolicyNodeConfig
+    every = int(cfg.params('policy_node').get('eval_every_steps', PolicyNodeConfig().eval_every_steps))
+    if every < 1:
+        raise ValueError(f'task {task}: eval_every_steps = {every} (off); an experiment needs the task-start curve')
+    return every
+
+
+def make_plan(name: str, seeds: Optional[int] = None, tasks: Optional[List[str]] = None,
+              budget_steps: Optional[int] = None, variants: Optional[List[str]] = None, workers=None,
+              envs=None, max_minutes=None) -> Plan:
+    """The plan of a new experiment; ValueError (one line) for an unknown experiment, task or variant, a seed
+    count below 1, or a budget too small to evaluate once (naming the minimum)."""
+    if name not in EXPERIMENTS:
+        raise ValueError(f"unknown experiment '{name}'; known: {', '.join(EXPERIMENTS)}")
+    exp = EXPERIMENTS[name]
+    tasks = list(tasks or exp.tasks)
+    for task in tasks:
+        launch_plan.task_config(task)  # an unknown task lists the known ones
+    names = list(variants or [v.name for v in exp.variants])
+    for v in names:
+        exp.variant(v)
+    n = exp.seeds if seeds is None else seeds
+    if n < 1:
+        raise ValueError(f'--seeds {n}: must be >= 1')
+    budget = exp.budget_steps if budget_steps is None else budget_steps
+    for task in tasks:
+        least = minimum_budget(task)
+        if budget < least:
+            raise ValueError(f'--budget-steps {budget}: too small to evaluate from the task start even once on '
+                             f'{task}; the minimum is {least} (its eval_every_steps)')
+    return Plan(name, tasks, names, list(range(n)), budget, workers, envs, max_minutes)
+
+
+def run_config(plan: Plan, task: str, variant: Variant, seed: int, results: pathlib.Path) -> Dict:
+    """The run's task config (a mapping, as the YAML file holds it): the task's with the variant's overrides, the
+    seed in every node that draws, the step budget, and `until: task_start`."""
+    cfg = launch_plan.task_config(task)
+    launcher = dict(cfg.launcher)
+    launcher.update(copy.deepcopy(variant.launcher))
+    if launcher.get('keyframes') == 'misleading':
+        launcher['keyframes'] = str(misleading_keyframes_file(task, results).resolve())
+    launcher.update(until='task_start', max_env_steps=plan.budget_steps)
+    if plan.max_minutes is not None:
+        launcher['max_minutes'] = plan.max_minutes
+    sections = copy.deepcopy(cfg.sections)
+    out = launch_plan.TaskConfig(cfg.name, launcher, sections)
+    for node, values in variant.params.items():
+        out.params(node).update(copy.deepcopy(values))
+    for node, (group, key) in SEED_PARAMS.items():
+        target = out.params(node).setdefault(group, {}) if group else out.params(node)
+        target[key] = seed
+    return {'trl_train': launcher, **out.sections}
+
+
+def misleading_keyframes_file(task: str, results: pathlib.Path) -> pathlib.Path:
+    """results/<name>/keyframes-<task>-misleading.yaml: the task's shipped keyframes and misleading ones mixed in
+    (trl_sim.maze.misleading_keyframes; mazes only)."""
+    from trl_common.state_files import save_states
+    from trl_sim.maze import misleading_keyframes
+    from trl_sim.tasks import shipped_keyframes
+    from trl_tools.train import _make_task
+    from trl_tools.experiment_report import task_name
+    path = results / f'keyframes-{task_name(task)}-misleading.yaml'
+    if not path.exists():
+        maze = _make_task(launch_plan.task_config(task))
+        named = list(shipped_keyframes(maze)) + misleading_keyframes(maze, 4)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        save_states(path, named, comment=f'keyframes of {maze.name}: shipped, then 4 misleading (dead ends)')
+    return path
+
+
+def _write_json(path: pathlib.Path, data) -> None:
+    from trl_learning.checkpoint import atomic_text_save
+    atomic_text_save(json.dumps(data, indent=2) + '\n', path)
+
+
+def read_plan(results: pathlib.Path) -> Plan:
+    path = results / 'experiment.json'
+    try:
+        return Plan(**json.loads(path.read_text()))
+    except FileNotFoundError:
+        raise ValueError(f'{path}: missing; is {results} a trl experiment folder?') from None
+    except (OSError, ValueError, TypeError) as exc:
+        raise ValueError(f'{path}: corrupt ({exc})') from exc
+
+
+def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, say=print) -> int:
+    """Every run of the plan not yet in runs.csv, then the report. Returns 0 when all runs ran (mastered or not:
+    the table says), 2 for a run refused as bad input, 130 on Ctrl-C (resume later)."""
+    from trl_tools import experiment_report as report
+    from trl_tools import train
+    train_fn = train_fn or train.train
+    exp = EXPERIMENTS[plan.experiment]
+    results.mkdir(parents=True, exist_ok=True)
+    _write_json(results / 'experiment.json', dataclasses.asdict(plan))
+    done = {(r['task'], r['variant'], int(r['seed'])) for r in report.read_runs(results)}
+    for i, (task, variant, seed) in enumerate(plan.runs()):
+        name = run_name(task, variant, seed)
+        if (report.task_name(task), variant, seed) in done:
+            say(f'trl experiment: {name}: finished already (runs.csv), kept')
+            continue
+        run_dir = results / name
+        if run_dir.exists():
+            say(f'trl experiment: {name}: unfinished, started again')
+            shutil.rmtree(run_dir)
+        config = results / 'configs' / f'{name}.yaml'
+        config.parent.mkdir(parents=True, exist_ok=True)
+        config.write_text(yaml.safe_dump(run_config(plan, task, exp.variant(variant), seed, results),
+                                         sort_keys=False, width=1 << 20))
+        say(f'trl experiment: run {i + 1} of {len(list(plan.runs()))}: {name}')
+        t0 = time.monotonic()
+        code = train_fn(str(config), workers=plan.workers, envs=plan.envs_per_worker, run_dir=str(run_dir))
+        if code in (2, 130):
+            say(f'trl experiment: {name}: trl train exited {code}; stopped (resume with --resume {results})')
+            return code
+        _write_json(run_dir / 'experiment_run.json', {'exit_code': code, 'wall_s': round(time.monotonic() - t0, 1),
+                                                      'experiment': plan.experiment, 'task': report.task_name(task),
+                                                      'variant': variant, 'seed': seed})
+        report.append_run(results, report.run_row(run_dir))
+    for path in report.write_report(results):
+        say(f'trl experiment: wrote {path}')
+    return 0
+
+
+def experiment(name: Optional[str], seeds=None, tasks=None, budget_steps=None, variants=None, resume=None,
+               workers=None, envs=None, max_minutes=None, results_root=RESULTS_ROOT) -> int:
+    """The CLI's entry: a new experiment in results/<name>, or the resume of one (its plan kept)."""
+    try:
+        if resume:
+            results = pathlib.Path(resume)
+            plan = read_plan(results)
+            if name and name != plan.experiment:
+                raise ValueError(f'--resume {results}: that is experiment {plan.experiment}, not {name}')
+            if any(v is not None for v in (seeds, tasks, budget_steps, variants)):
+                raise ValueError(f'--resume {results}: a resumed experiment keeps its plan (experiment.json); '
+                                 f'give no --seeds, --tasks, --budget-steps or --variants')
+        else:
+            if not name:
+                raise ValueError(f"which experiment? one of {', '.join(EXPERIMENTS)}")
+            plan = make_plan(name, seeds, tasks, budget_steps, variants, workers, envs, max_minutes)
+            results = pathlib.Path(results_root) / name
+            if (results / 'experiment.json').exists():
+                raise ValueError(f'{results}: holds an experiment already; --resume {results} goes on with it, or '
+                                 f'move it away')
+    except ValueError as exc:
+        print(f'trl experiment: {exc}', file=sys.stderr)
+        return 2
+    return run(plan, results)
