@@ -46,6 +46,9 @@ class ScriptedEnv:
     def state_vector(self, state):
         return np.array([float(state)])
 
+    def goal_state(self):
+        return 0
+
 
 def _admin(**kw):
     return PhaseAdministrator(TRLConfig(**kw))
@@ -159,3 +162,75 @@ def test_a_rate_exactly_at_alpha_counts_as_too_hard_for_the_walk_adaptation():
     ext = _admin(phase_size=2, candidate_budget=2, max_walk_steps=16).extend(
         [0], 1, [1], env, lambda s, m: 0.1, np.random.default_rng(0))
     assert env.walks == [8, 8, 4, 4] and ext.too_hard == 4 and ext.too_easy == 0
+
+
+# --- the 'easy' frontier in an open room (issue: the curriculum drifted back and forth in a 24-step room) ------
+_ROOM_MOVES = [(1, 0), (-1, 0), (0, 1), (0, -1)]
+
+
+class _Room:
+    """An open 13 x 13 room: the goal in one corner, the task start in the other, 24 steps apart."""
+
+    w = 13
+
+    def goal_state(self):
+        return (0, 0)
+
+    def task_start_states(self):
+        return [(self.w - 1, self.w - 1)]
+
+    def random_walk(self, s, steps, rng):
+        r, c = s
+        for _ in range(steps):
+            dr, dc = _ROOM_MOVES[int(rng.integers(4))]
+            r, c = min(self.w - 1, max(0, r + dr)), min(self.w - 1, max(0, c + dc))
+        return (r, c)
+
+    def sample_nearby(self, s, count, rng):
+        return [self.random_walk(s, 2, rng) for _ in range(count)]
+
+    def state_vector(self, s):
+        return np.array(s, float)
+
+
+class _Generalising:
+    """A policy that masters every start up to 5 steps farther from the goal than the farthest start of the phase
+    it trained last: every walk of x_max = 4 steps from P_i is too easy, so every extension is 'easy'; N_i is the
+    same every phase, so Eq. 4 alone never changes anything."""
+
+    def __init__(self):
+        self.reach = 0
+
+    def train_phase(self, starts, hint_fn, threshold):
+        from trl_learning.curriculum_api import PhaseTraining
+        self.reach = max(sum(s) for s in starts) + 5
+        return PhaseTraining(iterations=20, mastered=True, episodes=[])
+
+    def success_rate(self, s, rollouts):
+        return 1.0 if sum(s) <= self.reach else 0.0
+
+
+def test_an_easy_frontier_moves_away_from_the_goal_instead_of_wandering_back():
+    """Every extension is 'easy' (Alg. 2's filter accepts nothing), so only the choice among the too-easy
+    candidates gives the curriculum a direction. Farthest from the goal: each phase reaches at least as far as
+    the last, and the task start is met in 13-16 phases. Farthest from P_i (the old rule): the walks' strays
+    point back towards the goal as often as away, the frontier goes backwards, and it takes more phases."""
+    from trl_learning.trl_loop import run_curriculum
+    phases, backwards = {}, {}
+    for frontier in ('goal', 'phase'):
+        phases[frontier] = backwards[frontier] = 0
+        for seed in range(5):
+            cfg = TRLConfig(variant='plain', phase_size=10, max_walk_steps=4, seed=seed, max_phases=60,
+                            easy_frontier=frontier)
+            result = run_curriculum(_Room(), _Generalising(), cfg, record_states=True)
+            assert result.status == 'done'
+            reach = [max(sum(s) for s in p.states) for p in result.phases]
+            assert all(p.extension.status == 'easy' for p in result.phases[1:-1] if p.extension)
+            phases[frontier] += len(result.phases)
+            backwards[frontier] += sum(b < a for a, b in zip(reach, reach[1:]))
+            if frontier == 'goal':
+                assert len(result.phases) <= 16, reach
+    assert backwards['goal'] == 0 and backwards['phase'] >= 5
+    assert phases['goal'] < 0.7 * phases['phase'], phases
+    with pytest.raises(ValueError, match="easy_frontier = 'far'"):
+        TRLConfig(easy_frontier='far').validate()

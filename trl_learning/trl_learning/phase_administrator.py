@@ -103,13 +103,29 @@ class PhaseAdministrator:
             status = 'partial'
         elif (cfg.accept_easy_extension and run_hard == 0 and x == cfg.max_walk_steps
               and len(easy_states) >= least):
-            # the frontier moves outward: the too-easy candidates farthest from P_i first (a reverse curriculum
-            # grows away from where it is; without the (alpha, beta) filter nothing else gives it a direction)
-            phase_vectors = np.stack([np.asarray(env.state_vector(s), dtype=np.float64) for s in phase])
-            novelty = [float(np.linalg.norm(phase_vectors - v, axis=1).min()) for v in easy_vectors]
-            order = sorted(range(len(easy_states)), key=lambda j: (-novelty[j], -j))
-            status, new_states = 'easy', [easy_states[j] for j in order[:k]]
+            status, new_states = 'easy', self.easy_frontier(phase, easy_states, easy_vectors, env)
             summary += f'; all too easy at x_max: {len(new_states)} of them form the next phase'
         else:
             status = 'failed'
         return Extension(new_states, x_i, x, candidates, too_hard, too_easy, duplicates, status, summary)
+
+    def easy_frontier(self, phase: Sequence[State], easy_states: List[State], easy_vectors: List[np.ndarray],
+                      env: CurriculumEnv) -> List[State]:
+        """The next phase when every candidate was too easy (TRLConfig.easy_frontier): the K too-easy candidates
+        farthest from the goal s^g ('goal'), or farthest from P_i ('phase').
+
+        Why 'goal' is the default: without the (alpha, beta) filter nothing in Alg. 2 gives the walks a
+        direction. The walks from P_i go every way, back towards the goal too, and TRL keeps no earlier phases
+        that could say where it has been. "Farthest from P_i" then picks the states that stray most, in any
+        direction: in an open room where the policy masters every start within x_max steps (so N_i stays
+        small and Eq. 4 keeps x_i at x_max), the frontier wandered back and forth for 13 phases. The goal is the
+        one state the loop always knows (Assumption 2): "farthest from it" moves the frontier outward, the way a
+        reverse curriculum grows."""
+        k = self.config.phase_size
+        if self.config.easy_frontier == 'goal':
+            ref = np.asarray(env.state_vector(env.goal_state()), dtype=np.float64)[None]
+        else:
+            ref = np.stack([np.asarray(env.state_vector(s), dtype=np.float64) for s in phase])
+        distance = [float(np.linalg.norm(ref - v, axis=1).min()) for v in easy_vectors]
+        order = sorted(range(len(easy_states)), key=lambda j: (-distance[j], -j))
+        return [easy_states[j] for j in order[:k]]

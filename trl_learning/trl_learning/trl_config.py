@@ -8,6 +8,7 @@ import math
 
 VARIANTS = ('trl', 'rcg', 'plain')
 STEP_SIZE_MODES = ('administrator', 'fixed')
+EASY_FRONTIERS = ('goal', 'phase')
 HINT_MAPPINGS = ('centered', 'sign')
 
 
@@ -61,9 +62,13 @@ class TRLConfig:
     """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at
     x_max (and the extension has too few states in (alpha, beta)), the policy masters everything within x_max
     steps of P_i and no longer walk can be tried; the extension stops there and the too-easy candidates (at least
-    min_phase_fraction * K distinct ones, those farthest from P_i first) form P_{i+1} (status 'easy'), so the
+    min_phase_fraction * K distinct ones, chosen by easy_frontier) form P_{i+1} (status 'easy'), so the
     frontier moves outward instead of spending the whole budget and failing. False: such an extension fails like
     any other."""
+    easy_frontier: str = 'goal'
+    """Our choice: which too-easy candidates form an 'easy' phase: 'goal' (those farthest from the goal s^g: the
+    frontier moves outward) or 'phase' (those farthest from P_i; it let the frontier wander back towards the goal
+    in an open room). See PhaseAdministrator.easy_frontier."""
     probe_task_start_when_easy: bool = True
     """Our choice: after an 'easy' extension, measure SuccessRate at P_task (m rollouts each); when it is >= beta
     the policy already masters the task start and the next phase is P_task itself (source 'task'), which ends
@@ -129,6 +134,7 @@ class TRLConfig:
         need(self.step_size_mode in STEP_SIZE_MODES, 'step_size_mode', f'one of {STEP_SIZE_MODES}')
         need(isinstance(self.fixed_step_size, int) and self.fixed_step_size >= 1, 'fixed_step_size',
              'an integer >= 1')
+        need(self.easy_frontier in EASY_FRONTIERS, 'easy_frontier', f'one of {EASY_FRONTIERS}')
         need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
              'an integer >= 1')
         need(0 < self.min_phase_fraction <= 1, 'min_phase_fraction', 'in (0, 1]')
