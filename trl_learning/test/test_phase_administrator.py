@@ -234,3 +234,18 @@ def test_an_easy_frontier_moves_away_from_the_goal_instead_of_wandering_back():
     assert phases['goal'] < 0.7 * phases['phase'], phases
     with pytest.raises(ValueError, match="easy_frontier = 'far'"):
         TRLConfig(easy_frontier='far').validate()
+
+
+def test_eq4_relative_scaling_grades_x_where_the_paper_form_saturates():
+    """Raw episode counts: N_i = 300 against a mean of 200 is 1 / (1 + e^100) in the paper's form (x = 1) and
+    1 / (1 + e^0.5) relative to the mean (x = ceil(20 * 0.3775) = 8); equal N's give x_max / 2 either way."""
+    assert step_size(20, 300, [200]) == 1 and step_size(20, 100, [200]) == 20
+    assert step_size(20, 300, [200], 'relative') == math.ceil(20 / (1 + math.exp(0.5))) == 8
+    assert step_size(20, 100, [200], 'relative') == math.ceil(20 / (1 + math.exp(-0.5))) == 13
+    assert step_size(20, 5, [5], 'relative') == step_size(20, 5, [5]) == 10
+    assert step_size(20, 3, [0.5], 'relative') == math.ceil(20 / (1 + math.exp(2.5)))  # mean < 1: z / 1
+    assert _admin(max_walk_steps=20, eq4_scaling='relative').step_size_for(300, [200]) == 8
+    with pytest.raises(ValueError, match="eq4_scaling = 'log'"):
+        TRLConfig(eq4_scaling='log').validate()
+    with pytest.raises(ValueError, match="scaling 'log'"):
+        step_size(20, 1, [1], 'log')

@@ -22,12 +22,19 @@ from trl_learning.curriculum_api import CurriculumEnv, State
 from trl_learning.trl_config import TRLConfig
 
 
-def step_size(x_max: int, n_i: float, earlier_n: Sequence[float]) -> int:
-    """Eq. 4. `earlier_n` are N_1 .. N_{i-1} (empty for the first phase)."""
+def step_size(x_max: int, n_i: float, earlier_n: Sequence[float], scaling: str = 'paper') -> int:
+    """Eq. 4. `earlier_n` are N_1 .. N_{i-1} (empty for the first phase). `scaling` (TRLConfig.eq4_scaling):
+    'paper' z = N_i - mean(N), exactly Eq. 4; 'relative' z = (N_i - mean(N)) / mean(N), the same sigmoid on the
+    deviation in units of the mean (raw episode counts differ by tens or hundreds, where the paper's sigmoid is
+    already 0 or 1, so x_i swings between 1 and x_max)."""
     if x_max < 1:
         raise ValueError(f'x_max must be >= 1, got {x_max}')
+    if scaling not in ('paper', 'relative'):
+        raise ValueError(f"Eq. 4 scaling {scaling!r}: 'paper' or 'relative'")
     n_bar = float(np.mean(earlier_n)) if len(earlier_n) else float(n_i)
     z = float(n_i) - n_bar
+    if scaling == 'relative':
+        z /= max(1.0, n_bar)
     sigmoid = 1.0 / (1.0 + math.exp(z)) if z < 700 else 0.0  # exp(710) overflows a float
     return max(1, math.ceil(x_max * sigmoid))
 
@@ -53,7 +60,7 @@ class PhaseAdministrator:
     def step_size_for(self, n_i: float, earlier_n: Sequence[float]) -> int:
         if self.config.step_size_mode == 'fixed':
             return self.config.fixed_step_size
-        return step_size(self.config.max_walk_steps, n_i, earlier_n)
+        return step_size(self.config.max_walk_steps, n_i, earlier_n, self.config.eq4_scaling)
 
     def extend(self, phase: Sequence[State], n_i: float, earlier_n: Sequence[float], env: CurriculumEnv,
                success_rate: Callable[[State, int], float], rng: np.random.Generator) -> Extension:

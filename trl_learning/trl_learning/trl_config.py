@@ -47,6 +47,10 @@ class TRLConfig:
     0.1 / 0.9 bounds then mean "1 to 8 successes of 10" and can be told apart)."""
     step_size_mode: str = 'administrator'
     """'administrator': x_i from Eq. 4; 'fixed': x_i = fixed_step_size always (the ablation of Fig. 4)."""
+    eq4_scaling: str = 'paper'
+    """Eq. 4's sigmoid argument: 'paper' N_i - mean(N) (the paper's form, the default), or 'relative'
+    (N_i - mean(N)) / mean(N): on raw episode counts the paper's form saturates (x_i is 1 or x_max as soon as N_i
+    is a few episodes off the mean); the relative form grades it. The phase-admin experiment compares them."""
     fixed_step_size: int = 10
     """x_i when step_size_mode == 'fixed'."""
     candidate_budget: int = 10
@@ -134,6 +138,7 @@ class TRLConfig:
         need(self.step_size_mode in STEP_SIZE_MODES, 'step_size_mode', f'one of {STEP_SIZE_MODES}')
         need(isinstance(self.fixed_step_size, int) and self.fixed_step_size >= 1, 'fixed_step_size',
              'an integer >= 1')
+        need(self.eq4_scaling in ('paper', 'relative'), 'eq4_scaling', "one of ('paper', 'relative')")
         need(self.easy_frontier in EASY_FRONTIERS, 'easy_frontier', f'one of {EASY_FRONTIERS}')
         need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
              'an integer >= 1')

@@ -72,7 +72,10 @@ EXPERIMENTS = {e.name: e for e in [
     ], about='what the tendency reward and the history each bring'),
     Experiment('phase-admin', 'Fig. 4', ['maze40'], [
         Variant('administrator', {'variant': 'trl'}, {'curriculum_node': {'step_size_mode': 'administrator'}},
-                'x_i from Eq. 4'),
+                'x_i from Eq. 4, the paper\'s form'),
+        Variant('administrator_relative', {'variant': 'trl'},
+                {'curriculum_node': {'step_size_mode': 'administrator', 'eq4_scaling': 'relative'}},
+                'x_i from Eq. 4 on (N_i - mean) / mean (TRLConfig.eq4_scaling)'),
         _fixed(5), _fixed(10),
     ], about='the phase administrator (Eq. 4) against fixed walk lengths'),
     Experiment('keyframes', 'Fig. 6 and 10', ['maze100'], [
