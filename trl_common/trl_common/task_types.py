@@ -125,6 +125,21 @@ def _finite(v) -> bool:
     return isinstance(v, (int, float, np.floating, np.integer)) and math.isfinite(v)
 
 
+# sensor_msgs/Image encodings a driver may send -> the image the learner gets from them
+# (trl_common.ros.convert.image_from_msg converts): 'rgb8' (H, W, 3), 'mono8' (H, W), '32FC1' (H, W) metres.
+LEARNER_IMAGES = {'rgb8': 'rgb8', 'bgr8': 'rgb8', 'rgba8': 'rgb8', 'bgra8': 'rgb8', 'mono8': 'mono8',
+                  '8UC1': 'mono8', 'mono16': 'mono8', '32FC1': '32FC1', '16UC1': '32FC1'}
+
+
+def learner_image(wire_encoding: str) -> str:
+    """The learner's image kind for a driver's wire encoding (LEARNER_IMAGES); ValueError naming an encoding the
+    learner cannot take, and the ones it can."""
+    if wire_encoding not in LEARNER_IMAGES:
+        raise ValueError(f'image encoding {quote(wire_encoding, 40)}: cannot convert it; one of '
+                         f'{sorted(LEARNER_IMAGES)}')
+    return LEARNER_IMAGES[wire_encoding]
+
+
 @dataclasses.dataclass(frozen=True)
 class TaskSpec:
     """What a driver's task is, declared once by the task (trl_sim's registry, or a robot driver) and published
@@ -135,12 +150,17 @@ class TaskSpec:
     num_actions: int
     action_names: Tuple[str, ...]
     observation_shape: Tuple[int, ...]   # [height, width] (mono8, 32FC1) or [height, width, 3] (rgb8)
-    image_encoding: str                  # sensor_msgs/Image encoding on the wire: mono8 | rgb8 | 32FC1
+    image_encoding: str                  # sensor_msgs/Image encoding on the wire: a LEARNER_IMAGES key
     observation_encoding: str            # how the learner encodes a frame: maze_codes | mono8 | rgb8 | depth
     max_steps: int                       # an episode is truncated after this many steps
 
-    CHANNELS = {'mono8': 2, '32FC1': 2, 'rgb8': 3}
+    CHANNELS = {'mono8': 2, '32FC1': 2, 'rgb8': 3}        # by learner image kind (LEARNER_IMAGES' values)
     LEARNER = {'mono8': ('maze_codes', 'mono8'), '32FC1': ('depth',), 'rgb8': ('rgb8',)}
+
+    @property
+    def learner_image(self) -> str:
+        """The image kind the learner gets from this driver's images: 'rgb8', 'mono8' or '32FC1'."""
+        return learner_image(self.image_encoding)
 
     def check(self) -> 'TaskSpec':
         """The fields agree with one another, or ValueError naming the field."""
@@ -149,17 +169,19 @@ class TaskSpec:
         if self.num_actions < 1 or len(self.action_names) not in (0, self.num_actions):
             raise ValueError(f'task spec {self.name}: num_actions = {self.num_actions} with '
                              f'{len(self.action_names)} action names')
-        if self.image_encoding not in self.CHANNELS:
+        if self.image_encoding not in LEARNER_IMAGES:
             raise ValueError(f'task spec {self.name}: image_encoding {quote(self.image_encoding, 40)}: one of '
-                             f'{sorted(self.CHANNELS)}')
-        dims = self.CHANNELS[self.image_encoding]
+                             f'{sorted(LEARNER_IMAGES)}')
+        kind = self.learner_image
+        dims = self.CHANNELS[kind]
         if len(self.observation_shape) != dims or min(self.observation_shape, default=0) < 1 or (
                 dims == 3 and self.observation_shape[2] != 3):
             raise ValueError(f'task spec {self.name}: observation_shape {list(self.observation_shape)} does not '
-                             f'fit {self.image_encoding} images')
-        if self.observation_encoding not in self.LEARNER[self.image_encoding]:
+                             f'fit {self.image_encoding} images (the learner gets them as {kind}: '
+                             f'{"[height, width, 3]" if dims == 3 else "[height, width]"})')
+        if self.observation_encoding not in self.LEARNER[kind]:
             raise ValueError(f'task spec {self.name}: observation_encoding {quote(self.observation_encoding, 40)} '
-                             f'for {self.image_encoding} images: one of {list(self.LEARNER[self.image_encoding])}')
+                             f'for {self.image_encoding} images: one of {list(self.LEARNER[kind])}')
         if self.max_steps < 1:
             raise ValueError(f'task spec {self.name}: max_steps = {self.max_steps}: must be >= 1')
         return self

@@ -102,3 +102,18 @@ def test_each_lane_has_a_driver_of_its_own():
     assert [three.batch_node(w) for w in range(2)] == ['/trl/worker0/sim_node', '/trl/worker1/sim_node']
     assert Endpoints().batch_node(0) is None and robots.batch_node(0) is None and cells.batch_node(1) is None
     assert three.step_batch_lanes == ()  # none until check_drivers found the nodes' ~/step_batch
+
+
+def test_the_tendency_node_takes_a_bgr8_or_16uc1_driver_and_receives_its_images_converted():
+    """A driver that sends bgr8 (or depth in mm, 16UC1): the workers pass its images on as converted on arrival
+    (rgb8, 32FC1), so that is what the tendency node's inputs must accept."""
+    from trl_common.task_types import TaskSpec
+    from trl_learning.tendency_config import TendencyNodeConfig
+    cfg = TendencyNodeConfig(task_spec='', obs_shape=[48, 64, 3], encoding='bgr8').validate()
+    assert cfg.observation_encoding == 'rgb8' and cfg.received_encoding == 'rgb8'
+    served = TendencyNodeConfig().validate().serve(TaskSpec('robot', 3, (), (48, 64), '16UC1', 'depth', 50), 'x')
+    assert served.encoding == '16UC1' and served.received_encoding == '32FC1'
+    with pytest.raises(ValueError, match=r"parameter encoding = 'yuv422': one of \['16UC1'"):
+        TendencyNodeConfig(task_spec='', obs_shape=[4, 4], encoding='yuv422').validate()
+    with pytest.raises(ValueError, match=r'parameter obs_shape = \[48, 64\]: bgr8 images need \[height, width, 3\]'):
+        TendencyNodeConfig(task_spec='', obs_shape=[48, 64], encoding='bgr8').validate()

@@ -2,7 +2,7 @@
 import dataclasses
 from typing import List
 
-from trl_common.task_types import TaskSpec
+from trl_common.task_types import LEARNER_IMAGES, TaskSpec
 from trl_learning.tendency import MAX_OBSERVATIONS
 from trl_learning.trl_config import HINT_MAPPINGS
 
@@ -29,7 +29,9 @@ class TendencyNodeConfig:
         'task_spec_timeout_s': 'how long to wait for the task spec at start (> 0)',
         'obs_shape': 'shape of one observation image: [height, width] (mono8, 32FC1) or [height, width, 3] '
                      "(rgb8); []: the task spec's",
-        'encoding': "image encoding the observations must have: mono8, rgb8 or 32FC1; '': the task spec's",
+        'encoding': "image encoding of the driver's observations (a trl_common.task_types.LEARNER_IMAGES key: "
+                    "rgb8, bgr8, rgba8, bgra8, mono8, 8UC1, mono16, 32FC1, 16UC1); the workers send them on as "
+                    "converted (rgb8, mono8 or 32FC1); '': the task spec's",
         'observation_encoding': "what the classifier sees: maze_codes (mono8 cell codes 0..4, one-hot, as the "
                                 "policy network does), mono8 (grey levels), rgb8, depth; '': the task spec's "
                                 "(standalone: maze_codes for mono8)",
@@ -48,16 +50,17 @@ class TendencyNodeConfig:
 
     def validate(self) -> 'TendencyNodeConfig':
         channels = TaskSpec.CHANNELS
-        if self.encoding and self.encoding not in channels:
-            raise ValueError(f'parameter encoding = {self.encoding!r}: one of {sorted(channels)}')
-        if self.obs_shape and (min(self.obs_shape) < 1 or self.encoding and (
-                len(self.obs_shape) != channels[self.encoding] or self.encoding == 'rgb8' and self.obs_shape[2] != 3)):
+        if self.encoding and self.encoding not in LEARNER_IMAGES:
+            raise ValueError(f'parameter encoding = {self.encoding!r}: one of {sorted(LEARNER_IMAGES)}')
+        kind = LEARNER_IMAGES.get(self.encoding, '')
+        if self.obs_shape and (min(self.obs_shape) < 1 or kind and (
+                len(self.obs_shape) != channels[kind] or kind == 'rgb8' and self.obs_shape[2] != 3)):
             raise ValueError(f'parameter obs_shape = {list(self.obs_shape)}: {self.encoding or "the"} images need '
-                             f'{"[height, width, 3]" if self.encoding == "rgb8" else "[height, width]"}')
+                             f'{"[height, width, 3]" if kind == "rgb8" else "[height, width]"}')
         if not self.task_spec:  # standalone: the observations are described here
             if not self.encoding or not self.obs_shape:
                 raise ValueError('parameters obs_shape and encoding: required when task_spec is empty (standalone)')
-            self.observation_encoding = self.observation_encoding or TaskSpec.LEARNER[self.encoding][0]
+            self.observation_encoding = self.observation_encoding or TaskSpec.LEARNER[kind][0]
             try:
                 self.task().check()
             except ValueError as exc:  # the observation_encoding does not fit the images
@@ -90,3 +93,8 @@ class TendencyNodeConfig:
         self.obs_shape = list(got['observation_shape'])
         self.encoding, self.observation_encoding = got['image_encoding'], got['observation_encoding']
         return self
+
+    @property
+    def received_encoding(self) -> str:
+        """The encoding of the images this node gets from the workers: the driver's, as converted on arrival."""
+        return LEARNER_IMAGES[self.encoding]

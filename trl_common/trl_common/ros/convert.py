@@ -5,7 +5,7 @@ from sensor_msgs.msg import Image
 from trl_msgs.msg import Observation, RewardTerms
 from trl_msgs.msg import TaskState as TaskStateMsg
 
-from trl_common.task_types import TaskState
+from trl_common.task_types import TaskState, learner_image
 
 
 def state_from_msg(msg: TaskStateMsg) -> TaskState:
@@ -55,25 +55,48 @@ def image_msg(obs: np.ndarray, encoding: str, stamp=None, frame_id: str = 'camer
     return img
 
 
+# sensor_msgs/Image encodings (sensor_msgs/image_encodings.hpp names) -> (dtype, channels) on the wire; what the
+# learner gets from each: trl_common.task_types.LEARNER_IMAGES.
+IMAGE_ENCODINGS = {
+    'rgb8': (np.uint8, 3), 'bgr8': (np.uint8, 3), 'rgba8': (np.uint8, 4), 'bgra8': (np.uint8, 4),
+    'mono8': (np.uint8, 1), '8UC1': (np.uint8, 1), 'mono16': (np.uint16, 1), '32FC1': (np.float32, 1),
+    '16UC1': (np.uint16, 1),
+}
+
+
 def image_from_msg(img: Image) -> np.ndarray:
-    dtypes = {'mono8': (np.uint8, 1), 'rgb8': (np.uint8, 3), '32FC1': (np.float32, 1)}
-    if img.encoding not in dtypes:
-        raise ValueError(f'image encoding {img.encoding!r}: one of {sorted(dtypes)}')
-    dtype, channels = dtypes[img.encoding]
-    row = img.width * channels * np.dtype(dtype).itemsize
-    expected = img.height * row
+    """The image as the learner takes it (trl_common.task_types.learner_image): rgb8 (bgr8, rgba8, bgra8 reordered, alpha
+    dropped), mono8 (8UC1 as is; mono16 scaled to 8 bits, >> 8), 32FC1 depth in metres (16UC1: depth in mm, as
+    REP 118 has it; 0 = no reading stays 0, since a NaN would poison the network). Rows may be padded (step >
+    width x pixel size, as camera drivers send them); multi-byte pixels are read in the message's byte order
+    (is_bigendian) and returned in the machine's. ValueError naming what is wrong."""
+    learner_image(img.encoding)  # one it cannot convert: ValueError naming it
+    dtype, channels = IMAGE_ENCODINGS[img.encoding]
+    item = np.dtype(dtype).itemsize
+    row = img.width * channels * item
+    if img.height and img.step < row:
+        raise ValueError(f'image of {img.width} x {img.height} {img.encoding}: step {img.step} is shorter than a '
+                         f'row of {row} bytes')
+    expected = img.height * img.step
     if len(img.data) != expected:
-        raise ValueError(f'image of {img.width} x {img.height} {img.encoding} needs {expected} bytes, has '
-                         f'{len(img.data)}')
-    # rows are packed (the data length says so): a step that disagrees is a malformed message, not a padding
-    if img.height and img.step != row:
-        raise ValueError(f'image of {img.width} x {img.height} {img.encoding}: step {img.step}, its rows have '
-                         f'{row} bytes')
-    if img.is_bigendian and np.dtype(dtype).itemsize > 1:
-        dtype = np.dtype(dtype).newbyteorder('>')  # read as sent (sensor_msgs/Image), returned in native order
-    arr = np.frombuffer(bytes(img.data), dtype=dtype).astype(dtypes[img.encoding][0], copy=False)
-    shape = (img.height, img.width) if channels == 1 else (img.height, img.width, channels)
-    return arr.reshape(shape)
+        raise ValueError(f'image of {img.width} x {img.height} {img.encoding} with step {img.step} needs '
+                         f'{expected} bytes, has {len(img.data)}')
+    if img.height and img.step % item:
+        raise ValueError(f'image {img.encoding}: step {img.step} is not a whole number of {item}-byte values')
+    wire = np.dtype(dtype).newbyteorder('>' if img.is_bigendian else '<') if item > 1 else np.dtype(dtype)
+    rows = np.frombuffer(bytes(img.data), dtype=np.uint8).reshape(img.height, img.step)[:, :row]
+    arr = np.ascontiguousarray(rows).view(wire).astype(dtype, copy=False)  # native byte order
+    arr = arr.reshape((img.height, img.width) if channels == 1 else (img.height, img.width, channels))
+    enc = img.encoding
+    if enc in ('bgr8', 'bgra8'):
+        return np.ascontiguousarray(arr[..., 2::-1])
+    if enc == 'rgba8':
+        return np.ascontiguousarray(arr[..., :3])
+    if enc == 'mono16':
+        return (arr >> 8).astype(np.uint8)
+    if enc == '16UC1':
+        return arr.astype(np.float32) / 1000.0
+    return arr
 
 
 def observation_msg(obs: np.ndarray, encoding: str, stamp=None, frame_id: str = 'camera') -> Observation:

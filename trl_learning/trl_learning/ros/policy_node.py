@@ -111,8 +111,8 @@ class PolicyNode:
                                     f'{self.a3c_config.envs_per_worker} environments ({how}), variant '
                                     f'{cfg.variant}, input {a3c.model.input_shape}')
 
-        # the image encoding on the wire is the driver's
-        parts = worker_parts(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.spec.image_encoding,
+        # the images the workers pass on are the drivers' as converted on arrival (bgr8 -> rgb8, 16UC1 -> 32FC1 ...)
+        parts = worker_parts(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.spec.learner_image,
                              self.a3c_config.observation_encoding)
 
         curve = TaskStartCurve(self.run_dir / CURVE_FILE if self.run_dir else None, cfg.eval_every_steps,

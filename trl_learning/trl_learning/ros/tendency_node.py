@@ -52,7 +52,7 @@ class TendencyNode(Node):
         self.config = cfg = declare_config(self, TendencyNodeConfig).validate()  # read-only, described
         if cfg.task_spec:
             cfg.serve(receive_task_spec_on(self, cfg.task_spec, cfg.task_spec_timeout_s), cfg.task_spec)
-        self.inputs = ClassifierInputs(cfg.obs_shape, cfg.encoding, cfg.observation_encoding,
+        self.inputs = ClassifierInputs(cfg.obs_shape, cfg.received_encoding, cfg.observation_encoding,
                                        cfg.max_request_observations)
         self.net_shape = self.inputs.net_shape
         self.classifier = TendencyClassifier(self.net_shape, cfg.hint_mapping, cfg.learning_rate, cfg.epochs,

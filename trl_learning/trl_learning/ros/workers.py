@@ -271,7 +271,9 @@ def worker_parts(endpoints: Endpoints, trl_config, max_episode_steps: int, wire_
                  observation_encoding: str) -> dict:
     """What A3C.train takes to run its workers through the node suite (keyword arguments): each lane's driver,
     its hybrid reward with hints from the tendency node, start states from the curriculum, the episode hook.
-    `wire_encoding`: the drivers' image encoding; `observation_encoding`: what the network and kernel see."""
+    `wire_encoding`: the encoding of the images the learner's nodes send one another (hints, labelled
+    episodes): the drivers' images as image_from_msg converted them (TaskSpec.learner_image: rgb8, mono8 or
+    32FC1); `observation_encoding`: what the network and kernel see."""
     return dict(env_factory=SimEnvFactory(endpoints),
                 shaper_factory=ShaperFactory(endpoints, trl_config, max_episode_steps, wire_encoding,
                                              observation_encoding),
