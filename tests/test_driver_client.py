@@ -58,3 +58,23 @@ def test_a_driver_that_is_not_there_and_bad_arguments(link):
         DriverClient(link, 'sim_node')
     with pytest.raises(ValueError, match='must be > 0'):
         ServiceLink('bad', timeout_s=0.0)
+
+
+def test_the_curriculum_sends_states_back_in_the_frame_the_driver_reports():
+    """A driver whose states are in 'odom' gets every set_state in 'odom' (the curriculum's walks, the keyframe
+    check's restore), not in a fixed 'world'; one that names no frame gets 'world'."""
+    from helpers.stub_driver import StubDriver
+    from trl_learning.ros.state_driver import RosStateDriver
+    for frame, expected in (('odom', 'odom'), ('', 'world')):
+        stub = StubDriver(f'/frames_{frame or "none"}/driver', frame_id=frame)
+        link = ServiceLink(f'frame_test_{frame or "none"}', timeout_s=10.0, retry_after_s=0.5)
+        try:
+            driver = RosStateDriver(link, stub.prefix, 4)
+            state = driver.reset()
+            driver.set_state(state)
+            driver.try_states([state], link)
+            assert driver.frame_id == expected and stub.set_frames == [expected] * 3
+            assert driver.state_msg(state).header.frame_id == expected
+        finally:
+            link.close()
+            stub.close()

@@ -4,7 +4,8 @@ own (in the test's process), whose step misbehaves on purpose.
 step: 'ok' answers (a 9 x 9 mono8 Maze-code view, reward 0, never terminal); 'refuse' answers success = false
 with a reason; 'silent' never sends its reply (a driver that hangs or whose replies are all lost); 'lossy' loses
 the first reply to every request_id (the retry with the same id is answered). `steps` counts the step requests
-it received (retries included); 'slow' answers after `delay_s`. reset, set_state and get_state always answer.
+it received (retries included); 'slow' answers after `delay_s`. reset, set_state and get_state always answer; reset and get_state report their state in `frame_id`, and
+`set_frames` lists the frame of every state it was asked to set.
 """
 import time
 
@@ -16,10 +17,10 @@ from trl_common.ros import convert
 
 
 class StubDriver(ThreadNode):
-    def __init__(self, prefix: str, step: str = 'ok', delay_s: float = 0.0):
+    def __init__(self, prefix: str, step: str = 'ok', delay_s: float = 0.0, frame_id: str = ''):
         assert step in ('ok', 'refuse', 'silent', 'lossy', 'slow'), step
         super().__init__('stub_driver')
-        self.delay_s = delay_s
+        self.delay_s, self.frame_id, self.set_frames = delay_s, frame_id, []
         self._replied, self._current = set(), None
         self.prefix, self.mode, self.steps = prefix.rstrip('/'), step, 0
         view = np.zeros((9, 9), dtype=np.uint8)
@@ -43,14 +44,17 @@ class StubDriver(ThreadNode):
 
     def _reset(self, request, response):
         response.observation, response.success = self.observation, True
+        response.state.header.frame_id = self.frame_id
         return response
 
     def _set_state(self, request, response):
+        self.set_frames.append(request.state.header.frame_id)
         response.observation, response.success = self.observation, True
         return response
 
     def _get_state(self, request, response):
         response.success = True
+        response.state.header.frame_id = self.frame_id
         return response
 
     def _step(self, request, response):

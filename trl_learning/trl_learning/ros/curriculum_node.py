@@ -69,6 +69,7 @@ class CurriculumNode:
         except BaseException:
             link.close()
             raise
+        self.frame_id = 'world'  # the driver's frame, once its first reset has answered (RosStateDriver.frame_id)
         self.thread = threading.Thread(target=self._loop, name='trl_loop', daemon=True)
         self.thread.start()
 
@@ -77,7 +78,7 @@ class CurriculumNode:
         from trl_common.ros.convert import state_to_msg
         ticket = self.service.sample(request.worker_id)
         response.start_id, response.phase_index = ticket.start_id, ticket.phase_index
-        response.state = state_to_msg(ticket.state)
+        response.state = state_to_msg(ticket.state, frame_id=self.frame_id)  # the driver's frame
         response.success = True
         return response
 
@@ -118,6 +119,7 @@ class CurriculumNode:
                               node_name='curriculum_loop')
             driver = RosStateDriver(link, cfg.driver, cfg.num_actions)
             template, env, keyframes = open_env(driver, cfg)
+            self.frame_id = driver.frame_id  # what its reset answered in: the start states handed out carry it
             self.keyframes.open(env, template, driver)  # ~/set_keyframes may check keyframes from now on
             tendency = RemoteTendency(link, cfg.tendency, self.service, log) if self.trl.uses_tendency else None
         except Exception as exc:  # a refused goal, a dead driver: the status says why, the node stays up

@@ -12,18 +12,31 @@ from trl_common.task_types import TaskState
 
 
 class RosStateDriver:
+    """`frame_id`: the frame the driver reports its states in (the header of its reset / get_state answers;
+    'world' until it has answered one): every state sent back to it, and every start state handed to the
+    workers, carries that frame, not a fixed one."""
+
     def __init__(self, link: ServiceLink, prefix: str, num_actions: int):
         self.client, self.num_actions = DriverClient(link, prefix), num_actions
         self.link, self.prefix = link, self.client.prefix
         self.lock = threading.RLock()
+        self.frame_id = 'world'
+
+    def _state(self, msg) -> TaskState:
+        if msg.header.frame_id:
+            self.frame_id = msg.header.frame_id
+        return ros_convert.state_from_msg(msg)
+
+    def state_msg(self, state: TaskState):
+        return ros_convert.state_to_msg(state, frame_id=self.frame_id)
 
     def reset(self) -> TaskState:
         with self.lock:
-            return ros_convert.state_from_msg(self.client.reset().state)
+            return self._state(self.client.reset().state)
 
     def set_state(self, state: TaskState, link=None) -> None:
         with self.lock:
-            self.client.set_state(ros_convert.state_to_msg(state), link)
+            self.client.set_state(self.state_msg(state), link)
 
     def step(self, action: int) -> bool:
         with self.lock:
@@ -31,7 +44,7 @@ class RosStateDriver:
 
     def get_state(self, link=None) -> TaskState:
         with self.lock:
-            return ros_convert.state_from_msg(self.client.get_state(link).state)
+            return self._state(self.client.get_state(link).state)
 
     def try_states(self, states, link: ServiceLink, what: str = 'keyframe') -> None:
         """Place each state on the driver, then put the driver back exactly as it was (the walk in progress
