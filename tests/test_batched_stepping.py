@@ -120,12 +120,14 @@ def test_the_steps_of_e_environments_overlap():
 
 @pytest.mark.timeout(180)
 @pytest.mark.parametrize('mode,needle', [
-    ('refuse', r'worker 0: DriverRefused: {p}/env2/step refused: emergency stop pressed'),
-    ('silent', r'worker 0: ServiceError: {p}/env2/step: no answer to \d+ attempts within 6.0 s'),
+    ('refuse', r'worker 0: DriverRefused: {p}/env2/step refused: emergency stop pressed \(3 failed steps in a row\)'),
+    ('silent', r'worker 0: ServiceError: {p}/env2/step: no answer to \d+ attempts within 6.0 s .*\(3 failed steps '
+               r'in a row\)'),
 ])
 def test_a_worker_whose_driver_refuses_or_hangs_names_it_and_does_not_hang(tmp_path, mode, needle):
     """Lanes 0 and 1: a sim_node with envs:=2, stepped through its ~/step_batch; lane 2: a driver of its own (no
-    step_batch) that refuses every step, or never answers."""
+    step_batch) that refuses every step, or never answers: each failed step ends lane 2's episode truncated, and
+    the third in a row stops the run naming the driver."""
     from trl_learning.a3c import A3C, A3CConfig
     from trl_learning.ros.workers import Endpoints, SimEnvFactory, check_drivers
     ns = f'/bad{mode}{os.getpid()}'
@@ -148,13 +150,32 @@ def test_a_worker_whose_driver_refuses_or_hangs_names_it_and_does_not_hang(tmp_p
         with pytest.raises(RuntimeError, match=needle.format(p=prefix)):
             a3c.train(SimEnvFactory(endpoints), 10_000, timeout_s=120.0)
         assert time.monotonic() - started < 60
-        assert bad.steps >= 1
+        assert bad.steps >= 3
         for env in envs:  # the other two lanes were stepped in the same batch, and answered
             assert convert.state_from_msg(env.get_state().state).extra_values[2] >= 1
     finally:
         probe.close()
         bad.close()
         assert stop_process(sim) == 0, (tmp_path / 'sim.log').read_text()[-2000:]
+
+
+@pytest.mark.timeout(120)
+def test_a_driver_that_fails_now_and_then_costs_truncated_episodes_not_the_run():
+    """A driver refusing every second step: each refusal ends its episode as truncated (reported like any
+    episode) and the next episode starts afresh; never two failures in a row, so training goes on to the end."""
+    from trl_learning.a3c import A3C, A3CConfig
+    from trl_learning.ros.workers import Endpoints, SimEnvFactory
+    prefix = f'/flaky{os.getpid()}/driver'
+    flaky = StubDriver(prefix, 'flaky')
+    try:
+        endpoints = Endpoints(sim_node_format=prefix, curriculum='', tendency='', timeout_s=6.0, retry_after_s=1.0)
+        a3c = A3C(A3CConfig(workers=1, t_max=5), (5, 9, 9), 4)
+        outcomes = a3c.train(SimEnvFactory(endpoints), 60, timeout_s=100.0)
+        assert a3c.global_steps >= 60 and flaky.steps >= 60  # a refused step counts as a step (it was taken)
+        # every second step refused: episodes of 2 steps, each ended (truncated) by a refusal, all reported
+        assert len(outcomes) >= 25 and all(o.steps <= 2 and not o.success for o in outcomes)
+    finally:
+        flaky.close()
 
 
 @pytest.mark.timeout(120)
@@ -169,8 +190,9 @@ def test_lanes_of_one_sim_node_step_in_one_call_and_drivers_without_step_batch_p
     sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-p', 'envs:=3', '-r',
                          f'__ns:={ns}/a'], tmp_path / 'sim.log')
     stubs = [StubDriver(f'{ns}/b/sim_node/env{k}', 'ok') for k in range(2)]
+    # driver_failures 1: every failed step raises (the truncation of an episode is the next test's)
     sim_end = Endpoints(sim_node_format=node, curriculum='', tendency='', timeout_s=5.0, retry_after_s=1.0,
-                        envs_per_worker=3)
+                        envs_per_worker=3, driver_failures=1)
     stub_end = dataclasses.replace(sim_end, sim_node_format=f'{ns}/b/sim_node', envs_per_worker=2)
     probe = ServiceLink('batch_lanes_probe', timeout_s=30.0)
     link_a = WorkerLink(0, sim_end, node_name='batch_lanes_a')

@@ -2,7 +2,7 @@
 own (in the test's process), whose step misbehaves on purpose.
 
 step: 'ok' answers (a 9 x 9 mono8 Maze-code view, reward 0, never terminal); 'refuse' answers success = false
-with a reason; 'silent' never sends its reply (a driver that hangs or whose replies are all lost); 'lossy' loses
+with a reason; 'flaky' refuses every second step (the 2nd, 4th, ...); 'silent' never sends its reply (a driver that hangs or whose replies are all lost); 'lossy' loses
 the first reply to every request_id (the retry with the same id is answered). `steps` counts the step requests
 it received (retries included); 'slow' answers after `delay_s`. reset, set_state and get_state always answer; reset and get_state report their state in `frame_id`, and
 `set_frames` lists the frame of every state it was asked to set.
@@ -18,7 +18,7 @@ from trl_common.ros import convert
 
 class StubDriver(ThreadNode):
     def __init__(self, prefix: str, step: str = 'ok', delay_s: float = 0.0, frame_id: str = ''):
-        assert step in ('ok', 'refuse', 'silent', 'lossy', 'slow'), step
+        assert step in ('ok', 'refuse', 'flaky', 'silent', 'lossy', 'slow'), step
         super().__init__('stub_driver')
         self.delay_s, self.frame_id, self.set_frames = delay_s, frame_id, []
         self._replied, self._current = set(), None
@@ -62,7 +62,7 @@ class StubDriver(ThreadNode):
         self._current = int(request.request_id)
         if self.mode == 'slow':
             time.sleep(self.delay_s)
-        if self.mode == 'refuse':
+        if self.mode == 'refuse' or self.mode == 'flaky' and self.steps % 2 == 0:
             response.success, response.message = False, 'emergency stop pressed'
             return response
         response.observation, response.success = self.observation, True

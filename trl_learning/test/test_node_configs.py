@@ -117,3 +117,11 @@ def test_the_tendency_node_takes_a_bgr8_or_16uc1_driver_and_receives_its_images_
         TendencyNodeConfig(task_spec='', obs_shape=[4, 4], encoding='yuv422').validate()
     with pytest.raises(ValueError, match=r'parameter obs_shape = \[48, 64\]: bgr8 images need \[height, width, 3\]'):
         TendencyNodeConfig(task_spec='', obs_shape=[48, 64], encoding='bgr8').validate()
+
+
+def test_driver_failures_reach_the_workers_endpoints_and_zero_is_refused():
+    from trl_learning.policy_config import PolicyNodeConfig
+    assert PolicyNodeConfig().validate().endpoints().driver_failures == 3
+    assert PolicyNodeConfig(driver_failures=1).validate().endpoints(2).driver_failures == 1
+    with pytest.raises(ValueError, match='parameter driver_failures = 0: must be >= 1'):
+        PolicyNodeConfig(driver_failures=0).validate()

@@ -54,6 +54,9 @@ class Endpoints:
     envs_per_worker: int = 1                   # E: lanes per worker (a3c.envs_per_worker)
     # lanes that step through their sim node's ~/step_batch (one call per worker step), set by check_drivers
     step_batch_lanes: Tuple[int, ...] = ()
+    # a step the driver refuses, or does not answer within timeout_s, ends the lane's episode as truncated (and
+    # it is reported as any episode); this many failed steps in a row stop the run with the driver's error
+    driver_failures: int = 3
 
     def batch_node(self, worker: int) -> Optional[str]:
         """Worker `worker`'s multi-environment sim node, whose environment k is lane k (the default mapping with

@@ -34,6 +34,10 @@ class PolicyNodeConfig:
     service_retry_s: float = 1.0
     """A call whose reply has not come after this long is sent again with the same request_id (the server
     answers a repeat from memory); each further wait doubles, up to service_timeout_s in all."""
+    driver_failures: int = 3
+    """A step the driver refuses, or does not answer within service_timeout_s, ends that episode as truncated
+    (reported like any other) and training goes on; this many failed steps in a row on one driver stop the run
+    with the driver's error (it is taken for down)."""
     max_env_steps: int = 0
     """Stop after this many env steps in all (a resumed run counts from its checkpoint); 0: until stopped."""
     checkpoint_every_steps: int = 20000
@@ -69,6 +73,8 @@ class PolicyNodeConfig:
             if getattr(self, name) < 0:
                 raise ValueError(f"parameter {name} = {getattr(self, name)}: must be >= 1 (or 0: the driver's "
                                  f"task_spec's)")
+        if self.driver_failures < 1:
+            raise ValueError(f'parameter driver_failures = {self.driver_failures}: must be >= 1')
         if self.max_env_steps < 0:
             raise ValueError(f'parameter max_env_steps = {self.max_env_steps}: must be >= 0 (0 = until stopped)')
         if not 0 < self.service_retry_s <= self.service_timeout_s:
@@ -93,7 +99,8 @@ class PolicyNodeConfig:
         uses = self.variant == 'trl'
         return Endpoints(self.sim_node_format, self.curriculum, self.tendency if uses else '',
                          submit_episodes=uses, timeout_s=self.service_timeout_s,
-                         retry_after_s=self.service_retry_s, envs_per_worker=envs_per_worker)
+                         retry_after_s=self.service_retry_s, envs_per_worker=envs_per_worker,
+                         driver_failures=self.driver_failures)
 
     def serve(self, spec, a3c_config, source: str) -> None:
         """Take the driver's task (a TaskSpec read from `source`): the action count, step limit and observation

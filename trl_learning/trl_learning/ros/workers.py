@@ -63,6 +63,7 @@ class SimServiceEnv:
     def __init__(self, worker_link: WorkerLink, lane: Optional[int] = None):
         from trl_common.ros.driver_client import DriverClient
         self.link = worker_link
+        self.failures, self.last_observation = 0, None  # failed steps in a row (Endpoints.driver_failures)
         endpoints = worker_link.endpoints
         # lane None: the worker's first lane (E = 1: the worker itself)
         self.lane = worker_link.worker_id * endpoints.envs_per_worker if lane is None else lane
@@ -85,7 +86,8 @@ class SimServiceEnv:
         """`start`: None (task start) or a trl_msgs/TaskState from the curriculum."""
         self._idle('reset_to')
         response = self.driver.reset() if start is None else self.driver.set_state(start)
-        return self._image(response.observation)
+        self.last_observation = self._image(response.observation)
+        return self.last_observation
 
     def _as_step(self, r) -> Step:
         terms = dict(zip(r.reward.names, r.reward.values)) or {'task': r.reward.total}
@@ -93,7 +95,26 @@ class SimServiceEnv:
 
     def step(self, action: int) -> Step:
         self._idle('step')
-        return self._as_step(self.driver.step(action))
+        return self._survive(lambda: self._as_step(self.driver.step(action)))
+
+    def _survive(self, take) -> Step:
+        """A step the driver refused or did not answer (after the link's retries, within timeout_s) ends the
+        episode as truncated, with the last observation and no reward, so the run goes on; the
+        Endpoints.driver_failures-th failure in a row is raised, naming the driver (it is taken for down)."""
+        from trl_common.ros.driver_client import DriverRefused
+        try:
+            step = take()
+        except (DriverRefused, ServiceError) as exc:
+            self.failures += 1
+            limit = self.link.endpoints.driver_failures
+            if self.failures >= limit or self.last_observation is None:
+                raise type(exc)(f'{exc} ({self.failures} failed steps in a row)') from exc
+            self.link.node.get_logger().warning(f'{exc}: the episode ends truncated ({self.failures} of {limit} '
+                                                f'failed steps in a row before the run stops)')
+            return Step(self.last_observation, {'task': 0.0}, False, True)
+        self.failures = 0
+        self.last_observation = step.observation
+        return step
 
     def step_async(self, action: int) -> None:
         """Send the step (a batched lane: record it for its node's next StepBatch); `step_wait` takes its answer
@@ -107,8 +128,8 @@ class SimServiceEnv:
         """The answer to step_async: DriverRefused or ServiceError naming this driver's step service (a batched
         lane: its node's step_batch service; the first lane to wait sends the batch)."""
         if self.batch is not None:
-            return self._as_step(self.batch.take(self.env_index))
-        return self._as_step(self.driver.step_wait())
+            return self._survive(lambda: self._as_step(self.batch.take(self.env_index)))
+        return self._survive(lambda: self._as_step(self.driver.step_wait()))
 
 
 @dataclasses.dataclass
