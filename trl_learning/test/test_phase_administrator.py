@@ -82,13 +82,25 @@ def test_all_too_hard_fails_within_the_budget_and_halves_the_walk():
 
 def test_all_too_easy_doubles_the_walk_up_to_x_max():
     env = ScriptedEnv(range(1, 1000))
-    ext = _admin(phase_size=2, candidate_budget=4, max_walk_steps=10).extend(
+    ext = _admin(phase_size=2, candidate_budget=4, max_walk_steps=10, easy_walk_limit=1).extend(
         [0], 1, [1], env, lambda s, m: 1.0, np.random.default_rng(0))
     # K = 2 too easy in a row at x_max: everything within x_max is mastered, so the extension stops early and
     # the latest too-easy candidates become the next phase
     assert env.walks == [5, 5, 10, 10]
     assert ext.too_easy == 4 and ext.final_step_size == 10
-    assert ext.status == 'easy' and ext.states == [4, 3] and 'all too easy at x_max' in ext.message
+    assert ext.status == 'easy' and ext.states == [4, 3] and 'all too easy at x = 10' in ext.message
+
+
+def test_all_too_easy_walks_on_past_x_max_up_to_easy_walk_limit_times_it():
+    env = ScriptedEnv(range(1, 1000))
+    ext = _admin(phase_size=2, candidate_budget=5, max_walk_steps=10).extend(
+        [0], 1, [1], env, lambda s, m: 1.0, np.random.default_rng(0))
+    assert env.walks == [5, 5, 10, 10, 20, 20, 40, 40]  # doubled every K = 2 too easy, to 4 x x_max
+    assert ext.status == 'easy' and ext.final_step_size == 40 and 'all too easy at x = 40' in ext.message
+    rates = iter([1.0] * 6 + [0.5] * 2)  # too easy within 20 steps; at 40 steps the filter accepts
+    ext = _admin(phase_size=2, candidate_budget=5, max_walk_steps=10).extend(
+        [0], 1, [1], ScriptedEnv(range(1, 1000)), lambda s, m: next(rates), np.random.default_rng(0))
+    assert ext.status == 'full' and ext.states == [7, 8] and ext.final_step_size == 40
 
 
 def test_all_too_easy_fails_when_easy_extensions_are_off_or_some_were_too_hard():
@@ -210,30 +222,32 @@ class _Generalising:
         return 1.0 if sum(s) <= self.reach else 0.0
 
 
-def test_an_easy_frontier_moves_away_from_the_goal_instead_of_wandering_back():
-    """Every extension is 'easy' (Alg. 2's filter accepts nothing), so only the choice among the too-easy
-    candidates gives the curriculum a direction. Farthest from the goal: each phase reaches at least as far as
-    the last, and the task start is met in 13-16 phases. Farthest from P_i (the old rule): the walks' strays
-    point back towards the goal as often as away, the frontier goes backwards, and it takes more phases."""
+def test_in_an_open_room_longer_walks_and_an_outward_frontier_reach_the_task_start_without_wandering():
+    """Every walk of x_max = 4 steps from P_i is too easy, so Alg. 2's filter accepts nothing within x_max. The
+    old rules (the walk capped at x_max, the too-easy candidates farthest from P_i form the next phase): the
+    walks' strays point back towards the goal as often as away, the frontier goes backwards >= 5 times in 5 seeds
+    and needs 19-36 phases. Farthest from the goal instead: it never goes back (13-16 phases). And the walk
+    allowed past x_max (easy_walk_limit 4, the default): the task start in <= 9 phases, never going back."""
     from trl_learning.trl_loop import run_curriculum
-    phases, backwards = {}, {}
-    for frontier in ('goal', 'phase'):
-        phases[frontier] = backwards[frontier] = 0
+    phases, backwards, most = {}, {}, {}
+    for name, kw in (('old', dict(easy_walk_limit=1, easy_frontier='phase')),
+                     ('outward', dict(easy_walk_limit=1)), ('default', {})):
+        phases[name] = backwards[name] = most[name] = 0
         for seed in range(5):
-            cfg = TRLConfig(variant='plain', phase_size=10, max_walk_steps=4, seed=seed, max_phases=60,
-                            easy_frontier=frontier)
+            cfg = TRLConfig(variant='plain', phase_size=10, max_walk_steps=4, seed=seed, max_phases=60, **kw)
             result = run_curriculum(_Room(), _Generalising(), cfg, record_states=True)
             assert result.status == 'done'
             reach = [max(sum(s) for s in p.states) for p in result.phases]
-            assert all(p.extension.status == 'easy' for p in result.phases[1:-1] if p.extension)
-            phases[frontier] += len(result.phases)
-            backwards[frontier] += sum(b < a for a, b in zip(reach, reach[1:]))
-            if frontier == 'goal':
-                assert len(result.phases) <= 16, reach
-    assert backwards['goal'] == 0 and backwards['phase'] >= 5
-    assert phases['goal'] < 0.7 * phases['phase'], phases
+            phases[name] += len(result.phases)
+            most[name] = max(most[name], len(result.phases))
+            backwards[name] += sum(b < a for a, b in zip(reach, reach[1:]))
+    assert backwards['old'] >= 5 and backwards['outward'] == 0 == backwards['default'], backwards
+    assert most['outward'] <= 16 and most['default'] <= 9, most
+    assert phases['default'] < 0.5 * phases['old'], phases
     with pytest.raises(ValueError, match="easy_frontier = 'far'"):
         TRLConfig(easy_frontier='far').validate()
+    with pytest.raises(ValueError, match='easy_walk_limit = 0'):
+        TRLConfig(easy_walk_limit=0).validate()
 
 
 def test_eq4_relative_scaling_grades_x_where_the_paper_form_saturates():

@@ -27,6 +27,9 @@ def test_phases_advance_to_the_task_start(variant):
     assert result.phases[0].source == 'goal' and len(result.phases) >= 3
     assert 0 in result.phases[-1].states                  # P_last meets P_task = {0}
     assert all(min(p.states) > 0 for p in result.phases[:-1])  # and no earlier phase did
+    # then the final stage, as the node suite's curriculum runs it (curriculum_run.run_to_the_end): train from the
+    # task start until mastered (P_last met P_task, but its other starts can make up its 80 % without it)
+    trainer.train_phase([0], None, 0.8)
     untrained = TabularQTrainer(ChainMDP(length=LENGTH, max_steps=5 * LENGTH), seed=0).success_rate(0, 40)
     assert trainer.success_rate(0, 40) > untrained + 0.3   # the policy learned the task from its start
 

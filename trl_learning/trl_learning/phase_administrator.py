@@ -70,6 +70,7 @@ class PhaseAdministrator:
             raise ValueError('phase administrator: the current phase is empty')
         k = cfg.phase_size
         x = x_i = self.step_size_for(n_i, earlier_n)
+        longest = max(x_i, cfg.easy_walk_limit * cfg.max_walk_steps)
         new_states, new_vectors = [], []
         easy_states, easy_vectors = [], []  # distinct too-easy candidates, for accept_easy_extension
         candidates = too_hard = too_easy = duplicates = 0
@@ -96,10 +97,11 @@ class PhaseAdministrator:
                     easy_states.append(s_new)
                     easy_vectors.append(vec)
             if run_hard + run_easy >= k:  # K rejections in a row: adapt the walk length
-                if (cfg.accept_easy_extension and run_hard == 0 and x == cfg.max_walk_steps
+                if (cfg.accept_easy_extension and run_hard == 0 and x == longest
                         and len(easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
-                    break  # K too easy in a row at x_max: no longer walk will find a harder start (see below)
-                x = max(1, x // 2) if run_hard >= run_easy else min(cfg.max_walk_steps, 2 * x)
+                    break  # K too easy in a row at the longest walk: none will find a harder start (see below)
+                # too easy: walk farther, past x_max up to easy_walk_limit x x_max (see TRLConfig.easy_walk_limit)
+                x = max(1, x // 2) if run_hard >= run_easy else min(longest, 2 * x)
                 run_hard = run_easy = 0
         summary = (f'{len(new_states)}/{k} states from {candidates} candidates (x_i = {x_i}, ended at {x}; '
                    f'{too_hard} too hard, {too_easy} too easy, {duplicates} duplicates)')
@@ -108,10 +110,10 @@ class PhaseAdministrator:
             status = 'full'
         elif len(new_states) >= least:
             status = 'partial'
-        elif (cfg.accept_easy_extension and run_hard == 0 and x == cfg.max_walk_steps
+        elif (cfg.accept_easy_extension and run_hard == 0 and x == longest
               and len(easy_states) >= least):
             status, new_states = 'easy', self.easy_frontier(phase, easy_states, easy_vectors, env)
-            summary += f'; all too easy at x_max: {len(new_states)} of them form the next phase'
+            summary += f'; all too easy at x = {x}: {len(new_states)} of them form the next phase'
         else:
             status = 'failed'
         return Extension(new_states, x_i, x, candidates, too_hard, too_easy, duplicates, status, summary)

@@ -56,19 +56,25 @@ class TRLConfig:
     candidate_budget: int = 10
     """Our choice (the paper is silent on candidates that keep failing the alpha/beta filter): at most
     candidate_budget * K random walks (measured candidates and duplicates together) make one new phase. Every K
-    rejections in a row the walk length is adapted (halved when most rejected candidates were too hard, doubled up
-    to x_max when too easy). When the budget runs out the phase is returned partial if it holds at least
+    rejections in a row the walk length is adapted (halved when most rejected candidates were too hard, doubled
+    up to easy_walk_limit * x_max when too easy). When the budget runs out the phase is returned partial if it
+    holds at least
     min_phase_fraction * K states, and the extension fails with a clear status otherwise (the curriculum then trains
     on P_i again and retries)."""
     min_phase_fraction: float = 0.25
     """See candidate_budget."""
     accept_easy_extension: bool = True
-    """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at
-    x_max (and the extension has too few states in (alpha, beta)), the policy masters everything within x_max
-    steps of P_i and no longer walk can be tried; the extension stops there and the too-easy candidates (at least
+    """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at its
+    longest (easy_walk_limit * x_max; and the extension has too few states in (alpha, beta)), the policy masters
+    everything within that many steps of P_i and no longer walk can be tried; the extension stops there and the too-easy candidates (at least
     min_phase_fraction * K distinct ones, chosen by easy_frontier) form P_{i+1} (status 'easy'), so the
     frontier moves outward instead of spending the whole budget and failing. False: such an extension fails like
     any other."""
+    easy_walk_limit: int = 4
+    """Our choice: when K candidates in a row were too easy, the walk doubles, and may go past x_max up to
+    easy_walk_limit * x_max steps. Why: Eq. 4 caps x_i at x_max, but a policy that generalises masters every
+    start within x_max steps of P_i, and then Alg. 2's filter finds nothing in (alpha, beta) however long it
+    tries: only a longer walk reaches starts of the right difficulty. 1: the walk never exceeds x_max."""
     easy_frontier: str = 'goal'
     """Our choice: which too-easy candidates form an 'easy' phase: 'goal' (those farthest from the goal s^g: the
     frontier moves outward) or 'phase' (those farthest from P_i; it let the frontier wander back towards the goal
@@ -139,6 +145,8 @@ class TRLConfig:
         need(isinstance(self.fixed_step_size, int) and self.fixed_step_size >= 1, 'fixed_step_size',
              'an integer >= 1')
         need(self.eq4_scaling in ('paper', 'relative'), 'eq4_scaling', "one of ('paper', 'relative')")
+        need(isinstance(self.easy_walk_limit, int) and self.easy_walk_limit >= 1, 'easy_walk_limit',
+             'an integer >= 1')
         need(self.easy_frontier in EASY_FRONTIERS, 'easy_frontier', f'one of {EASY_FRONTIERS}')
         need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
              'an integer >= 1')
