@@ -222,16 +222,17 @@ class _Generalising:
         return 1.0 if sum(s) <= self.reach else 0.0
 
 
-def test_in_an_open_room_longer_walks_and_an_outward_frontier_reach_the_task_start_without_wandering():
+def test_in_an_open_room_longer_walks_reach_the_task_start_in_fewer_phases_and_wander_less():
     """Every walk of x_max = 4 steps from P_i is too easy, so Alg. 2's filter accepts nothing within x_max. The
     old rules (the walk capped at x_max, the too-easy candidates farthest from P_i form the next phase): the
     walks' strays point back towards the goal as often as away, the frontier goes backwards >= 5 times in 5 seeds
-    and needs 19-36 phases. Farthest from the goal instead: it never goes back (13-16 phases). And the walk
-    allowed past x_max (easy_walk_limit 4, the default): the task start in <= 9 phases, never going back."""
+    and needs up to 36 phases. Farthest from the goal: it never goes back (<= 16 phases; but see the maze in
+    docs/results.md). The walk allowed past x_max (easy_walk_limit 4, the default; this policy's SuccessRate is 0
+    or 1, so 'hardest' ties everywhere and falls back to farthest from P_i): <= 9 phases, at most 2 steps back."""
     from trl_learning.trl_loop import run_curriculum
     phases, backwards, most = {}, {}, {}
     for name, kw in (('old', dict(easy_walk_limit=1, easy_frontier='phase')),
-                     ('outward', dict(easy_walk_limit=1)), ('default', {})):
+                     ('outward', dict(easy_walk_limit=1, easy_frontier='goal')), ('default', {})):
         phases[name] = backwards[name] = most[name] = 0
         for seed in range(5):
             cfg = TRLConfig(variant='plain', phase_size=10, max_walk_steps=4, seed=seed, max_phases=60, **kw)
@@ -241,13 +242,25 @@ def test_in_an_open_room_longer_walks_and_an_outward_frontier_reach_the_task_sta
             phases[name] += len(result.phases)
             most[name] = max(most[name], len(result.phases))
             backwards[name] += sum(b < a for a, b in zip(reach, reach[1:]))
-    assert backwards['old'] >= 5 and backwards['outward'] == 0 == backwards['default'], backwards
+    assert backwards['old'] >= 5 and backwards['outward'] == 0 and backwards['default'] <= 2, backwards
     assert most['outward'] <= 16 and most['default'] <= 9, most
     assert phases['default'] < 0.5 * phases['old'], phases
     with pytest.raises(ValueError, match="easy_frontier = 'far'"):
         TRLConfig(easy_frontier='far').validate()
     with pytest.raises(ValueError, match='easy_walk_limit = 0'):
         TRLConfig(easy_walk_limit=0).validate()
+
+
+def test_an_easy_phase_takes_the_least_sure_of_the_too_easy_starts_first():
+    """easy_frontier 'hardest': the lowest measured SuccessRate first (all of them >= beta), ties farthest
+    from P_i; 'phase' ignores the rates."""
+    rates = [1.0, 0.95, 1.0, 0.9]
+    for frontier, expected in (('hardest', [4, 2]), ('phase', [4, 3])):
+        it = iter(rates)
+        ext = _admin(phase_size=2, candidate_budget=2, max_walk_steps=10, easy_walk_limit=1,
+                     easy_frontier=frontier).extend([0], 1, [1], ScriptedEnv(range(1, 1000)),
+                                                    lambda s, m: next(it), np.random.default_rng(0))
+        assert ext.status == 'easy' and ext.states == expected, frontier
 
 
 def test_eq4_relative_scaling_grades_x_where_the_paper_form_saturates():

@@ -72,7 +72,7 @@ class PhaseAdministrator:
         x = x_i = self.step_size_for(n_i, earlier_n)
         longest = max(x_i, cfg.easy_walk_limit * cfg.max_walk_steps)
         new_states, new_vectors = [], []
-        easy_states, easy_vectors = [], []  # distinct too-easy candidates, for accept_easy_extension
+        easy_states, easy_vectors, easy_rates = [], [], []  # distinct too-easy candidates (accept_easy_extension)
         candidates = too_hard = too_easy = duplicates = 0
         run_hard = run_easy = 0  # rejections since the last accepted state or adaptation
         while len(new_states) < k and candidates + duplicates < cfg.candidate_budget * k:
@@ -96,6 +96,7 @@ class PhaseAdministrator:
                 if not any(np.array_equal(vec, v) for v in easy_vectors):
                     easy_states.append(s_new)
                     easy_vectors.append(vec)
+                    easy_rates.append(rate)
             if run_hard + run_easy >= k:  # K rejections in a row: adapt the walk length
                 if (cfg.accept_easy_extension and run_hard == 0 and x == longest
                         and len(easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
@@ -112,29 +113,33 @@ class PhaseAdministrator:
             status = 'partial'
         elif (cfg.accept_easy_extension and run_hard == 0 and x == longest
               and len(easy_states) >= least):
-            status, new_states = 'easy', self.easy_frontier(phase, easy_states, easy_vectors, env)
+            status, new_states = 'easy', self.easy_frontier(phase, easy_states, easy_vectors, easy_rates, env)
             summary += f'; all too easy at x = {x}: {len(new_states)} of them form the next phase'
         else:
             status = 'failed'
         return Extension(new_states, x_i, x, candidates, too_hard, too_easy, duplicates, status, summary)
 
     def easy_frontier(self, phase: Sequence[State], easy_states: List[State], easy_vectors: List[np.ndarray],
-                      env: CurriculumEnv) -> List[State]:
-        """The next phase when every candidate was too easy (TRLConfig.easy_frontier): the K too-easy candidates
-        farthest from the goal s^g ('goal'), or farthest from P_i ('phase').
+                      easy_rates: List[float], env: CurriculumEnv) -> List[State]:
+        """The next phase when every candidate was too easy (TRLConfig.easy_frontier): K of the too-easy
+        candidates. 'hardest' (the default): the lowest measured SuccessRate first, ties broken by the distance
+        from P_i (farthest first); 'phase': farthest from P_i; 'goal': farthest from the goal s^g.
 
-        Why 'goal' is the default: without the (alpha, beta) filter nothing in Alg. 2 gives the walks a
-        direction. The walks from P_i go every way, back towards the goal too, and TRL keeps no earlier phases
-        that could say where it has been. "Farthest from P_i" then picks the states that stray most, in any
-        direction: in an open room where the policy masters every start within x_max steps (so N_i stays
-        small and Eq. 4 keeps x_i at x_max), the frontier wandered back and forth for 13 phases. The goal is the
-        one state the loop always knows (Assumption 2): "farthest from it" moves the frontier outward, the way a
-        reverse curriculum grows."""
+        Why: without the (alpha, beta) filter nothing in Alg. 2 gives the walks a direction, and TRL keeps no
+        earlier phases that could say where it has been. Farthest from P_i picks the walks' strays in any
+        direction, back towards the goal too (in an open room the frontier wandered back and forth). Farthest
+        from the goal in state space moved it outward in the room, but in a maze it led into dead ends far from
+        the goal as the crow flies and stayed there (maze11: the same ten cells for six phases; see
+        docs/results.md). The SuccessRate the filter measured is the one signal of difficulty the loop has:
+        the least sure of the too-easy starts are the ones nearest the frontier of what the policy can do."""
         k = self.config.phase_size
         if self.config.easy_frontier == 'goal':
             ref = np.asarray(env.state_vector(env.goal_state()), dtype=np.float64)[None]
         else:
             ref = np.stack([np.asarray(env.state_vector(s), dtype=np.float64) for s in phase])
         distance = [float(np.linalg.norm(ref - v, axis=1).min()) for v in easy_vectors]
-        order = sorted(range(len(easy_states)), key=lambda j: (-distance[j], -j))
+        if self.config.easy_frontier == 'hardest':
+            order = sorted(range(len(easy_states)), key=lambda j: (easy_rates[j], -distance[j], -j))
+        else:
+            order = sorted(range(len(easy_states)), key=lambda j: (-distance[j], -j))
         return [easy_states[j] for j in order[:k]]

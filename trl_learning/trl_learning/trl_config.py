@@ -8,7 +8,7 @@ import math
 
 VARIANTS = ('trl', 'rcg', 'plain')
 STEP_SIZE_MODES = ('administrator', 'fixed')
-EASY_FRONTIERS = ('goal', 'phase')
+EASY_FRONTIERS = ('hardest', 'phase', 'goal')
 HINT_MAPPINGS = ('centered', 'sign')
 
 
@@ -75,10 +75,11 @@ class TRLConfig:
     easy_walk_limit * x_max steps. Why: Eq. 4 caps x_i at x_max, but a policy that generalises masters every
     start within x_max steps of P_i, and then Alg. 2's filter finds nothing in (alpha, beta) however long it
     tries: only a longer walk reaches starts of the right difficulty. 1: the walk never exceeds x_max."""
-    easy_frontier: str = 'goal'
-    """Our choice: which too-easy candidates form an 'easy' phase: 'goal' (those farthest from the goal s^g: the
-    frontier moves outward) or 'phase' (those farthest from P_i; it let the frontier wander back towards the goal
-    in an open room). See PhaseAdministrator.easy_frontier."""
+    easy_frontier: str = 'hardest'
+    """Our choice: which too-easy candidates form an 'easy' phase: 'hardest' (the lowest measured SuccessRate
+    first, ties farthest from P_i), 'phase' (farthest from P_i: it let the frontier wander back towards the goal
+    in an open room) or 'goal' (farthest from the goal: it led into dead ends in a maze). See
+    PhaseAdministrator.easy_frontier."""
     probe_task_start_when_easy: bool = True
     """Our choice: after an 'easy' extension, measure SuccessRate at P_task (m rollouts each); when it is >= beta
     the policy already masters the task start and the next phase is P_task itself (source 'task'), which ends
