@@ -117,8 +117,10 @@ class _AnyActionSucceeds(Corridor):
 
 
 @pytest.mark.parametrize('envs', [1, 2])
-def test_worker_0_evaluates_at_every_mark_while_the_workers_train(envs):
-    a3c = A3C(A3CConfig(workers=2, envs_per_worker=envs, t_max=5, seed=0, network='maze',
+def test_worker_0_evaluates_at_every_mark_while_it_trains(envs):
+    # one worker: which worker takes how many steps is the scheduler's (under load a second worker may take them
+    # all before worker 0 has started), and only worker 0 evaluates
+    a3c = A3C(A3CConfig(workers=1, envs_per_worker=envs, t_max=5, seed=0, network='maze',
                         observation_encoding='depth'), (1, 9, 9), 2)
     curve = TaskStartCurve(None, 200, 4)
     a3c.train(CorridorFactory(), 1000, curve=curve, timeout_s=300)
