@@ -48,6 +48,22 @@ def _experiment(args) -> int:
                                  args.workers, args.envs_per_worker, args.max_minutes, args.results)
 
 
+def _record(kind):
+    def run(args) -> int:
+        import rclpy
+        from trl_tools.ros.record_state import record
+        rclpy.init()
+        try:
+            print(record(args.namespace, args.file, kind, args.name, args.timeout))
+        except (ValueError, RuntimeError) as exc:  # a driver that is not there: ServiceError (a RuntimeError)
+            print(f'trl driver record-{kind}: {exc}', file=sys.stderr)
+            return 1
+        finally:
+            rclpy.try_shutdown()
+        return 0
+    return run
+
+
 def _eval(args) -> int:
     from trl_tools import train
     return train.evaluate(args.run, args.episodes)
@@ -101,6 +117,17 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument('run', help='the run folder of trl train')
     e.add_argument('--episodes', type=int, help='episodes (default: the run config\'s eval_episodes)')
     e.set_defaults(func=_eval)
+    drv = sub.add_parser('driver', help='robot driver tools').add_subparsers(dest='driver_command',
+                                                                             metavar='DRIVER_COMMAND', required=True)
+    for kind, what in (('goal', 'write FILE with the driver\'s current state as the goal state'),
+                       ('keyframe', 'append the driver\'s current state to the keyframe file FILE')):
+        r = drv.add_parser(f'record-{kind}', help=what + ' (its ~/get_state; trl_common.state_files format)')
+        r.add_argument('namespace', help='the driver\'s service prefix, e.g. /trl/worker0/sim_node')
+        r.add_argument('file', help='the YAML file (goal: written; keyframe: appended to, made if missing)')
+        r.add_argument('--name', default='', help=f'the entry\'s name (default: {kind}' +
+                       (', then keyframe<k>' if kind == 'keyframe' else '') + ')')
+        r.add_argument('--timeout', type=float, default=10.0, help='seconds to wait for the driver (default 10)')
+        r.set_defaults(func=_record(kind))
     bag = sub.add_parser('bag', help='rosbag2 tools').add_subparsers(dest='bag_command', metavar='BAG_COMMAND',
                                                                      required=True)
     info = bag.add_parser('info', help='print what `ros2 bag info` would: duration, messages, topics')
