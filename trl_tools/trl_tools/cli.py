@@ -39,7 +39,7 @@ def _train(args) -> int:
     task = args.task or (None if args.resume else DEFAULT_TASK)
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
                        args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker,
-                       args.budget_steps, args.until)
+                       args.budget_steps, args.until, drivers=args.drivers)
 
 
 def _experiment(args) -> int:
@@ -88,6 +88,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "config's max_env_steps, else none); the final evaluation then judges the run")
     t.add_argument('--until', choices=['curriculum', 'task_start'], help='end when the curriculum is done (the '
                    'default), or when the task-start curve (task_start_eval.csv) reaches the mastery threshold')
+    t.add_argument('--drivers', choices=['sim', 'external'], help='sim: start a sim_node per worker and one for '
+                   'the curriculum (default); external: start none, wait for drivers already serving at the '
+                   'configured namespaces (robots); the goal and keyframes from trl_train.goal / keyframes files')
     t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')
     t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')
     t.add_argument('--runs', default='runs', help='folder for new run folders (default: runs)')

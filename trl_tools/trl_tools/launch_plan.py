@@ -21,7 +21,11 @@ from typing import Dict, List, Optional
 import yaml
 
 LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 'max_minutes', 'eval_episodes',
-                 'max_env_steps', 'until'}
+                 'max_env_steps', 'until', 'drivers', 'goal'}
+# who serves the drivers: 'sim' (the launcher starts a sim_node per worker and one for the curriculum) or
+# 'external' (robot drivers, or simulators of your own, already running at the drivers' namespaces; the goal and
+# keyframes come from files recorded on them: trl_train.goal, trl_train.keyframes)
+DRIVERS = ('sim', 'external')
 # the curriculum's variants (TRLConfig.variant), and plain_a3c: no curriculum at all, every episode from the task
 # start (no curriculum or tendency node; the reference that shows why a curriculum is needed)
 RUN_VARIANTS = ('trl', 'rcg', 'plain', 'plain_a3c')
@@ -138,6 +142,25 @@ def envs_per_worker(cfg: TaskConfig) -> int:
     return value
 
 
+def external(cfg: TaskConfig) -> bool:
+    return cfg.launcher.get('drivers', 'sim') == 'external'
+
+
+def driver_prefixes(cfg: TaskConfig) -> List[str]:
+    """Every driver the run's nodes will call: each lane's (the policy node's sim_node_format) and the
+    curriculum's (its `driver`), as the nodes resolve them."""
+    from trl_learning.endpoints import Endpoints
+    from trl_learning.curriculum_config import CurriculumNodeConfig
+    policy = cfg.params('policy_node')
+    ends = Endpoints(sim_node_format=policy.get('sim_node_format', Endpoints.sim_node_format),
+                     envs_per_worker=envs_per_worker(cfg))
+    lanes = [ends.driver(lane) for lane in range(int(cfg.launcher.get('workers', 2)) * envs_per_worker(cfg))]
+    out = list(dict.fromkeys(lanes))
+    if uses_curriculum(cfg):
+        out.append(str(cfg.params('curriculum_node').get('driver', CurriculumNodeConfig.driver)).rstrip('/'))
+    return out
+
+
 def uses_curriculum(cfg: TaskConfig) -> bool:
     return cfg.launcher.get('variant', 'trl') != 'plain_a3c'
 
@@ -149,12 +172,23 @@ def until(cfg: TaskConfig) -> str:
 def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = None,
             variant: Optional[str] = None, record: bool = False,
             envs: Optional[int] = None, max_env_steps: Optional[int] = None,
-            until_: Optional[str] = None) -> TaskConfig:
+            until_: Optional[str] = None, drivers: Optional[str] = None) -> TaskConfig:
     """A copy with the command-line overrides and the run folder's paths filled in, relative to the run folder
     (`run_dir` is where it will be; session_config makes them absolute for the nodes). `envs`: the policy node's
     a3c.envs_per_worker (--envs-per-worker); `max_env_steps`: the budget (--budget-steps, 0 = none); `until_`:
     when the run ends (UNTIL)."""
     out = copy.deepcopy(cfg)
+    if drivers is not None:
+        out.launcher['drivers'] = drivers
+    if out.launcher.get('drivers', 'sim') not in DRIVERS:
+        raise ValueError(f"--drivers {out.launcher.get('drivers')}: one of {', '.join(DRIVERS)}")
+    if external(out):
+        if not out.launcher.get('goal'):
+            raise ValueError('--drivers external: the config needs trl_train.goal, a goal file recorded on the '
+                             'driver (trl driver record-goal NAMESPACE FILE)')
+        if out.launcher.get('keyframes') == 'shipped':
+            raise ValueError("--drivers external: keyframes 'shipped' are a trl_sim task's; give a keyframe "
+                             'file recorded on the driver (trl driver record-keyframe)')
     if max_env_steps is not None:
         out.launcher['max_env_steps'] = max_env_steps
     if until_ is not None:
@@ -337,10 +371,10 @@ def plan(cfg: TaskConfig, eval_only: bool = False) -> List[NodeLaunch]:
     # worker w's lanes: its sim node's environments (trl_learning.endpoints); E = 1 is the command of old
     extra = ['-p', f'envs:={envs}'] if envs > 1 else []
     nodes = [NodeLaunch(f'sim_worker{w}', 'trl_sim', 'sim_node', f'/trl/worker{w}', list(extra))
-             for w in range(workers)]
+             for w in range(workers)] if not external(cfg) else []
     if eval_only:
         return nodes[:1]
-    if uses_curriculum(cfg):
+    if uses_curriculum(cfg) and not external(cfg):
         nodes.append(NodeLaunch('sim_curriculum', 'trl_sim', 'sim_node', '/trl/curriculum'))
     if cfg.launcher.get('variant', 'trl') == 'trl':
         nodes.append(NodeLaunch('tendency_node', 'trl_learning', 'tendency_node', '/trl'))

@@ -51,8 +51,23 @@ def _save_states(path: pathlib.Path, named, comment: str) -> None:
         raise full from exc
 
 
+def _copy_state_file(source, target: pathlib.Path, what: str) -> None:
+    """An external driver's goal / keyframe file into the run folder, after checking it is a state file (its
+    entries are checked against the driver's reset state by the curriculum node when it starts)."""
+    from trl_common.task_types import read_entries
+    read_entries(source, what)  # ValueError naming the file
+    from trl_learning.checkpoint import atomic_text_save
+    atomic_text_save(pathlib.Path(source).read_text(), target)
+
+
 def write_task_files(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
-    """goal.yaml (and keyframes.yaml) from the task the sim nodes will run."""
+    """goal.yaml (and keyframes.yaml) from the task the sim nodes will run; with external drivers, copies of
+    the files recorded on them (trl_train.goal, trl_train.keyframes)."""
+    if launch_plan.external(cfg):
+        _copy_state_file(cfg.launcher['goal'], run_dir / 'goal.yaml', 'goal')
+        if cfg.launcher.get('keyframes'):
+            _copy_state_file(cfg.launcher['keyframes'], run_dir / 'keyframes.yaml', 'keyframe')
+        return
     from trl_common.state_files import load_states
     from trl_sim.tasks import goal_of, shipped_keyframes
     task = _make_task(cfg)
@@ -90,6 +105,13 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
         path = pathlib.Path(curriculum[key])
         if not path.is_file():
             raise ValueError(f'{path}: missing')
+        if launch_plan.external(cfg):  # no trl_sim task to read it against: the curriculum node checks it
+            from trl_common.task_types import read_entries
+            try:
+                read_entries(path, what)
+            except ValueError as exc:
+                raise ValueError(f'{path}: corrupt ({_first_line(exc, path)})') from exc
+            continue
         if task is None:
             try:
                 task = _make_task(cfg)
@@ -136,7 +158,7 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
 
 def prepare(task: Optional[str], workers=None, variant=None, record=False, resume=None,
             runs_root='runs', envs=None, budget_steps=None, until=None,
-            run_dir=None) -> (pathlib.Path, launch_plan.TaskConfig):
+            run_dir=None, drivers=None) -> (pathlib.Path, launch_plan.TaskConfig):
     """The run folder and its config: a resumed one checked, or a new one made (`run_dir`: its place; default:
     a new folder under runs_root)."""
     if resume:
@@ -148,14 +170,15 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
                                    ('--variant', variant, cfg.launcher.get('variant')),
                                    ('--envs-per-worker', envs, launch_plan.envs_per_worker(cfg)),
                                    ('--budget-steps', budget_steps, cfg.launcher.get('max_env_steps', 0)),
-                                   ('--until', until, launch_plan.until(cfg))):
+                                   ('--until', until, launch_plan.until(cfg)),
+                                   ('--drivers', drivers, cfg.launcher.get('drivers', 'sim'))):
             if value is not None and value != saved:
                 raise ValueError(f'{flag} {value}: the run was made with {saved}; a resume keeps its config')
         cfg.launcher['record'] = bool(record)
         return run_dir, cfg
     cfg = launch_plan.task_config(task)
     run_dir = pathlib.Path(run_dir) if run_dir else launch_plan.new_run_dir(runs_root, cfg.name)
-    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs, budget_steps, until)
+    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs, budget_steps, until, drivers)
     try:
         run_dir.mkdir(parents=True)
     except OSError as exc:
@@ -266,16 +289,17 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curric
 def train(task: Optional[str], workers=None, variant=None, record=False, resume=None, runs_root='runs',
           max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False,
           envs: Optional[int] = None, budget_steps: Optional[int] = None, until: Optional[str] = None,
-          run_dir: Optional[str] = None) -> int:
+          run_dir: Optional[str] = None, drivers: Optional[str] = None) -> int:
     """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1).
     `budget_steps`: stop after this many env steps (0: no budget); `until`: 'curriculum' (end when the
     curriculum is done) or 'task_start' (end when the task-start curve reaches the mastery threshold; the
     curriculum, once done, keeps handing out the task start). Either way the final evaluation from the task start
     judges the run: exit 0 only when it reaches the mastery threshold. `run_dir`: the new run's folder (default:
-    a new one under runs_root)."""
+    a new one under runs_root). `drivers`: 'sim' (start sim nodes) or 'external' (wait for drivers already
+    running; the goal and keyframes from trl_train.goal / keyframes)."""
     try:
         return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-                      budget_steps, until, run_dir)
+                      budget_steps, until, run_dir, drivers)
     except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
         print(f'trl train: {exc}', file=sys.stderr)
         return 1
@@ -295,9 +319,10 @@ def curve_reached(run_dir: pathlib.Path, threshold: float):
 
 
 def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-           budget_steps, until, run_dir) -> int:
+           budget_steps, until, run_dir, drivers) -> int:
     try:
-        run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs, budget_steps, until, run_dir)
+        run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs, budget_steps, until, run_dir,
+                               drivers)
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
@@ -330,6 +355,8 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     last_progress = 0.0
     curriculum_done_said = False
     try:
+        if launch_plan.external(cfg) and not wait_for_drivers(cfg):
+            return 2
         for spec in nodes:
             sup.start(spec)
         policy = next(r for r in sup.running if r.spec.name == 'policy_node')
@@ -410,10 +437,26 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     return 0
 
 
+def wait_for_drivers(cfg: launch_plan.TaskConfig) -> bool:
+    """External drivers: wait, with a progress line, until every driver the nodes will call serves the four
+    services (up to the policy node's service_timeout_s); False (and one line naming what is missing) if not."""
+    from trl_tools.ros.driver_wait import wait_for_drivers as wait
+    prefixes = launch_plan.driver_prefixes(cfg)
+    timeout_s = float(cfg.params('policy_node').get('service_timeout_s', 30.0))
+    _print(f'trl train: waiting for {len(prefixes)} external drivers: {", ".join(prefixes)}')
+    missing = wait(prefixes, timeout_s, _print)
+    if missing:
+        print(f'trl train: no driver after {timeout_s:.0f} s: {missing} (start it, or point policy_node '
+              f'sim_node_format / curriculum_node driver at yours)', file=sys.stderr)
+        return False
+    return True
+
+
 def run_eval(sup: Supervisor, run_dir: pathlib.Path, episodes: int, timeout_s: float = 600.0) -> Optional[dict]:
-    """Start a policy_node in mode eval next to worker 0's sim node (started here if it is not running)."""
-    if not any(r.spec.name == 'sim_worker0' for r in sup.running):
-        cfg = launch_plan.read_run_config(run_dir)
+    """Start a policy_node in mode eval next to worker 0's sim node (started here if it is not running; an
+    external driver must be there)."""
+    cfg = launch_plan.read_run_config(run_dir)
+    if not launch_plan.external(cfg) and not any(r.spec.name == 'sim_worker0' for r in sup.running):
         sup.start(launch_plan.plan(cfg, eval_only=True)[0])
     spec = launch_plan.NodeLaunch('policy_eval', 'trl_learning', 'policy_node', '/trl_eval',
                                   ['-p', 'mode:=eval', '-p', f'eval_episodes:={episodes}'])
