@@ -8,10 +8,10 @@ from rclpy.signals import SignalHandlerOptions
 
 
 class ThreadNode:
-    def __init__(self, node_name: str):
+    def __init__(self, node_name: str, namespace: str = ''):
         self.context = rclpy.Context()
         rclpy.init(context=self.context, signal_handler_options=SignalHandlerOptions.NO)
-        self.node = rclpy.create_node(node_name, context=self.context)
+        self.node = rclpy.create_node(node_name, context=self.context, namespace=namespace)
         self.executor = SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.node)
         self._stop = threading.Event()

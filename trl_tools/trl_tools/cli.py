@@ -64,6 +64,18 @@ def _record(kind):
     return run
 
 
+def _driver_check(args) -> int:
+    import rclpy
+    from trl_tools.ros.driver_check import check_driver, format_table
+    rclpy.init()
+    try:
+        rows = check_driver(args.namespace, args.timeout)
+    finally:
+        rclpy.try_shutdown()
+    print(format_table(args.namespace, rows))
+    return 0 if all(r.ok for r in rows) else 1
+
+
 def _eval(args) -> int:
     from trl_tools import train
     return train.evaluate(args.run, args.episodes)
@@ -122,6 +134,11 @@ def build_parser() -> argparse.ArgumentParser:
     e.set_defaults(func=_eval)
     drv = sub.add_parser('driver', help='robot driver tools').add_subparsers(dest='driver_command',
                                                                              metavar='DRIVER_COMMAND', required=True)
+    c = drv.add_parser('check', help='check a driver against the contract (docs/node_graph.md): a table of '
+                       'pass/FAIL with the reason; exit 1 on a failure. It moves the driver')
+    c.add_argument('namespace', help='the driver\'s service prefix, e.g. /trl/worker0/sim_node')
+    c.add_argument('--timeout', type=float, default=10.0, help='seconds to wait for a service (default 10)')
+    c.set_defaults(func=_driver_check)
     for kind, what in (('goal', 'write FILE with the driver\'s current state as the goal state'),
                        ('keyframe', 'append the driver\'s current state to the keyframe file FILE')):
         r = drv.add_parser(f'record-{kind}', help=what + ' (its ~/get_state; trl_common.state_files format)')
