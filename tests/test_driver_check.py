@@ -50,8 +50,8 @@ def test_a_driver_with_one_fault_fails_the_check_that_covers_it(fault, check, re
         driver.close()
     failed = {r.name: r.detail for r in rows if not r.ok}
     assert check in failed and reason in failed[check], format_table(driver.prefix, rows)
-    assert 'FAIL' in format_table(driver.prefix, rows) and 'checks passed; failed: ' in format_table(driver.prefix,
-                                                                                                    rows)
+    table = format_table(driver.prefix, rows)
+    assert f'FAIL  {check}' in table and 'checks passed; failed: ' in table
 
 
 def test_a_driver_that_is_not_there_fails_at_the_services_and_exits_1():

@@ -2,10 +2,11 @@
 own (in the test's process), whose step misbehaves on purpose.
 
 step: 'ok' answers (a 9 x 9 mono8 Maze-code view, reward 0, never terminal); 'refuse' answers success = false
-with a reason; 'flaky' refuses every second step (the 2nd, 4th, ...); 'silent' never sends its reply (a driver that hangs or whose replies are all lost); 'lossy' loses
-the first reply to every request_id (the retry with the same id is answered). `steps` counts the step requests
-it received (retries included); 'slow' answers after `delay_s`. reset, set_state and get_state always answer; reset and get_state report their state in `frame_id`, and
-`set_frames` lists the frame of every state it was asked to set.
+with a reason; 'flaky' refuses every second step (the 2nd, 4th, ...); 'silent' never sends its reply (a driver
+that hangs or whose replies are all lost); 'lossy' loses the first reply to every request_id (the retry with
+the same id is answered); 'slow' answers after `delay_s`. `steps` counts the step requests it received (retries
+included). reset, set_state and get_state always answer; reset and get_state report their state in `frame_id`,
+and `set_frames` lists the frame of every state it was asked to set.
 """
 import time
 

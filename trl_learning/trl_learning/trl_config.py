@@ -66,10 +66,10 @@ class TRLConfig:
     accept_easy_extension: bool = True
     """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at its
     longest (easy_walk_limit * x_max; and the extension has too few states in (alpha, beta)), the policy masters
-    everything within that many steps of P_i and no longer walk can be tried; the extension stops there and the too-easy candidates (at least
-    min_phase_fraction * K distinct ones, chosen by easy_frontier) form P_{i+1} (status 'easy'), so the
-    frontier moves outward instead of spending the whole budget and failing. False: such an extension fails like
-    any other."""
+    everything within that many steps of P_i and no longer walk can be tried; the extension stops there and the
+    too-easy candidates (at least min_phase_fraction * K distinct ones, chosen by easy_frontier) form P_{i+1}
+    (status 'easy'), so the frontier moves instead of spending the whole budget and failing. False: such an
+    extension fails like any other."""
     easy_walk_limit: int = 4
     """Our choice: when K candidates in a row were too easy, the walk doubles, and may go past x_max up to
     easy_walk_limit * x_max steps. Why: Eq. 4 caps x_i at x_max, but a policy that generalises masters every

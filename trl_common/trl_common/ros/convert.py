@@ -65,11 +65,11 @@ IMAGE_ENCODINGS = {
 
 
 def image_from_msg(img: Image) -> np.ndarray:
-    """The image as the learner takes it (trl_common.task_types.learner_image): rgb8 (bgr8, rgba8, bgra8 reordered, alpha
-    dropped), mono8 (8UC1 as is; mono16 scaled to 8 bits, >> 8), 32FC1 depth in metres (16UC1: depth in mm, as
-    REP 118 has it; 0 = no reading stays 0, since a NaN would poison the network). Rows may be padded (step >
-    width x pixel size, as camera drivers send them); multi-byte pixels are read in the message's byte order
-    (is_bigendian) and returned in the machine's. ValueError naming what is wrong."""
+    """The image as the learner takes it (trl_common.task_types.learner_image): rgb8 (bgr8, rgba8, bgra8
+    reordered, alpha dropped), mono8 (8UC1 as is; mono16 scaled to 8 bits, >> 8), 32FC1 depth in metres
+    (16UC1: depth in mm, as REP 118 has it; 0 = no reading stays 0, since a NaN would poison the network).
+    Rows may be padded (step > width x pixel size, as camera drivers send them); multi-byte pixels are read in
+    the message's byte order (is_bigendian) and returned in the machine's. ValueError naming what is wrong."""
     learner_image(img.encoding)  # one it cannot convert: ValueError naming it
     dtype, channels = IMAGE_ENCODINGS[img.encoding]
     item = np.dtype(dtype).itemsize
