@@ -23,7 +23,7 @@ set -euo pipefail
 ROOT="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 VENV_DIR="$ROOT/.venv"
 WS="$ROOT/ros2_ws"
-PACKAGES=(trl_msgs trl_common trl_sim trl_learning trl_tools)
+PACKAGES=(trl_msgs trl_common trl_sim trl_learning trl_tools trl_driver_template)
 SUPPORTED_PYTHONS="3.10 3.11 3.12 3.13"   # the ros-jazzy-* wheels exist for cp310-cp313
 # Bump when the way a venv is made changes, so that old venvs are rebuilt.
 RECIPE_VERSION=1

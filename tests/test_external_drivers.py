@@ -1,7 +1,8 @@
-"""`trl train --drivers external`: the launcher starts no sim node, waits for drivers already serving at the
-configured namespaces (here three sim nodes the test starts, as a robot integrator starts their drivers), takes
-the goal recorded on the driver (`trl driver record-goal`), and trains to the task start as with its own sim
-nodes. Bad input: no goal file, a driver that never appears, a goal of another task."""
+"""`trl train --drivers external` with the template driver (trl_driver_template: a base on a grid, its own
+joint names, frame and episode counter, nothing of trl_sim): the launcher starts no sim node, waits for the
+three drivers the test starts at namespaces of its own choosing (as a robot integrator starts theirs), takes
+the goal recorded on a driver (`trl driver record-goal`), and trains to the task start. Bad input: no goal
+file, a driver that never appears, a goal of another task."""
 import json
 import os
 import subprocess
@@ -11,20 +12,25 @@ import yaml
 
 from helpers.ros_proc import REPO, start_process, stop_process
 from helpers.train_run import CONFIG, TRL, no_orphans
+from trl_common.ros.convert import state_to_msg
 from trl_common.ros.driver_client import DriverClient
 from trl_common.ros.service_link import ServiceLink
 from trl_common.task_types import TaskState
-from trl_common.ros.convert import state_to_msg
 
 pytestmark = pytest.mark.ros
-SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
-NAMESPACES = ('/trl/worker0', '/trl/worker1', '/trl/curriculum')
+DRIVER = str(REPO / 'ros2_ws/install/trl_driver_template/lib/trl_driver_template/grid_driver')
+NAMESPACES = ('/robot0', '/robot1', '/robot_sim')  # the integrator's names: drivers at /robot0/driver, ...
 
 
 def _config(tmp_path, name, **launcher):
+    """The maze5 system test's config, pointed at the template drivers: their namespaces, their episode
+    counter (elapsed), and the task spec of robot 0 for the tendency node."""
     data = yaml.safe_load(CONFIG.read_text())
     data['trl_train'].update(launcher)
-    data['/**/policy_node']['ros__parameters']['service_timeout_s'] = 5.0
+    del data['/**/sim_node']
+    data['/**/policy_node']['ros__parameters'].update(service_timeout_s=5.0, sim_node_format='/robot{worker}/driver')
+    data['/**/curriculum_node']['ros__parameters'].update(driver='/robot_sim/driver', episode_counters=['elapsed'])
+    data['/**/tendency_node']['ros__parameters'].update(task_spec='/robot0/driver/task_spec')
     path = tmp_path / f'{name}.yaml'
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
@@ -36,17 +42,19 @@ def _trl(*args, timeout=480):
 
 @pytest.mark.timeout(900)
 def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_path):
-    task = ['-p', 'task:=maze5', '-p', 'seed:=0', '-p', 'max_steps:=60']
-    sims = [start_process([SIM, '--ros-args', *task, '-r', f'__ns:={ns}'], tmp_path / f'sim{i}.log')
+    sims = [start_process([DRIVER, '--ros-args', '-r', f'__ns:={ns}'], tmp_path / f'driver{i}.log')
             for i, ns in enumerate(NAMESPACES)]
     link = ServiceLink('external_driver_test', timeout_s=30.0)
     try:
-        curriculum_driver = DriverClient(link, '/trl/curriculum/sim_node')
+        check = _trl('driver', 'check', '/robot0/driver', timeout=120)
+        assert check.returncode == 0 and '9 of 9 checks passed' in check.stdout, check.stdout
+        curriculum_driver = DriverClient(link, '/robot_sim/driver')
         curriculum_driver.reset()
-        exit_cell = TaskState(extra_names=['row', 'col', 'steps'], extra_values=[4.0, 2.0, 0.0])  # maze5's exit
-        curriculum_driver.set_state(state_to_msg(exit_cell))
+        goal_cell = TaskState(joint_names=['base_x', 'base_y'], joint_positions=[5.0, 6.0],
+                              joint_velocities=[0.0, 0.0], extra_names=['elapsed'], extra_values=[0.0])
+        curriculum_driver.set_state(state_to_msg(goal_cell, frame_id='grid'))  # the robot moved to the goal
         goal = tmp_path / 'goal.yaml'
-        assert _trl('driver', 'record-goal', '/trl/curriculum/sim_node', goal, timeout=60).returncode == 0
+        assert _trl('driver', 'record-goal', '/robot_sim/driver', goal, timeout=60).returncode == 0
         curriculum_driver.reset()
 
         no_goal = _trl('train', _config(tmp_path, 'no_goal'), '--drivers', 'external', '--runs', tmp_path / 'r0')
@@ -55,7 +63,7 @@ def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_p
         missing = _trl('train', _config(tmp_path, 'three', goal=str(goal), workers=3), '--drivers', 'external',
                        '--runs', tmp_path / 'r1', timeout=120)
         assert missing.returncode == 2, missing.stdout[-2000:] + missing.stderr[-2000:]
-        assert 'no driver after 5 s: /trl/worker2/sim_node/reset' in missing.stderr
+        assert 'no driver after 5 s: /robot2/driver/reset' in missing.stderr
         assert 'waiting for 4 external drivers' in missing.stdout
 
         other = tmp_path / 'grasp_goal.yaml'
@@ -81,5 +89,5 @@ def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_p
     finally:
         link.close()
         for i, sim in enumerate(sims):
-            assert stop_process(sim) == 0, (tmp_path / f'sim{i}.log').read_text()[-2000:]
+            assert stop_process(sim) == 0, (tmp_path / f'driver{i}.log').read_text()[-2000:]
     assert os.environ.get('ROS_DOMAIN_ID')  # conftest's own domain: the /trl names of other runs are not heard

@@ -13,7 +13,7 @@ import pytest
 
 from helpers.ros_proc import REPO
 
-PACKAGES = ('trl_common', 'trl_sim', 'trl_learning', 'trl_tools')
+PACKAGES = ('trl_common', 'trl_sim', 'trl_learning', 'trl_tools', 'trl_driver_template')
 
 
 def modules(pkg, ros_layer):
@@ -64,6 +64,7 @@ def test_the_listing_finds_the_layers():
     ('trl_sim', ('rclpy', 'trl_msgs', 'trl_learning')),
     ('trl_learning', ('rclpy', 'trl_msgs', 'mujoco', 'trl_sim')),
     ('trl_tools', ('rclpy', 'trl_msgs')),
+    ('trl_driver_template', ('rclpy', 'trl_msgs', 'trl_sim', 'trl_learning', 'torch', 'mujoco')),
 ])
 def test_the_core_imports_without_what_it_must_not_need(pkg, blocked):
     assert _import_with(blocked, modules(pkg, False)) == 'ok'
@@ -73,6 +74,9 @@ def test_the_core_imports_without_what_it_must_not_need(pkg, blocked):
     ('trl_learning', ('trl_sim', 'mujoco')),
     ('trl_sim', ('trl_learning', 'torch')),
     ('trl_common', ('trl_sim', 'trl_learning', 'trl_tools', 'mujoco', 'torch')),
+    # the template driver is written from the contract alone: trl_msgs and trl_common, nothing of the learner's
+    # or the simulator's
+    ('trl_driver_template', ('trl_sim', 'trl_learning', 'trl_tools', 'mujoco', 'torch')),
 ])
 def test_the_ros_layer_keeps_the_package_boundary(pkg, blocked):
     assert _import_with(blocked, modules(pkg, True)) == 'ok'

@@ -8,7 +8,7 @@ import pytest
 
 from helpers.ros_proc import REPO
 
-PACKAGES = ('trl_msgs', 'trl_common', 'trl_sim', 'trl_learning', 'trl_tools')
+PACKAGES = ('trl_msgs', 'trl_common', 'trl_sim', 'trl_learning', 'trl_tools', 'trl_driver_template')
 APACHE_2_0_SHA256 = 'cfc7749b96f63bd31c3c42b5c471bf756814053e847c10f3eb003417bc523d30'  # apache.org's LICENSE-2.0.txt
 
 

@@ -8,7 +8,7 @@ import pytest
 from helpers.ros_proc import REPO
 
 INSTALL = REPO / 'ros2_ws' / 'install'
-PYTHON_PACKAGES = ('trl_common', 'trl_sim', 'trl_learning', 'trl_tools')
+PYTHON_PACKAGES = ('trl_common', 'trl_sim', 'trl_learning', 'trl_tools', 'trl_driver_template')
 
 
 def console_scripts(pkg):

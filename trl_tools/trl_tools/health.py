@@ -8,7 +8,7 @@ import os
 import time
 from typing import Callable, List
 
-TRL_PACKAGES = ('trl_msgs', 'trl_common', 'trl_sim', 'trl_learning', 'trl_tools')
+TRL_PACKAGES = ('trl_msgs', 'trl_common', 'trl_sim', 'trl_learning', 'trl_tools', 'trl_driver_template')
 
 # A small scene of primitives with shadows and multisampling off: the settings every trl_sim model uses.
 _RENDER_PROBE_XML = """

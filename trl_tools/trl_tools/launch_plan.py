@@ -347,6 +347,8 @@ def read_run_config(run_dir: pathlib.Path) -> TaskConfig:
     needed = {'sim_node': (), 'curriculum_node': ('run_dir', 'goal_file'), 'policy_node': ('run_dir',)}
     if variant == 'plain_a3c':
         del needed['curriculum_node']
+    if trl_train.get('drivers', 'sim') == 'external':
+        del needed['sim_node']  # no sim node: the drivers are the integrator's
     if variant == 'trl':
         needed['tendency_node'] = ('run_dir',)
     for node, keys in needed.items():
