@@ -14,7 +14,8 @@ Every run ends when its task-start curve (task_start_eval.csv) reaches the maste
 budget is spent (`trl train --until task_start --budget-steps S`); a curriculum that is done before then keeps
 training from the task start. The final evaluation from the task start gives final_success.
 An interrupted experiment resumes with --resume: finished runs (a row in runs.csv) are kept, an unfinished run's
-folder is started again from scratch (its partial curve would not be comparable).
+folder is started again from scratch (its partial curve would not be comparable). --resume with --seeds N or
+--variants V adds runs to the plan (its tasks and budget stay).
 """
 import copy
 import dataclasses
@@ -205,6 +206,18 @@ def read_plan(results: pathlib.Path) -> Plan:
         raise ValueError(f'{path}: corrupt ({exc})') from exc
 
 
+def extend_plan(plan: Plan, seeds: Optional[int], variants: Optional[List[str]]) -> Plan:
+    """A resumed plan with more seeds (--seeds N: seeds 0 .. N-1, never fewer than it has) or more variants
+    (--variants: added after its own, in the order given); the runs it has are kept."""
+    exp = EXPERIMENTS[plan.experiment]
+    for v in variants or []:
+        exp.variant(v)
+    if seeds is not None and seeds < len(plan.seeds):
+        raise ValueError(f'--seeds {seeds}: the experiment has {len(plan.seeds)} already; a resume only adds')
+    return dataclasses.replace(plan, variants=list(dict.fromkeys(plan.variants + list(variants or []))),
+                               seeds=list(range(max(len(plan.seeds), seeds or 0))))
+
+
 def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, say=print) -> int:
     """Every run of the plan not yet in runs.csv, then the report. Returns 0 when all runs ran (mastered or not:
     the table says), 2 for a run refused as bad input, 130 on Ctrl-C (resume later)."""
@@ -252,9 +265,10 @@ def experiment(name: Optional[str], seeds=None, tasks=None, budget_steps=None, v
             plan = read_plan(results)
             if name and name != plan.experiment:
                 raise ValueError(f'--resume {results}: that is experiment {plan.experiment}, not {name}')
-            if any(v is not None for v in (seeds, tasks, budget_steps, variants)):
-                raise ValueError(f'--resume {results}: a resumed experiment keeps its plan (experiment.json); '
-                                 f'give no --seeds, --tasks, --budget-steps or --variants')
+            if tasks is not None or budget_steps is not None:
+                raise ValueError(f'--resume {results}: a resumed experiment keeps its tasks and budget '
+                                 f'(experiment.json); runs with others would not be comparable')
+            plan = extend_plan(plan, seeds, variants)
         else:
             if not name:
                 raise ValueError(f"which experiment? one of {', '.join(EXPERIMENTS)}")
