@@ -29,7 +29,8 @@ os.environ.setdefault('MUJOCO_GL', 'egl')
 
 # The longest tests first: with 2 xdist workers one of them takes the end-to-end run while the other works
 # through the rest, instead of the run's tail waiting for it.
-LONG_FIRST = ('tests/test_trl_train_system.py', 'tests/test_external_drivers.py', 'tests/test_experiment_system.py',
+LONG_FIRST = ('tests/test_trl_train_system.py', 'tests/test_external_drivers.py', 'tests/test_multi_host.py',
+              'tests/test_experiment_system.py',
               'trl_learning/test/test_a3c.py',
               'tests/test_batched_stepping.py', 'tests/test_multi_client_loss.py', 'tests/test_service_fuzz.py')
 
