@@ -6,6 +6,9 @@ The node suite of `trl train` for a full ROS 2 Jazzy install (launch and launch_
 goal.yaml and starts nothing, or write your own from trl_tools/config/<task>.yaml. Every node gets the same params
 file; namespaces are those of trl_tools.launch_plan. envs:=E: each worker acts for E environments (the policy
 node's a3c.envs_per_worker) and its sim node hosts them (-p envs:=E, /trl/worker<w>/sim_node/env<k>).
+drivers:=external starts no sim node: the drivers (robots) are already running where the params file's policy
+node sim_node_format and curriculum node driver say (`trl train CONFIG --drivers external --dry-run` makes such a
+params file, with the goal recorded on the driver). variant:=plain_a3c starts no curriculum or tendency node.
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -18,18 +21,25 @@ def _nodes(context):
     workers = int(LaunchConfiguration('workers').perform(context))
     variant = LaunchConfiguration('variant').perform(context)
     envs = int(LaunchConfiguration('envs').perform(context))
-    nodes = [Node(package='trl_sim', executable='sim_node', namespace=f'/trl/worker{w}',
-                  parameters=[params, {'envs': envs}], output='log') for w in range(workers)]
-    nodes.append(Node(package='trl_sim', executable='sim_node', namespace='/trl/curriculum', parameters=[params],
-                      output='log'))
+    external = LaunchConfiguration('drivers').perform(context) == 'external'
+    curriculum = variant != 'plain_a3c'
+    nodes = [] if external else [Node(package='trl_sim', executable='sim_node', namespace=f'/trl/worker{w}',
+                                      parameters=[params, {'envs': envs}], output='log') for w in range(workers)]
+    if curriculum and not external:
+        nodes.append(Node(package='trl_sim', executable='sim_node', namespace='/trl/curriculum',
+                          parameters=[params], output='log'))
     if variant == 'trl':
         nodes.append(Node(package='trl_learning', executable='tendency_node', namespace='/trl',
                           parameters=[params], output='log'))
-    nodes.append(Node(package='trl_learning', executable='curriculum_node', namespace='/trl',
-                      parameters=[params, {'variant': variant}], output='log'))
+    if curriculum:
+        nodes.append(Node(package='trl_learning', executable='curriculum_node', namespace='/trl',
+                          parameters=[params, {'variant': variant}], output='log'))
+    policy = {'variant': 'plain' if variant == 'plain_a3c' else variant, 'a3c.workers': workers,
+              'a3c.envs_per_worker': envs}
+    if not curriculum:
+        policy['curriculum'] = ''
     nodes.append(Node(package='trl_learning', executable='policy_node', namespace='/trl',
-                      parameters=[params, {'variant': variant, 'a3c.workers': workers, 'a3c.envs_per_worker': envs}],
-                      output='screen'))
+                      parameters=[params, policy], output='screen'))
     return nodes
 
 
@@ -38,7 +48,9 @@ def generate_launch_description():
         DeclareLaunchArgument('params_file',
                               description='a resolved params file (<run>/params.session.yaml: absolute paths)'),
         DeclareLaunchArgument('workers', default_value='2', description='A3C workers, one sim node each'),
-        DeclareLaunchArgument('variant', default_value='trl', description='trl, rcg or plain'),
+        DeclareLaunchArgument('variant', default_value='trl', description='trl, rcg, plain or plain_a3c'),
+        DeclareLaunchArgument('drivers', default_value='sim', description='sim (start sim nodes) or external '
+                              '(drivers already running)'),
         DeclareLaunchArgument('envs', default_value='1', description='environments per worker (its sim node hosts '
                               'them)'),
         OpaqueFunction(function=_nodes),

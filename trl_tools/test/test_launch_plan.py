@@ -265,6 +265,9 @@ def test_the_launch_file_for_full_installs_is_installed_and_starts_the_same_node
         assert f"executable='{executable}'" in source
     for namespace in ("f'/trl/worker{w}'", "'/trl/curriculum'", "'/trl'"):
         assert namespace in source
+    # the same options as trl train: --drivers external (no sim node), --variant plain_a3c (no curriculum)
+    assert "DeclareLaunchArgument('drivers'" in source and "== 'external'" in source
+    assert "variant != 'plain_a3c'" in source and "policy['curriculum'] = ''" in source
 
 
 def test_a_supervisor_given_a_runs_params_yaml_hands_the_nodes_absolute_paths(tmp_path):
