@@ -252,6 +252,18 @@ def test_progress_line_reads_status_and_metrics(tmp_path):
     assert 'phase 3 training' in line and 'start-set success 50 %' in line and 'env steps 120' in line
     assert 'last 2 episodes 50 %' in line and 'hint rate 0.33' in line  # the torn last row is skipped
     assert 'ETA ~0.5 min (25 % of the way)' in line  # 10 s for a quarter: 30 s to go
+    assert '(12/s)' in line  # no window given: the average since the start, 120 steps in 10 s
+    (tmp_path / 'status.json').write_text(json.dumps({'state': 'extending', 'progress': 0.01}))
+    assert 'ETA' not in train.progress_line(tmp_path, 10.0, 60.0)  # it cannot be estimated yet: left out
+
+
+def test_the_progress_rate_is_the_recent_one():
+    recent = train.RecentRate(window_s=20.0)
+    assert recent.rate(0.0, 0) == 0.0
+    assert recent.rate(10.0, 1000) == 100.0
+    assert recent.rate(20.0, 2000) == 100.0
+    assert recent.rate(30.0, 2100) == 55.0  # the window's oldest point is 10.0: 1,100 steps in 20 s
+    assert recent.rate(60.0, 2400) == 10.0  # slowed down: 300 steps in the last 30 s, not 40/s since the start
 
 
 def test_the_launch_file_for_full_installs_is_installed_and_starts_the_same_nodes():

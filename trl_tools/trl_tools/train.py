@@ -11,6 +11,7 @@ A full disk: the file that could not be written is named ("No space left on devi
 launcher or from the node that hit it) and the launcher exits 1; checkpoints are written atomically, so the
 previous ones stay whole.
 """
+import collections
 import json
 import os
 import pathlib
@@ -257,7 +258,25 @@ def tail_metrics(path: pathlib.Path, rows: int = 50) -> list:
     return out
 
 
-def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curriculum: bool = True) -> str:
+class RecentRate:
+    """Env steps per second over the last `window_s` seconds (the progress line's rate: the average since the
+    start hides a run that slowed down or sped up)."""
+
+    def __init__(self, window_s: float = 20.0):
+        self.window_s, self.points = window_s, collections.deque()
+
+    def rate(self, now: float, steps: int) -> float:
+        self.points.append((now, steps))
+        while len(self.points) > 2 and now - self.points[1][0] >= self.window_s:
+            self.points.popleft()  # keep the newest point at least window_s old
+        t0, s0 = self.points[0]
+        return (steps - s0) / (now - t0) if now > t0 else 0.0
+
+
+def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curriculum: bool = True,
+                  recent: Optional[RecentRate] = None) -> str:
+    """`recent`: the rate over its window (else the average since the start). The ETA is shown only where it
+    can be estimated (the curriculum's progress towards the task start, or its final stage)."""
     from trl_learning.task_start_eval import CURVE_FILE, read_curve
     status = read_json(run_dir / 'status.json') or {}
     rows = tail_metrics(run_dir / 'metrics.csv')
@@ -265,7 +284,7 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curric
     success = sum(r['success'] for r in rows) / len(rows) if rows else 0.0
     step_sum = sum(r['steps'] for r in rows)
     hint_rate = sum(r['hinted_steps'] for r in rows) / step_sum if step_sum else 0.0
-    rate = steps / elapsed if elapsed > 0 else 0.0
+    rate = recent.rate(time.monotonic(), steps) if recent is not None else steps / elapsed if elapsed > 0 else 0.0
     state = status.get('state', 'starting')
     curve = read_curve(run_dir / CURVE_FILE)
     at_start = (f'task start {100 * curve[-1].success_rate:.0f} % (at {curve[-1].env_steps:,})' if curve
@@ -280,8 +299,6 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curric
         line += ' | ETA: final stage (task-start episodes until the mastery threshold)'
     elif curriculum and progress >= 0.05:  # rough: the distance the phases have covered from goal to task start
         line += f' | ETA ~{elapsed * (1 - progress) / progress / 60:.1f} min ({100 * progress:.0f} % of the way)'
-    elif curriculum:
-        line += ' | ETA: unknown yet'
     return line + f' | budget left {max(0.0, budget_s - elapsed) / 60:.1f} min'
 
 
@@ -353,6 +370,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     start = time.monotonic()
     launched_at = time.time()
     last_progress = 0.0
+    recent = RecentRate()
     curriculum_done_said = False
     try:
         if launch_plan.external(cfg) and not wait_for_drivers(cfg):
@@ -373,7 +391,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             elapsed = time.monotonic() - start
             if time.monotonic() - last_progress >= PROGRESS_EVERY_S:
                 last_progress = time.monotonic()
-                _print(progress_line(run_dir, elapsed, budget_s, launch_plan.uses_curriculum(cfg)))
+                _print(progress_line(run_dir, elapsed, budget_s, launch_plan.uses_curriculum(cfg), recent))
             if status.get('state') == 'done':
                 if end_on == 'curriculum':
                     ended = 'the curriculum is done'
