@@ -9,8 +9,9 @@ steps_to_80 says how many seeds reached it).
 Figures (matplotlib, PNG and SVG): per task, each variant's mean task-start success over seeds with a +-1 std
 band, env steps on x. Each seed's curve is put on the grid of evaluation marks (a point made at env step s
 belongs to the mark floor(s / eval_every_steps) * eval_every_steps; a mark without a point keeps the value
-before it) and a run that stopped before the end of the grid (mastered, or ended) keeps its last value: its
-policy stopped changing there.
+before it), the grid running to the experiment's step budget; a run that stopped before it (mastered, or cut
+short by its time budget: runs.csv's `ended` says which) keeps its last value there, as its policy stopped
+changing then.
 """
 import csv
 import json
@@ -153,12 +154,14 @@ def grid_curve(points, every: int, end: int) -> np.ndarray:
 
 def write_figures(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path]:
     import matplotlib
+    import matplotlib.ticker
     matplotlib.use('Agg')  # files only, no display
     from matplotlib import pyplot as plt
 
     from trl_learning.task_start_eval import CURVE_FILE, read_curve
     from trl_tools.experiment import run_name
     written = []
+    budget = int((_json(results / 'experiment.json') or {}).get('budget_steps', 0))
     for task in dict.fromkeys(r['task'] for r in rows):
         fig, ax = plt.subplots(figsize=(7, 4.2))
         threshold = 0.8
@@ -169,7 +172,7 @@ def write_figures(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path]
             for r in rs:
                 run_dir = results / run_name(task, variant, int(r['seed']))
                 every = eval_every(run_dir)
-                end = max(end, int(r['env_steps']), *(p.env_steps for p in read_curve(run_dir / CURVE_FILE)))
+                end = max(end, budget, int(r['env_steps']), *(p.env_steps for p in read_curve(run_dir / CURVE_FILE)))
                 threshold = float(r['mastery_threshold'])
             for r in rs:
                 points = read_curve(results / run_name(task, variant, int(r['seed'])) / CURVE_FILE)
@@ -184,6 +187,7 @@ def write_figures(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path]
             ax.fill_between(x, np.clip(mean - std, 0, 1), np.clip(mean + std, 0, 1), alpha=0.2)
         ax.axhline(threshold, color='grey', linestyle=':', linewidth=1)
         ax.set_xlabel('env steps')
+        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f'{v:,.0f}'))
         ax.set_ylabel('task-start success')
         ax.set_ylim(-0.02, 1.02)
         ax.set_title(f'{task}: success from the task start (mean +- 1 std over seeds)')
