@@ -28,7 +28,8 @@ def _config(tmp_path, name, **launcher):
     data = yaml.safe_load(CONFIG.read_text())
     data['trl_train'].update(launcher)
     del data['/**/sim_node']
-    data['/**/policy_node']['ros__parameters'].update(service_timeout_s=5.0, sim_node_format='/robot{worker}/driver')
+    data['/**/policy_node']['ros__parameters'].update(service_timeout_s=5.0, sim_node_format='/robot{worker}/driver',
+                                                      eval_every_steps=2000)
     data['/**/curriculum_node']['ros__parameters'].update(driver='/robot_sim/driver', episode_counters=['elapsed'])
     data['/**/tendency_node']['ros__parameters'].update(task_spec='/robot0/driver/task_spec')
     path = tmp_path / f'{name}.yaml'
@@ -73,12 +74,16 @@ def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_p
         assert wrong.returncode == 1 and 'the curriculum failed' in wrong.stdout and 'elbow_joint' in wrong.stdout, \
             wrong.stdout[-2000:]
 
+        # a bounded run (how far the curriculum gets in it is learning, not what this test is about): it trains
+        # on the drivers, evaluates from their task start and writes its files as with sim nodes
         out = _trl('train', _config(tmp_path, 'external', goal=str(goal)), '--drivers', 'external',
-                   '--runs', tmp_path / 'runs')
+                   '--budget-steps', 6000, '--runs', tmp_path / 'runs')
         [run] = (tmp_path / 'runs').iterdir()
+        assert (run / 'summary.json').is_file(), out.stdout[-3000:] + out.stderr[-2000:]
         summary = json.loads((run / 'summary.json').read_text())
         assert out.returncode == (0 if summary['mastered'] else 1), out.stdout[-3000:] + out.stderr[-2000:]
-        assert 'all 3 drivers are there' in out.stdout and 'the curriculum is done' in out.stdout
+        assert 'all 3 drivers are there' in out.stdout and summary['env_steps'] >= 6000
+        assert summary['ended'] in ('the curriculum is done', 'the budget of 6,000 env steps is spent')
         logs = sorted(p.name for p in (run / 'logs').iterdir())
         assert not [n for n in logs if n.startswith('sim_')], logs  # the launcher started no sim node
         assert (run / 'goal.yaml').read_text() == goal.read_text()

@@ -1,7 +1,8 @@
 """Workers on other hosts: the learner in one network namespace, the drivers in another, joined by a veth pair
 (two hosts on one subnet, as far as DDS can tell), with TRL_NETWORK=multi-host (subnet discovery, no loopback
-profile) on both sides. `trl train --drivers external` trains to the end, and a cut of the link in the middle
-(3 s down) is survived by the calls' retries. Needs root for `ip netns`; skipped, saying so, without it."""
+profile) on both sides. `trl train --drivers external` trains to the end of its step budget, and a cut of the
+link in the middle (3 s down) is survived by the calls' retries. Needs root for `ip netns`; skipped, saying so,
+without it."""
 import json
 import os
 import subprocess
@@ -76,7 +77,8 @@ def test_the_learner_trains_drivers_on_another_host_and_survives_a_cut_link(two_
                                capture_output=True, text=True, timeout=120)
         assert check.returncode == 0 and '9 of 9 checks passed' in check.stdout, check.stdout + check.stderr
         runs = tmp_path / 'runs'
-        train = start_process(_in(learner, f'./trl train {config} --runs {runs}', domain), tmp_path / 'train.log')
+        train = start_process(_in(learner, f'./trl train {config} --budget-steps 8000 --runs {runs}', domain),
+                              tmp_path / 'train.log')
         deadline = time.monotonic() + 300
         while time.monotonic() < deadline:
             metrics = list(runs.glob('*/metrics.csv'))
@@ -94,7 +96,8 @@ def test_the_learner_trains_drivers_on_another_host_and_survives_a_cut_link(two_
         summary = json.loads((run / 'summary.json').read_text())
         assert rc == (0 if summary['mastered'] else 1), out[-3000:]
         assert len((run / 'metrics.csv').read_text().splitlines()) > before  # it trained on after the cut
-        assert 'all 3 drivers are there' in out and 'the curriculum is done' in out, out[-3000:]
+        assert 'all 3 drivers are there' in out and summary['env_steps'] >= 8000, out[-3000:]  # bounded by its budget
+        assert summary['ended'] in ('the curriculum is done', 'the budget of 8,000 env steps is spent')
         assert not no_orphans(run)
     finally:
         for proc in procs:

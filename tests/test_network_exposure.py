@@ -104,7 +104,11 @@ def test_node_listens_on_loopback_only_and_still_answers_across_processes(tmp_pa
             # Two processes, both on the profile, still talk: a state set by one is read back.
             state = TaskState()
             state.joints.name, state.joints.position = ['shoulder_pan_joint'], [0.5]
-            assert call_service(node, executor, set_client, SetState.Request(state=state)).success
+            try:  # the first reply after discovery can be lost (ros2/rmw#372): one resend, as the learner would
+                reply = call_service(node, executor, set_client, SetState.Request(state=state))
+            except TimeoutError:
+                reply = call_service(node, executor, set_client, SetState.Request(state=state))
+            assert reply.success
             got = call_service(node, executor, get_client, GetState.Request())
             assert got.success and list(got.state.joints.position) == [0.5]
 
