@@ -134,3 +134,12 @@ def atomic_json_save(payload, path) -> pathlib.Path:
 def atomic_text_save(text: str, path) -> pathlib.Path:
     """A text file (UTF-8), crash-safe (see _atomic_write)."""
     return _atomic_write(path, lambda f: f.write(text.encode()))
+
+
+def drop_torn_last_line(path) -> None:
+    """A CSV a crash cut mid-row (no final newline): the torn row is cut off, so the next append starts a new
+    line instead of gluing onto it (metrics.csv, task_start_eval.csv)."""
+    data = pathlib.Path(path).read_bytes()
+    if data and not data.endswith(b'\n'):
+        with open(path, 'r+b') as f:
+            f.truncate(data.rfind(b'\n') + 1)

@@ -20,7 +20,7 @@ import pathlib
 import time
 from typing import Callable, List, Optional
 
-from trl_learning.checkpoint import no_space_error
+from trl_learning.checkpoint import drop_torn_last_line, no_space_error
 
 CURVE_FILE = 'task_start_eval.csv'
 CURVE_FIELDS = ['wall_time', 'env_steps', 'episodes', 'successes', 'success_rate', 'mean_steps']
@@ -108,10 +108,7 @@ class TaskStartCurve:
             raise ValueError(f'eval_episodes = {episodes}: must be >= 1')
         self.path, self.every_steps, self.episodes = path, every_steps, episodes
         if path is not None and path.exists():
-            data = path.read_bytes()
-            if data and not data.endswith(b'\n'):  # a row cut short by a crash: dropped, not glued to the next
-                with open(path, 'r+b') as f:
-                    f.truncate(data.rfind(b'\n') + 1)
+            drop_torn_last_line(path)  # a row cut short by a crash: dropped, not glued to the next
         self.points = read_curve(path) if path is not None else []
 
     @property

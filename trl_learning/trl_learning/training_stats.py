@@ -11,6 +11,7 @@ import time
 from typing import Deque, Optional
 
 from trl_learning.a3c import EpisodeOutcome
+from trl_learning.checkpoint import drop_torn_last_line
 
 CSV_FIELDS = ['wall_time', 'env_steps', 'worker', 'phase_index', 'start_id', 'success', 'steps', 'task_return',
               'tendency_return', 'hinted_steps']
@@ -80,10 +81,7 @@ class MetricsCsv:
             self._file.flush()
 
     def _repair(self) -> None:
-        data = self.path.read_bytes()
-        if data and not data.endswith(b'\n'):
-            with open(self.path, 'r+b') as f:
-                f.truncate(data.rfind(b'\n') + 1)
+        drop_torn_last_line(self.path)
         rows = read_metrics(self.path)
         if rows:
             self.last_env_steps = int(max(r['env_steps'] for r in rows))
