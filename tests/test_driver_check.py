@@ -41,6 +41,7 @@ def test_every_tasks_sim_node_passes_the_check(tmp_path):
     ('no_round_trip', 'round trip', 'get_state -> set_state -> get_state differs by'),
     ('accepts_inf', 'bad states', 'set_state with an infinite extra: accepted'),
     ('never_ends', 'episode end', 'no terminated or truncated after max_steps = 30 steps'),
+    ('unknown_counter', 'reset', "task spec's episode_counters ['elapsed'] are not extras of get_state's state"),
 ])
 def test_a_driver_with_one_fault_fails_the_check_that_covers_it(fault, check, reason):
     driver = BrokenDriver(f'/broken{os.getpid()}_{fault}', fault)

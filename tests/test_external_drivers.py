@@ -23,14 +23,14 @@ NAMESPACES = ('/robot0', '/robot1', '/robot_sim')  # the integrator's names: dri
 
 
 def _config(tmp_path, name, **launcher):
-    """The maze5 system test's config, pointed at the template drivers: their namespaces, their episode
-    counter (elapsed), and the task spec of robot 0 for the tendency node."""
+    """The maze5 system test's config, pointed at the template drivers: their namespaces and the task spec of
+    robot 0 for the tendency node (the episode counter, elapsed, comes from the drivers' task spec)."""
     data = yaml.safe_load(CONFIG.read_text())
     data['trl_train'].update(launcher)
     del data['/**/sim_node']
     data['/**/policy_node']['ros__parameters'].update(service_timeout_s=5.0, sim_node_format='/robot{worker}/driver',
                                                       eval_every_steps=2000)
-    data['/**/curriculum_node']['ros__parameters'].update(driver='/robot_sim/driver', episode_counters=['elapsed'])
+    data['/**/curriculum_node']['ros__parameters'].update(driver='/robot_sim/driver')
     data['/**/tendency_node']['ros__parameters'].update(task_spec='/robot0/driver/task_spec')
     path = tmp_path / f'{name}.yaml'
     path.write_text(yaml.safe_dump(data, sort_keys=False))

@@ -69,7 +69,7 @@ def test_the_learner_trains_drivers_on_another_host_and_survives_a_cut_link(two_
         data['trl_train'].update(drivers='external', goal=str(tmp_path / 'goal.yaml'), max_minutes=8.0)
         del data['/**/sim_node']
         data['/**/policy_node']['ros__parameters'].update(sim_node_format='/robot{worker}/driver')
-        data['/**/curriculum_node']['ros__parameters'].update(driver='/robot_sim/driver', episode_counters=['elapsed'])
+        data['/**/curriculum_node']['ros__parameters'].update(driver='/robot_sim/driver')
         data['/**/tendency_node']['ros__parameters'].update(task_spec='/robot0/driver/task_spec')
         config = tmp_path / 'two_hosts.yaml'
         config.write_text(yaml.safe_dump(data, sort_keys=False))

@@ -38,11 +38,15 @@ def test_sim_node_latches_its_tasks_spec(sim):
     assert spec.name == 'maze7' and spec.num_actions == 4 and len(spec.action_names) == 4
     assert spec.observation_shape == (9, 9) and spec.image_encoding == 'mono8'
     assert spec.observation_encoding == 'maze_codes' and spec.max_steps == 77  # the sim's max_steps parameter
+    assert spec.episode_counters == ('steps',)
 
 
 @pytest.mark.parametrize('node,params,needle', [
     ('curriculum_node', ['-p', f'driver:={DRIVER}', '-p', 'num_actions:=5', '-p', 'GOAL'],
      f'parameter num_actions = 5, but the task maze7 of {DRIVER}/task_spec has num_actions = 4'),
+    ('curriculum_node', ['-p', f'driver:={DRIVER}', '-p', 'episode_counters:=[elapsed]', '-p', 'GOAL'],
+     f"parameter episode_counters = ['elapsed'], but the task maze7 of {DRIVER}/task_spec has episode_counters = "
+     f"['steps']"),
     ('tendency_node', ['-p', f'task_spec:={DRIVER}/task_spec', '-p', 'obs_shape:=[64, 64]'],
      f'parameter obs_shape = [64, 64], but the task maze7 of {DRIVER}/task_spec has observation_shape = [9, 9]'),
     ('tendency_node', ['-p', f'task_spec:={DRIVER}/task_spec', '-p', 'encoding:=rgb8'],

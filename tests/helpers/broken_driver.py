@@ -4,7 +4,8 @@
 Faults: 'accepts_bad_action' (an out-of-range action is clamped, not refused), 'moves_on_refusal' (an
 out-of-range action moves the agent, then is refused), 'both_flags' (the episode's last step is terminated and
 truncated), 'bad_shape' (8 x 8 images where the task spec says 9 x 9), 'no_round_trip' (set_state ignores the
-cell), 'accepts_inf' (set_state takes an infinite extra, as 0), 'never_ends' (no truncation at max_steps)."""
+cell), 'accepts_inf' (set_state takes an infinite extra, as 0), 'never_ends' (no truncation at max_steps),
+'unknown_counter' (the task spec names an episode counter, 'elapsed', its states do not have)."""
 import numpy as np
 
 from helpers.thread_node import ThreadNode
@@ -12,7 +13,7 @@ from trl_common.task_types import ActionSpec
 from trl_sim.maze import Maze
 
 FAULTS = ('accepts_bad_action', 'moves_on_refusal', 'both_flags', 'bad_shape', 'no_round_trip', 'accepts_inf',
-          'never_ends')
+          'never_ends', 'unknown_counter')
 
 
 class _FaultyActions(ActionSpec):
@@ -36,6 +37,8 @@ class FaultyMaze(Maze):
         super().__init__(7, max_steps=30, layout_seed=3)
         self.fault = fault
         self.action_spec = _FaultyActions(self, fault)
+        if fault == 'unknown_counter':
+            self.episode_counters = ('elapsed',)
 
     def step(self, action):
         result = super().step(action)

@@ -32,6 +32,19 @@ def test_a_consistent_spec_passes_and_each_inconsistency_is_named():
         with pytest.raises(ValueError, match=needle):
             _spec(**change).check()
     assert _spec(action_names=()).check()  # names are optional
+    assert _spec(episode_counters=('steps',)).check()
+    for counters in [('steps', 'steps'), ('',)]:
+        with pytest.raises(ValueError, match='episode_counters .*: names must be non-empty and distinct'):
+            _spec(episode_counters=counters).check()
+
+
+def test_episode_counters_are_served_by_the_spec_and_a_differing_list_is_refused():
+    spec = _spec(episode_counters=('elapsed',))
+    assert spec.served({'episode_counters': []}, 'here') == {'episode_counters': ('elapsed',)}
+    assert spec.served({'episode_counters': ['elapsed']}, 'here') == {'episode_counters': ('elapsed',)}
+    with pytest.raises(ValueError, match=r"parameter episode_counters = \['steps'\], but the task maze7 of "
+                                         r"/d/task_spec has episode_counters = \['elapsed'\]"):
+        spec.served({'episode_counters': ['steps']}, '/d/task_spec')
 
 
 def test_unset_settings_take_the_spec_and_a_differing_one_is_refused_naming_the_field():

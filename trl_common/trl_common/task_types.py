@@ -153,6 +153,8 @@ class TaskSpec:
     image_encoding: str                  # sensor_msgs/Image encoding on the wire: a LEARNER_IMAGES key
     observation_encoding: str            # how the learner encodes a frame: maze_codes | mono8 | rgb8 | depth
     max_steps: int                       # an episode is truncated after this many steps
+    # state extras that count time in an episode (zeroed in start states, not in the kernel's vectors)
+    episode_counters: Tuple[str, ...] = ()
 
     CHANNELS = {'mono8': 2, '32FC1': 2, 'rgb8': 3}        # by learner image kind (LEARNER_IMAGES' values)
     LEARNER = {'mono8': ('maze_codes', 'mono8'), '32FC1': ('depth',), 'rgb8': ('rgb8',)}
@@ -184,6 +186,10 @@ class TaskSpec:
                              f'for {self.image_encoding} images: one of {list(self.LEARNER[kind])}')
         if self.max_steps < 1:
             raise ValueError(f'task spec {self.name}: max_steps = {self.max_steps}: must be >= 1')
+        if any(not n for n in self.episode_counters) or len(set(self.episode_counters)) != len(
+                self.episode_counters):
+            raise ValueError(f'task spec {self.name}: episode_counters {quote(list(self.episode_counters), 60)}: '
+                             f'names must be non-empty and distinct')
         return self
 
     def served(self, given: Dict[str, object], source: str, names: Dict[str, str] = None) -> Dict[str, object]:

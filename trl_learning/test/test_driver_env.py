@@ -39,6 +39,14 @@ def test_a_goal_the_driver_refuses_is_an_error_at_once():
         DriverCurriculumEnv(TaskDriver(maze), TaskState(extra_names=['x'], extra_values=[1.0]))
 
 
+def test_an_episode_counter_the_driver_states_lack_is_refused_naming_it():
+    maze = Maze(7, layout_seed=3)
+    with pytest.raises(ValueError, match=r"episode_counters \['elapsed'\]: not among the extras of the driver's "
+                                         r"states \['row', 'col', 'steps'\]"):
+        DriverCurriculumEnv(TaskDriver(maze), goal_state(maze), episode_counters=['elapsed'])
+    assert DriverCurriculumEnv(TaskDriver(maze), goal_state(maze), episode_counters=[]).counters == ()
+
+
 def test_sample_nearby_makes_count_short_walks():
     env, _ = _env(nearby_steps=2)
     near = env.sample_nearby(env.goal_state(), 10, np.random.default_rng(1))

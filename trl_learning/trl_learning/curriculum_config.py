@@ -21,8 +21,9 @@ class CurriculumNodeConfig:
     """YAML (trl_common.state_files) whose first entry is the goal state s^g (paper Assumption 2). Required."""
     keyframes_file: str = ''
     """YAML (trl_common.state_files) of key states (Alg. 3); empty: none until ~/set_keyframes."""
-    episode_counters: List[str] = dataclasses.field(default_factory=lambda: ['steps'])
-    """Task extras that count time in an episode: zeroed in every start state, ignored by the kernel."""
+    episode_counters: List[str] = dataclasses.field(default_factory=list)
+    """Task extras that count time in an episode: zeroed in every start state, ignored by the kernel. Empty: the
+    driver's task_spec's (set, it must agree with it)."""
     task_start_samples: int = 1
     """Resets sampled as P_task (more for tasks with random starts)."""
     nearby_steps: int = 2

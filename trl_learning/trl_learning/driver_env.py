@@ -6,8 +6,9 @@ real driver) to make its random walks (paper Alg. 2) and nearby sets (Alg. 1, 3)
 ROS services the same way.
 
 Episode counters (our choice, documented in the driver contract): task extras such as 'steps' count time within
-an episode. A start state must begin a fresh episode, so every state the curriculum makes has them set to 0,
-and they are left out of the state vector the kernel compares (two visits of one cell are the same state).
+an episode; the driver names them in its task spec (TaskSpec.episode_counters). A start state must begin a fresh
+episode, so every state the curriculum makes has them set to 0, and they are left out of the state vector the
+kernel compares (two visits of one cell are the same state).
 """
 from typing import List, Protocol, Sequence
 
@@ -66,6 +67,10 @@ class DriverCurriculumEnv:
         self.driver.set_state(self.goal)  # a goal the driver refuses is an error now, not in phase 1
         # P_task: the task start, sampled `task_start_samples` times (tasks with random starts have many)
         self.task_starts = [self.fresh(self.driver.reset()) for _ in range(task_start_samples)]
+        missing = [n for n in self.counters if n not in self.task_starts[0].extra_names]
+        if missing:  # a counter of another name would never be zeroed: starts that never match the task start
+            raise ValueError(f'episode_counters {missing}: not among the extras of the driver\'s states '
+                             f'{list(self.task_starts[0].extra_names)}')
         if len(self.state_vector(self.goal)) != len(self.state_vector(self.task_starts[0])):
             raise ValueError(f'goal state has {len(self.state_vector(self.goal))} values, the driver\'s states '
                              f'{len(self.state_vector(self.task_starts[0]))}: a goal of another task?')

@@ -23,3 +23,7 @@ string observation_encoding
 
 # An episode is truncated after this many steps.
 uint32 max_steps
+
+# Names of the state extras (TaskState.extra_names) that count time within an episode, e.g. steps: the curriculum
+# sets them to 0 in every start state it makes and leaves them out of the kernel's state vectors (may be empty).
+string[] episode_counters

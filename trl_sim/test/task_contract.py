@@ -148,6 +148,18 @@ class TaskContract:
         self._check_observation(task, obs)
         assert _same_image(task.observe(), obs, 0.0), 'reset returned an image other than observe() gives'
 
+    def test_the_spec_names_episode_counters_the_state_has(self):
+        task = self.make_object_under_test()
+        task.reset(seed=0)
+        spec = task.spec()
+        assert spec.episode_counters, 'no episode counter declared: the curriculum would compare step counts'
+        state = task.get_state()
+        assert set(spec.episode_counters) <= set(state.extra_names), \
+            f'spec counters {spec.episode_counters} not in the state extras {state.extra_names}'
+        task.step(0)
+        after = dict(zip(task.get_state().extra_names, task.get_state().extra_values))
+        assert all(after[n] == 1 for n in spec.episode_counters), f'a counter did not count the step: {after}'
+
     def test_reset_with_a_seed_is_deterministic(self):
         first, second = self.make_object_under_test(), self.make_object_under_test()
         obs = first.reset(seed=11)

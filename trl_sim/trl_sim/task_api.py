@@ -3,7 +3,7 @@ tasks share. The data types it speaks (TaskState, Step, the specs) live in trl_c
 learner and any robot driver; they are re-exported here for the tasks.
 """
 import abc
-from typing import List, Optional, Sequence
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -19,12 +19,15 @@ class Task(abc.ABC):
     action_spec: ActionSpec
     max_steps: int
     observation_encoding: str  # how the learner encodes a frame: maze_codes | mono8 | rgb8 | depth
+    # every task here counts its episode's steps in the extra 'steps' (Maze and MuJoCo tasks alike)
+    episode_counters: Tuple[str, ...] = ('steps',)
 
     def spec(self) -> TaskSpec:
         """This task's facts, as the sim node latches them for the learner, on its task spec topic."""
         return TaskSpec(self.name, self.action_spec.num_actions, tuple(self.action_spec.names),
                         tuple(int(v) for v in self.observation_spec.shape), self.observation_spec.encoding,
-                        self.observation_encoding, int(self.max_steps)).check()
+                        self.observation_encoding, int(self.max_steps),
+                        tuple(self.episode_counters)).check()
 
     @abc.abstractmethod
     def reset(self, seed: Optional[int] = None) -> np.ndarray: ...

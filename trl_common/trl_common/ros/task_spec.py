@@ -18,14 +18,14 @@ def spec_to_msg(spec: TaskSpec):
     return TaskSpecMsg(name=spec.name, num_actions=spec.num_actions, action_names=list(spec.action_names),
                        observation_shape=[int(v) for v in spec.observation_shape],
                        image_encoding=spec.image_encoding, observation_encoding=spec.observation_encoding,
-                       max_steps=spec.max_steps)
+                       max_steps=spec.max_steps, episode_counters=list(spec.episode_counters))
 
 
 def spec_from_msg(msg) -> TaskSpec:
     """ValueError naming the field when the fields disagree (a driver's spec is input like any other)."""
     return TaskSpec(msg.name, int(msg.num_actions), tuple(msg.action_names),
                     tuple(int(v) for v in msg.observation_shape), msg.image_encoding, msg.observation_encoding,
-                    int(msg.max_steps)).check()
+                    int(msg.max_steps), tuple(msg.episode_counters)).check()
 
 
 def publish_task_spec(node, spec: TaskSpec, topic: str = '~/task_spec'):

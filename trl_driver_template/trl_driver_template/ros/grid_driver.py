@@ -19,7 +19,7 @@ from trl_common.ros import convert
 from trl_common.ros.node_runtime import guarded, run_node
 from trl_common.ros.task_spec import publish_task_spec
 from trl_common.task_types import TaskSpec, TaskState
-from trl_driver_template.grid_world import ACTION_NAMES, DEFAULT_LAYOUT, VIEW, GridRobot
+from trl_driver_template.grid_world import ACTION_NAMES, COUNTER, DEFAULT_LAYOUT, VIEW, GridRobot
 
 
 class GridDriver:
@@ -35,7 +35,7 @@ class GridDriver:
         self.frame_id = p('frame_id', 'grid', ParameterDescriptor(description='frame of the states')).value
         self.robot = GridRobot(layout, max_steps)  # a bad layout: ValueError, the node exits 2 naming it
         self.spec = TaskSpec('grid_robot', len(ACTION_NAMES), ACTION_NAMES, (VIEW, VIEW), 'mono8', 'mono8',
-                             self.robot.max_steps).check()
+                             self.robot.max_steps, episode_counters=(COUNTER,)).check()
         self.spec_pub = publish_task_spec(self.node, self.spec)
         log = self.node.get_logger()
         self.node.create_service(Reset, '~/reset', guarded(log, self._reset, ReplyCache()))

@@ -65,7 +65,10 @@ class CurriculumNode:
         try:  # the driver's task: a node that cannot serve it refuses to start, naming the field
             topic = f'{self.config.driver.rstrip("/")}/task_spec'
             spec = receive_task_spec(link.node, link.executor, topic, self.config.service_timeout_s)
-            self.config.num_actions = spec.served({'num_actions': self.config.num_actions}, topic)['num_actions']
+            served = spec.served({'num_actions': self.config.num_actions,
+                                  'episode_counters': self.config.episode_counters}, topic)
+            self.config.num_actions = served['num_actions']
+            self.config.episode_counters = list(served['episode_counters'])
         except BaseException:
             link.close()
             raise

@@ -104,13 +104,17 @@ class DriverChecker:
             raise _Failed(str(exc)) from exc
         s = self.spec
         return (f'{s.name}: {s.num_actions} actions, {s.image_encoding} {list(s.observation_shape)}, '
-                f'{s.observation_encoding}, max_steps {s.max_steps}')
+                f'{s.observation_encoding}, max_steps {s.max_steps}, episode counters '
+                f'{list(s.episode_counters)}')
 
     def check_reset(self) -> str:
         r = self._timed('reset', self.driver.reset)
         self._image(r.observation, 'reset')
         state = self._state()
         _need(all(math.isfinite(v) for v in state.vector()), 'get_state after reset: a value is not finite')
+        missing = [n for n in self.spec.episode_counters if n not in state.extra_names]
+        _need(not missing, f"the task spec's episode_counters {missing} are not extras of get_state's state "
+                           f"{list(state.extra_names)}")
         return f'{len(state.vector())} state values, image as the task spec says'
 
     def check_actions(self) -> str:
