@@ -322,3 +322,27 @@ def test_the_node_suite_trains_with_two_environments_per_worker(tmp_path):
         assert 'first ~/step_batch served: envs [0, 1]' in (run / 'logs' / f'sim_worker{w}.log').read_text()
     print(f'\nnode suite, 2 workers x 2 environments, maze5: {len(metrics)} episodes, '
           f'{metrics[-1]["env_steps"]} env steps, {took:.1f} s with start-up')
+
+
+@pytest.mark.timeout(120)
+def test_a_reset_without_an_answer_is_called_again_and_a_driver_that_stays_silent_is_named():
+    """A worker's reset whose replies are lost (after the link's retries, past the deadline) is made again as a
+    new call: two lost calls and the third answered is a start; driver_failures (3) lost calls stop the lane,
+    naming the driver's reset."""
+    from trl_learning.ros.workers import Endpoints, SimServiceEnv, WorkerLink
+    prefix = f'/lostreset{os.getpid()}'
+    stubs = [StubDriver(f'{prefix}/d{k}/driver', reset_lost=lost) for k, lost in enumerate((2, 3))]
+    endpoints = Endpoints(sim_node_format=prefix + '/d{worker}/driver', curriculum='', tendency='', timeout_s=1.0,
+                          retry_after_s=0.5)
+    link = WorkerLink(0, endpoints, node_name='lost_reset_client')
+    try:
+        assert SimServiceEnv(link, 0).reset_to(None).shape == (9, 9)
+        assert len(stubs[0].reset_ids) == 3  # two calls lost, the third answered
+        with pytest.raises(ServiceError, match=rf'^{prefix}/d1/driver/reset: no answer to \d+ attempts within 1.0 s '
+                                               r'.*\(3 failed calls in a row\)'):
+            SimServiceEnv(link, 1).reset_to(None)
+        assert len(stubs[1].reset_ids) == 3
+    finally:
+        link.close()
+        for stub in stubs:
+            stub.close()

@@ -78,3 +78,33 @@ def test_the_curriculum_sends_states_back_in_the_frame_the_driver_reports():
         finally:
             link.close()
             stub.close()
+
+
+def test_each_service_has_its_own_deadline():
+    """DriverTimeouts: a step that never answers fails after step_s (not the link's 30 s), a slow step within
+    step_s is answered, and reset / set_state of a driver that is not there fail after their own deadlines."""
+    import time
+    from helpers.stub_driver import StubDriver
+    from trl_common.driver_timeouts import DriverTimeouts
+    timeouts = DriverTimeouts(reset_s=1.0, set_state_s=1.5, step_s=2.0, get_state_s=30.0)
+    link = ServiceLink('deadline_test', timeout_s=30.0, retry_after_s=0.25)
+    silent, slow = StubDriver('/deadline_silent/driver', step='silent'), \
+        StubDriver('/deadline_slow/driver', step='slow', delay_s=1.2)
+    try:
+        driver = DriverClient(link, silent.prefix, timeouts)
+        driver.reset()  # answered: only the step is silent
+        began = time.monotonic()
+        with pytest.raises(ServiceError, match=r'^/deadline_silent/driver/step: no answer to \d+ attempts within '
+                                               r'2.0 s'):
+            driver.step(0)
+        assert time.monotonic() - began < 10.0
+        assert DriverClient(link, slow.prefix, timeouts).step(0).success  # 1.2 s: retried, answered in time
+        nobody = DriverClient(link, '/deadline_nobody/driver', timeouts)
+        with pytest.raises(ServiceError, match=r'/reset: no such service after 1.0 s'):
+            nobody.reset()
+        with pytest.raises(ServiceError, match=r'/set_state: no such service after 1.5 s'):
+            nobody.set_state(convert.state_to_msg(TaskState()))
+    finally:
+        link.close()
+        silent.close()
+        slow.close()

@@ -4,7 +4,8 @@ own (in the test's process), whose step misbehaves on purpose.
 step: 'ok' answers (a 9 x 9 mono8 Maze-code view, reward 0, never terminal); 'refuse' answers success = false
 with a reason; 'flaky' refuses every second step (the 2nd, 4th, ...); 'silent' never sends its reply (a driver
 that hangs or whose replies are all lost); 'lossy' loses the first reply to every request_id (the retry with
-the same id is answered); 'slow' answers after `delay_s`. `steps` counts the step requests it received (retries
+the same id is answered); 'slow' answers after `delay_s`. `reset_lost`: the replies to the first that many reset
+calls (request_ids, retries included) never leave. `steps` counts the step requests it received (retries
 included). reset, set_state and get_state always answer; reset and get_state report their state in `frame_id`,
 and `set_frames` lists the frame of every state it was asked to set.
 """
@@ -18,7 +19,7 @@ from trl_common.ros import convert
 
 
 class StubDriver(ThreadNode):
-    def __init__(self, prefix: str, step: str = 'ok', delay_s: float = 0.0, frame_id: str = ''):
+    def __init__(self, prefix: str, step: str = 'ok', delay_s: float = 0.0, frame_id: str = '', reset_lost: int = 0):
         assert step in ('ok', 'refuse', 'flaky', 'silent', 'lossy', 'slow'), step
         super().__init__('stub_driver')
         self.delay_s, self.frame_id, self.set_frames = delay_s, frame_id, []
@@ -27,7 +28,12 @@ class StubDriver(ThreadNode):
         view = np.zeros((9, 9), dtype=np.uint8)
         view[4, 4] = 2  # an agent in the middle of free cells
         self.observation = convert.observation_msg(view, 'mono8')
-        self.node.create_service(Reset, f'{self.prefix}/reset', self._reset)
+        reset_service = self.node.create_service(Reset, f'{self.prefix}/reset', self._reset)
+        self.reset_ids, self.reset_lost = [], reset_lost
+        if reset_lost:
+            send_reset = reset_service.send_response
+            reset_service.send_response = lambda response, header: (
+                None if self.reset_ids.index(self._reset_id) < reset_lost else send_reset(response, header))
         self.node.create_service(SetState, f'{self.prefix}/set_state', self._set_state)
         self.node.create_service(GetState, f'{self.prefix}/get_state', self._get_state)
         step_service = self.node.create_service(Step, f'{self.prefix}/step', self._step)
@@ -44,6 +50,9 @@ class StubDriver(ThreadNode):
         self.start(f'stub_driver {prefix}')
 
     def _reset(self, request, response):
+        self._reset_id = int(request.request_id)
+        if self._reset_id not in self.reset_ids:
+            self.reset_ids.append(self._reset_id)
         response.observation, response.success = self.observation, True
         response.state.header.frame_id = self.frame_id
         return response

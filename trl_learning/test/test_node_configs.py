@@ -16,6 +16,8 @@ from trl_learning.tendency_config import TendencyNodeConfig
     ({'goal_file': 'GOAL', 'final_window': 0}, 'parameter final_window = 0: must be >= 1'),
     ({'goal_file': 'GOAL', 'service_retry_s': 40.0}, 'need 0 < service_retry_s <= service_timeout_s'),
     ({'goal_file': 'GOAL', 'max_keyframes': -1}, 'parameter max_keyframes = -1: must be >= 0'),
+    ({'goal_file': 'GOAL', 'set_state_timeout_s': 0.5},
+     'parameter set_state_timeout_s = 0.5: must be >= service_retry_s (1.0)'),
 ])
 def test_curriculum_config_refusals(tmp_path, fields, needle):
     goal = tmp_path / 'goal.yaml'
@@ -125,3 +127,12 @@ def test_driver_failures_reach_the_workers_endpoints_and_zero_is_refused():
     assert PolicyNodeConfig(driver_failures=1).validate().endpoints(2).driver_failures == 1
     with pytest.raises(ValueError, match='parameter driver_failures = 0: must be >= 1'):
         PolicyNodeConfig(driver_failures=0).validate()
+
+
+def test_the_driver_deadlines_reach_the_workers_endpoints():
+    endpoints = PolicyNodeConfig(set_state_timeout_s=120.0, step_timeout_s=5.0).validate().endpoints()
+    t = endpoints.driver_timeouts
+    assert (t.of('reset'), t.of('set_state'), t.of('step'), t.of('get_state')) == (60.0, 120.0, 5.0, 30.0)
+    assert endpoints.timeout_s == 30.0  # the curriculum's and tendency node's calls keep service_timeout_s
+    with pytest.raises(ValueError, match='parameter reset_timeout_s = 0.0: must be >= service_retry_s'):
+        PolicyNodeConfig(reset_timeout_s=0.0).validate()

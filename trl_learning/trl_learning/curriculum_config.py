@@ -3,13 +3,15 @@ import dataclasses
 import pathlib
 from typing import List
 
+from trl_common.driver_timeouts import DriverTimeoutParameters
+
 # TRLConfig fields the curriculum does not use, and the node that does
 REWARD_PARAMETERS = {'tendency_scale': 'policy_node', 'revisit_threshold': 'policy_node',
                      'revisit_window_fraction': 'policy_node', 'hint_mapping': 'tendency_node'}
 
 
 @dataclasses.dataclass
-class CurriculumNodeConfig:
+class CurriculumNodeConfig(DriverTimeoutParameters):
     driver: str = '/trl/curriculum/sim_node'
     """Service prefix of the driver the curriculum walks on (its own sim node, or a robot driver)."""
     tendency: str = '/trl/tendency_node'
@@ -34,8 +36,10 @@ class CurriculumNodeConfig:
     """After P_i met P_task: train from the task start until the last final_window episodes succeed >=
     mastery_threshold; then the state is 'done'."""
     service_timeout_s: float = 30.0
-    """A driver call without an answer to any attempt after this long fails the curriculum, naming it. The
-    tendency update is an action with no fixed deadline: it is waited for while the tendency node is up."""
+    """A call to the tendency node without an answer to any attempt after this long fails the curriculum, naming
+    it; the driver's services have their own deadlines (reset_timeout_s, set_state_timeout_s, step_timeout_s,
+    get_state_timeout_s). The tendency update is an action with no fixed deadline: it is waited for while the
+    tendency node is up."""
     service_retry_s: float = 1.0
     """A call whose reply has not come after this long is sent again with the same request_id; each further
     wait doubles, up to service_timeout_s in all."""
@@ -56,6 +60,7 @@ class CurriculumNodeConfig:
         if not 0 < self.service_retry_s <= self.service_timeout_s:
             raise ValueError(f'parameters service_retry_s = {self.service_retry_s} and service_timeout_s = '
                              f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')
+        self.driver_timeouts(self.service_retry_s)
         if self.max_keyframes < 0:
             raise ValueError(f'parameter max_keyframes = {self.max_keyframes}: must be >= 0')
         for name in ('goal_file', 'keyframes_file'):

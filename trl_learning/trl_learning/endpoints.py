@@ -14,6 +14,8 @@ its own driver's ~/step.
 import dataclasses
 from typing import Optional, Tuple
 
+from trl_common.driver_timeouts import DriverTimeouts
+
 PLACEHOLDERS = ('worker', 'env', 'lane')
 
 
@@ -54,9 +56,11 @@ class Endpoints:
     envs_per_worker: int = 1                   # E: lanes per worker (a3c.envs_per_worker)
     # lanes that step through their sim node's ~/step_batch (one call per worker step), set by check_drivers
     step_batch_lanes: Tuple[int, ...] = ()
-    # a step the driver refuses, or does not answer within timeout_s, ends the lane's episode as truncated (and
-    # it is reported as any episode); this many failed steps in a row stop the run with the driver's error
+    # a step the driver refuses, or does not answer within its deadline (step_s), ends the lane's episode as
+    # truncated (and it is reported as any episode); this many failed steps in a row stop the run with its error
     driver_failures: int = 3
+    # each driver service's deadline (the policy node's *_timeout_s parameters); None: timeout_s for them too
+    driver_timeouts: Optional[DriverTimeouts] = None
 
     def batch_node(self, worker: int) -> Optional[str]:
         """Worker `worker`'s multi-environment sim node, whose environment k is lane k (the default mapping with

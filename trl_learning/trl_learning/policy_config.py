@@ -1,6 +1,7 @@
 """policy_node's typed configuration (its ROS parameters, with their descriptions), checked without ROS."""
 import dataclasses
 
+from trl_common.driver_timeouts import DriverTimeoutParameters
 from trl_learning.endpoints import Endpoints, check_sim_node_format
 from trl_learning.trl_config import VARIANTS, TRLConfig
 
@@ -8,7 +9,7 @@ LEARNER_ENCODINGS = ('maze_codes', 'mono8', 'rgb8', 'depth')  # networks.encode_
 
 
 @dataclasses.dataclass
-class PolicyNodeConfig:
+class PolicyNodeConfig(DriverTimeoutParameters):
     mode: str = 'train'
     """'train' (A3C with the curriculum) or 'eval' (run the checkpoint in run_dir from the task start, no
     learning)."""
@@ -29,13 +30,14 @@ class PolicyNodeConfig:
     tendency: str = '/trl/tendency_node'
     """Service prefix of the tendency node (used by variant trl)."""
     service_timeout_s: float = 30.0
-    """A service call without an answer to any attempt after this long stops training with an error naming it
-    (the peer is taken for gone)."""
+    """A call to the curriculum or tendency node without an answer to any attempt after this long stops training
+    with an error naming it (the peer is taken for gone). The driver's services have their own deadlines
+    (reset_timeout_s, set_state_timeout_s, step_timeout_s, get_state_timeout_s)."""
     service_retry_s: float = 1.0
     """A call whose reply has not come after this long is sent again with the same request_id (the server
     answers a repeat from memory); each further wait doubles, up to service_timeout_s in all."""
     driver_failures: int = 3
-    """A step the driver refuses, or does not answer within service_timeout_s, ends that episode as truncated
+    """A step the driver refuses, or does not answer within step_timeout_s, ends that episode as truncated
     (reported like any other) and training goes on; this many failed steps in a row on one driver stop the run
     with the driver's error (it is taken for down)."""
     max_env_steps: int = 0
@@ -80,6 +82,7 @@ class PolicyNodeConfig:
         if not 0 < self.service_retry_s <= self.service_timeout_s:
             raise ValueError(f'parameters service_retry_s = {self.service_retry_s} and service_timeout_s = '
                              f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')
+        self.driver_timeouts(self.service_retry_s)
         check_sim_node_format(self.sim_node_format)
         if self.mode == 'eval' and not self.run_dir:
             raise ValueError('parameter run_dir: mode eval needs the run folder holding policy.pt')
@@ -100,7 +103,8 @@ class PolicyNodeConfig:
         return Endpoints(self.sim_node_format, self.curriculum, self.tendency if uses else '',
                          submit_episodes=uses, timeout_s=self.service_timeout_s,
                          retry_after_s=self.service_retry_s, envs_per_worker=envs_per_worker,
-                         driver_failures=self.driver_failures)
+                         driver_failures=self.driver_failures,
+                         driver_timeouts=self.driver_timeouts(self.service_retry_s))
 
     def serve(self, spec, a3c_config, source: str) -> None:
         """Take the driver's task (a TaskSpec read from `source`): the action count, step limit and observation

@@ -4,9 +4,13 @@ sim_node serves them; so must a robot driver that replaces it (docs/node_graph.m
 learner's workers (trl_learning.ros.workers.SimServiceEnv) and the curriculum's state driver
 (trl_learning.ros.state_driver) reach a driver only through this class, so what a driver has to offer is written
 in one place. Calls go through a ServiceLink (retries with request ids); an answer with success = false is a
-`DriverRefused` naming the service and quoting the driver's reason. `step_async` / `step_wait` split a step in
+`DriverRefused` naming the service and quoting the driver's reason. Each service has its own deadline
+(trl_common.driver_timeouts: a robot's set_state takes seconds). `step_async` / `step_wait` split a step in
 two (SB3 VecEnv's names), so a process stepping several drivers sends all their steps before it waits for any.
 """
+from typing import Optional
+
+from trl_common.driver_timeouts import DriverTimeouts
 from trl_common.ros.service_link import ServiceLink
 
 
@@ -16,9 +20,11 @@ class DriverRefused(ValueError):
 
 
 class DriverClient:
-    def __init__(self, link: ServiceLink, prefix: str):
+    """`timeouts`: each service's deadline (None: the link's timeout_s for all)."""
+
+    def __init__(self, link: ServiceLink, prefix: str, timeouts: Optional[DriverTimeouts] = None):
         from trl_msgs.srv import GetState, Reset, SetState, Step
-        self.link, self.prefix = link, prefix.rstrip('/')
+        self.link, self.prefix, self.timeouts = link, prefix.rstrip('/'), timeouts
         if not self.prefix.startswith('/'):
             raise ValueError(f"driver prefix '{prefix}': must be a fully qualified name (/ns/node)")
         self.Reset, self.SetState, self.Step, self.GetState = Reset, SetState, Step, GetState
@@ -27,9 +33,13 @@ class DriverClient:
         self._step = Step.Request()
         self._in_flight = None  # (link, handle) of the step sent by step_async
 
+    def _timeout(self, name: str) -> Optional[float]:
+        return None if self.timeouts is None else self.timeouts.of(name)
+
     def _call(self, srv, name: str, request, link=None):
         self._idle(name)
-        return self._answer(name, (link or self.link).call(srv, f'{self.prefix}/{name}', request))
+        return self._answer(name, (link or self.link).call(srv, f'{self.prefix}/{name}', request,
+                                                           self._timeout(name)))
 
     def _answer(self, name: str, response):
         if not response.success:
@@ -60,7 +70,7 @@ class DriverClient:
         self._idle('step')
         self._step.action.discrete = int(action)
         link = link or self.link
-        self._in_flight = (link, link.start(self.Step, f'{self.prefix}/step', self._step))
+        self._in_flight = (link, link.start(self.Step, f'{self.prefix}/step', self._step, self._timeout('step')))
 
     def step_wait(self):
         """The answer to the step of `step_async` (as `step`'s: DriverRefused, or ServiceError after the link's
@@ -86,10 +96,10 @@ class BatchStepper:
     ServiceError naming it (ServiceLink), raised by the `take` of every lane of that round. Retries keep the
     request_id (ServiceLink), so the driver's reply cache never steps a batch twice."""
 
-    def __init__(self, link: ServiceLink, node_prefix: str):
+    def __init__(self, link: ServiceLink, node_prefix: str, timeout_s: Optional[float] = None):
         from trl_msgs.msg import Action
         from trl_msgs.srv import StepBatch
-        self.link, self.name = link, f'{node_prefix.rstrip("/")}/step_batch'
+        self.link, self.name, self.timeout_s = link, f'{node_prefix.rstrip("/")}/step_batch', timeout_s
         self.StepBatch, self.Action = StepBatch, Action
         self._pending = {}  # env -> action, in the order put
         self._done = {}     # env -> its StepResult, or the exception of its round
@@ -119,7 +129,7 @@ class BatchStepper:
                                          actions=[self.Action(discrete=a) for a in pending.values()])
         self.calls += 1
         try:
-            response = self.link.call(self.StepBatch, self.name, request)
+            response = self.link.call(self.StepBatch, self.name, request, self.timeout_s)
             if not response.success:
                 raise DriverRefused(f'{self.name} refused: {response.message}')
             if len(response.results) != len(pending):

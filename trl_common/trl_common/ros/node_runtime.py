@@ -149,15 +149,18 @@ def field_docs(cls) -> dict:
     """The docstrings under a dataclass's fields (a string literal on the line after `x: int = 1`), by field name:
     the typed configs document each value once, and the nodes reuse that text as the ROS parameter description."""
     import ast
+    import dataclasses
     import inspect
     import textwrap
-    tree = ast.parse(textwrap.dedent(inspect.getsource(cls)))
-    body = tree.body[0].body
     docs = {}
-    for node, nxt in zip(body, body[1:]):
-        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(nxt, ast.Expr) \
-                and isinstance(getattr(nxt, 'value', None), ast.Constant) and isinstance(nxt.value.value, str):
-            docs[node.target.id] = ' '.join(nxt.value.value.split())
+    for klass in reversed(cls.__mro__):  # fields a config inherits (DriverTimeoutParameters) are documented there
+        if not dataclasses.is_dataclass(klass):
+            continue
+        body = ast.parse(textwrap.dedent(inspect.getsource(klass))).body[0].body
+        for node, nxt in zip(body, body[1:]):
+            if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(nxt, ast.Expr) \
+                    and isinstance(getattr(nxt, 'value', None), ast.Constant) and isinstance(nxt.value.value, str):
+                docs[node.target.id] = ' '.join(nxt.value.value.split())
     return docs
 
 

@@ -32,7 +32,25 @@ class _Attempt:
     deadline: float        # the whole call's: past it, the peer is gone
     retry_at: float        # this attempt's: past it, send again
     wait: float            # this attempt's wait, doubled for the next
+    timeout: float         # the whole call's time (for the error)
     attempts: int = 1
+    # futures of the earlier attempts: a slow peer's answer to the first attempt is as good as one to the last
+    # (same request_id), so they are kept until the call is answered
+    older: list = dataclasses.field(default_factory=list)
+
+    def done(self) -> bool:
+        """An answer to any attempt has come (then `future` is that one, and the others are let go)."""
+        if not self.future.done():
+            answered = next((f for f in self.older if f.done()), None)
+            if answered is None:
+                return False
+            self.older.append(self.future)
+            self.future = answered
+        for f in self.older:
+            if f is not self.future:
+                self.client.remove_pending_request(f)
+        self.older = []
+        return True
 
 
 class ServiceLink:
@@ -69,34 +87,36 @@ class ServiceLink:
             self.clients[name] = self.node.create_client(srv_type, name)
         return self.clients[name]
 
-    def _wait_ready(self, client, name: str, deadline: float) -> None:
+    def _wait_ready(self, client, name: str, deadline: float, timeout_s: float) -> None:
         # the graph is asked once per client, not on every step: a server that goes away later shows as a timeout
         while name not in self.ready and not client.service_is_ready():
             if time.monotonic() > deadline:
-                raise ServiceError(f'{name}: no such service after {self.timeout_s} s (is the node up?)')
+                raise ServiceError(f'{name}: no such service after {timeout_s} s (is the node up?)')
             self.executor.spin_once(timeout_sec=0.05)
         self.ready.add(name)
 
-    def _start(self, srv_type, name: str, request) -> _Attempt:
+    def _start(self, srv_type, name: str, request, timeout_s=None) -> _Attempt:
         client = self.client(srv_type, name)
+        timeout_s = self.timeout_s if timeout_s is None else float(timeout_s)
         now = time.monotonic()
-        deadline = now + self.timeout_s
-        self._wait_ready(client, name, deadline)
+        deadline = now + timeout_s
+        self._wait_ready(client, name, deadline, timeout_s)
         if hasattr(request, 'request_id'):
             request.request_id = new_request_id()
         wait = self.retry_after_s
         now = time.monotonic()
         return _Attempt(name, client, request, client.call_async(request), deadline, min(now + wait, deadline),
-                        wait)
+                        wait, timeout_s)
 
     def _check(self, a: _Attempt, now: float, give_up: bool = True) -> None:
         """An attempt past its wait: send it again, or give up past the call's deadline (`give_up` False: a call
         someone else waits for; it is given up in its own wait, which names its service)."""
         if now < a.retry_at or (now >= a.deadline and not give_up):
             return
-        a.client.remove_pending_request(a.future)  # a reply to the old attempt, should it still come, is dropped
         if now >= a.deadline:
-            raise ServiceError(f'{a.name}: no answer to {a.attempts} attempts within {self.timeout_s} s '
+            for f in a.older + [a.future]:  # replies that still come are dropped
+                a.client.remove_pending_request(f)
+            raise ServiceError(f'{a.name}: no answer to {a.attempts} attempts within {a.timeout} s '
                                f'(is its node alive?)')
         a.wait *= 2
         a.retry_at = min(now + a.wait, a.deadline)
@@ -104,6 +124,7 @@ class ServiceLink:
         self.retries += 1
         self.node.get_logger().warning(f'{a.name}: no reply, sent again (attempt {a.attempts}, '
                                        f'{self.retries} retries on this link)')
+        a.older.append(a.future)
         a.future = a.client.call_async(a.request)
 
     def send(self, srv_type, name: str, request) -> None:
@@ -120,7 +141,7 @@ class ServiceLink:
     def _collect(self) -> None:
         still, now = [], time.monotonic()
         for a in self.pending:
-            if a.future.done():
+            if a.done():
                 result = a.future.result()
                 self.refused += result is not None and not result.success
             else:
@@ -135,18 +156,18 @@ class ServiceLink:
             self.executor.spin_once(timeout_sec=0.05)
             self._collect()
 
-    def call(self, srv_type, name: str, request):
+    def call(self, srv_type, name: str, request, timeout_s=None):
         """Send `request` and wait for its answer (sent again with the same request_id while it does not come;
-        ServiceError naming the service after timeout_s)."""
-        return self._wait(self._start(srv_type, name, request))
+        ServiceError naming the service after `timeout_s`, by default the link's)."""
+        return self._wait(self._start(srv_type, name, request, timeout_s))
 
-    def start(self, srv_type, name: str, request) -> _Attempt:
+    def start(self, srv_type, name: str, request, timeout_s=None) -> _Attempt:
         """Send `request` and return at once: a handle for `wait`. Start several calls (to one service or many),
         then wait for each; while the link waits for one, the others' answers are taken in and their unanswered
         attempts sent again, each call on its own schedule and deadline. The request object must not change
         until its call is waited for (a retry sends it again). The first call to a service waits for it to be
-        there, as `call` does."""
-        a = self._start(srv_type, name, request)
+        there, as `call` does. `timeout_s`: this call's deadline (by default the link's)."""
+        a = self._start(srv_type, name, request, timeout_s)
         self.started.append(a)
         return a
 
@@ -161,13 +182,13 @@ class ServiceLink:
             self.started.remove(handle)
 
     def _wait(self, a: _Attempt):
-        while not a.future.done():
+        while not a.done():
             self.executor.spin_once(timeout_sec=0.05)
             now = time.monotonic()
             for other in self.started:
-                if other is not a and not other.future.done():
+                if other is not a and not other.done():
                     self._check(other, now, give_up=False)
-            if not a.future.done():
+            if not a.done():
                 self._check(a, now)
         if self.pending:
             self._collect()

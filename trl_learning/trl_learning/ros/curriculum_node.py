@@ -120,7 +120,7 @@ class CurriculumNode:
         try:
             link = WorkerLink(0, Endpoints(timeout_s=cfg.service_timeout_s, retry_after_s=cfg.service_retry_s),
                               node_name='curriculum_loop')
-            driver = RosStateDriver(link, cfg.driver, cfg.num_actions)
+            driver = RosStateDriver(link, cfg.driver, cfg.num_actions, cfg.driver_timeouts(cfg.service_retry_s))
             template, env, keyframes = open_env(driver, cfg)
             self.frame_id = driver.frame_id  # what its reset answered in: the start states handed out carry it
             self.keyframes.open(env, template, driver)  # ~/set_keyframes may check keyframes from now on

@@ -14,10 +14,11 @@ from trl_common.task_types import TaskState
 class RosStateDriver:
     """`frame_id`: the frame the driver reports its states in (the header of its reset / get_state answers;
     'world' until it has answered one): every state sent back to it, and every start state handed to the
-    workers, carries that frame, not a fixed one."""
+    workers, carries that frame, not a fixed one. `timeouts`: each service's deadline (DriverTimeouts; None: the
+    link's timeout_s)."""
 
-    def __init__(self, link: ServiceLink, prefix: str, num_actions: int):
-        self.client, self.num_actions = DriverClient(link, prefix), num_actions
+    def __init__(self, link: ServiceLink, prefix: str, num_actions: int, timeouts=None):
+        self.client, self.num_actions = DriverClient(link, prefix, timeouts), num_actions
         self.link, self.prefix = link, self.client.prefix
         self.lock = threading.RLock()
         self.frame_id = 'world'

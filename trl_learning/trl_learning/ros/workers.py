@@ -37,7 +37,8 @@ class WorkerLink(ServiceLink):
 
     def stepper(self, node_prefix: str) -> 'BatchStepper':
         if node_prefix not in self.steppers:
-            self.steppers[node_prefix] = BatchStepper(self, node_prefix)
+            timeouts = self.endpoints.driver_timeouts
+            self.steppers[node_prefix] = BatchStepper(self, node_prefix, timeouts and timeouts.of('step_batch'))
         return self.steppers[node_prefix]
 
 
@@ -68,7 +69,7 @@ class SimServiceEnv:
         # lane None: the worker's first lane (E = 1: the worker itself)
         self.lane = worker_link.worker_id * endpoints.envs_per_worker if lane is None else lane
         self.prefix = endpoints.driver(self.lane)
-        self.driver = DriverClient(worker_link, self.prefix)
+        self.driver = DriverClient(worker_link, self.prefix, endpoints.driver_timeouts)
         self.batch, self.env_index = None, self.lane % endpoints.envs_per_worker
         if self.lane in endpoints.step_batch_lanes:
             self.batch = worker_link.stepper(endpoints.batch_node(endpoints.worker_of(self.lane)))
@@ -83,9 +84,21 @@ class SimServiceEnv:
         return image_from_msg(observation.image)
 
     def reset_to(self, start) -> np.ndarray:
-        """`start`: None (task start) or a trl_msgs/TaskState from the curriculum."""
+        """`start`: None (task start) or a trl_msgs/TaskState from the curriculum. A reset / set_state the driver
+        does not answer (after the link's retries, within the service's deadline) is made again as a new call, up
+        to Endpoints.driver_failures calls in all; then it is raised, naming the driver (it is taken for down). A
+        refusal (DriverRefused) is raised at once: the same state would be refused again."""
         self._idle('reset_to')
-        response = self.driver.reset() if start is None else self.driver.set_state(start)
+        limit = self.link.endpoints.driver_failures
+        for call in range(1, limit + 1):
+            try:
+                response = self.driver.reset() if start is None else self.driver.set_state(start)
+                break
+            except ServiceError as exc:
+                if call == limit:
+                    raise ServiceError(f'{exc} ({limit} failed calls in a row)') from exc
+                self.link.node.get_logger().warning(f'{exc}: calling it again ({call} of {limit} failed calls in a '
+                                                    f'row before the run stops)')
         self.last_observation = self._image(response.observation)
         return self.last_observation
 
