@@ -20,6 +20,9 @@ from trl_common.task_types import TaskState
 pytestmark = pytest.mark.ros
 DRIVER = str(REPO / 'ros2_ws/install/trl_driver_template/lib/trl_driver_template/grid_driver')
 NAMESPACES = ('/robot0', '/robot1', '/robot_sim')  # the integrator's names: drivers at /robot0/driver, ...
+# a small layout (the goal 4 cells from the start), so that the run reaches the task start in seconds even on a
+# loaded machine; the default layout's training is the template's own test
+LAYOUT = "layout:=['S..', '.#.', '..G']"
 
 
 def _config(tmp_path, name, **launcher):
@@ -43,7 +46,7 @@ def _trl(*args, timeout=480):
 
 @pytest.mark.timeout(900)
 def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_path):
-    sims = [start_process([DRIVER, '--ros-args', '-r', f'__ns:={ns}'], tmp_path / f'driver{i}.log')
+    sims = [start_process([DRIVER, '--ros-args', '-p', LAYOUT, '-r', f'__ns:={ns}'], tmp_path / f'driver{i}.log')
             for i, ns in enumerate(NAMESPACES)]
     link = ServiceLink('external_driver_test', timeout_s=30.0)
     try:
@@ -51,7 +54,7 @@ def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_p
         assert check.returncode == 0 and '9 of 9 checks passed' in check.stdout, check.stdout
         curriculum_driver = DriverClient(link, '/robot_sim/driver')
         curriculum_driver.reset()
-        goal_cell = TaskState(joint_names=['base_x', 'base_y'], joint_positions=[5.0, 6.0],
+        goal_cell = TaskState(joint_names=['base_x', 'base_y'], joint_positions=[2.0, 2.0],
                               joint_velocities=[0.0, 0.0], extra_names=['elapsed'], extra_values=[0.0])
         curriculum_driver.set_state(state_to_msg(goal_cell, frame_id='grid'))  # the robot moved to the goal
         goal = tmp_path / 'goal.yaml'
@@ -74,16 +77,16 @@ def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_p
         assert wrong.returncode == 1 and 'the curriculum failed' in wrong.stdout and 'elbow_joint' in wrong.stdout, \
             wrong.stdout[-2000:]
 
-        # a bounded run (how far the curriculum gets in it is learning, not what this test is about): it trains
-        # on the drivers, evaluates from their task start and writes its files as with sim nodes
+        # the run trains on the drivers to the task start (a budget bounds it should it not), evaluates from
+        # their task start and writes its files as with sim nodes
         out = _trl('train', _config(tmp_path, 'external', goal=str(goal)), '--drivers', 'external',
-                   '--budget-steps', 6000, '--runs', tmp_path / 'runs')
+                   '--budget-steps', 20000, '--runs', tmp_path / 'runs')
         [run] = (tmp_path / 'runs').iterdir()
         assert (run / 'summary.json').is_file(), out.stdout[-3000:] + out.stderr[-2000:]
         summary = json.loads((run / 'summary.json').read_text())
-        assert out.returncode == (0 if summary['mastered'] else 1), out.stdout[-3000:] + out.stderr[-2000:]
-        assert 'all 3 drivers are there' in out.stdout and summary['env_steps'] >= 6000
-        assert summary['ended'] in ('the curriculum is done', 'the budget of 6,000 env steps is spent')
+        assert out.returncode == 0 and summary['mastered'], out.stdout[-3000:] + out.stderr[-2000:]
+        assert 'all 3 drivers are there' in out.stdout and summary['ended'] == 'the curriculum is done', \
+            out.stdout[-3000:]
         logs = sorted(p.name for p in (run / 'logs').iterdir())
         assert not [n for n in logs if n.startswith('sim_')], logs  # the launcher started no sim node
         assert (run / 'goal.yaml').read_text() == goal.read_text()
