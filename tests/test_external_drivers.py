@@ -16,6 +16,7 @@ from trl_common.ros.convert import state_to_msg
 from trl_common.ros.driver_client import DriverClient
 from trl_common.ros.service_link import ServiceLink
 from trl_common.task_types import TaskState
+from trl_tools.bags import bag_info
 
 pytestmark = pytest.mark.ros
 DRIVER = str(REPO / 'ros2_ws/install/trl_driver_template/lib/trl_driver_template/grid_driver')
@@ -30,9 +31,10 @@ def _config(tmp_path, name, **launcher):
     robot 0 for the tendency node (the episode counter, elapsed, comes from the drivers' task spec)."""
     data = yaml.safe_load(CONFIG.read_text())
     data['trl_train'].update(launcher)
+    data['trl_train']['record_topics'] = ['/trl/curriculum_node/phase_status', '/trl/policy_node/stats']
     del data['/**/sim_node']
     data['/**/policy_node']['ros__parameters'].update(service_timeout_s=5.0, sim_node_format='/robot{worker}/driver',
-                                                      eval_every_steps=2000)
+                                                      eval_every_steps=300)
     data['/**/curriculum_node']['ros__parameters'].update(driver='/robot_sim/driver')
     data['/**/tendency_node']['ros__parameters'].update(task_spec='/robot0/driver/task_spec')
     path = tmp_path / f'{name}.yaml'
@@ -80,7 +82,7 @@ def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_p
         # the run trains on the drivers to the task start (a budget bounds it should it not), evaluates from
         # their task start and writes its files as with sim nodes
         out = _trl('train', _config(tmp_path, 'external', goal=str(goal)), '--drivers', 'external',
-                   '--budget-steps', 20000, '--runs', tmp_path / 'runs')
+                   '--budget-steps', 20000, '--record', '--runs', tmp_path / 'runs')
         [run] = (tmp_path / 'runs').iterdir()
         assert (run / 'summary.json').is_file(), out.stdout[-3000:] + out.stderr[-2000:]
         summary = json.loads((run / 'summary.json').read_text())
@@ -91,6 +93,15 @@ def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_p
         assert not [n for n in logs if n.startswith('sim_')], logs  # the launcher started no sim node
         assert (run / 'goal.yaml').read_text() == goal.read_text()
         assert (run / 'task_start_eval.csv').is_file() and summary['eval_episodes'] == 10
+        assert not no_orphans(run)
+        counts = {t.name: t.count for t in bag_info(run / 'bag').topics}
+        assert counts.get('/trl/curriculum_node/phase_status', 0) >= 2 and counts.get('/trl/policy_node/stats'), \
+            counts
+        # --resume of the finished run: the same external drivers waited for, no sim node, the end judged again
+        resumed = _trl('train', '--resume', run, timeout=300)
+        assert resumed.returncode == 0, resumed.stdout[-3000:] + resumed.stderr[-2000:]
+        assert '(resumed)' in resumed.stdout and 'all 3 drivers are there' in resumed.stdout, resumed.stdout[-3000:]
+        assert not [n for n in (run / 'logs').iterdir() if n.name.startswith('sim_')]
         assert not no_orphans(run)
         for sim in sims:
             assert sim.poll() is None  # the drivers are the integrator's: the launcher leaves them running
