@@ -130,6 +130,14 @@ mkdir -p "$WS/src"
 for p in "${PACKAGES[@]}"; do
   [[ -e "$WS/src/$p" ]] || ln -s "../../$p" "$WS/src/$p"
 done
+# tf2_msgs (the sim node's /tf): no wheel exists, so wheels mode builds vendor/tf2_msgs (TFMessage, Jazzy's
+# definition); a full Jazzy install has the real package, and the workspace must not shadow it.
+if [[ "$MODE" == wheels ]]; then
+  [[ -e "$WS/src/tf2_msgs" ]] || ln -s ../../vendor/tf2_msgs "$WS/src/tf2_msgs"
+  PACKAGES+=(vendor/tf2_msgs)
+else
+  rm -f "$WS/src/tf2_msgs"
+fi
 # The build's inputs: every file's path (a new module, config or launch file needs new install symlinks), and the
 # content of everything but Python sources. With --symlink-install an edited .py (setup.py aside) is live at
 # once, so editing code never costs a rebuild.

@@ -98,7 +98,8 @@ def test_nodes_side_by_side_are_independent(ros):
 def test_images_are_published(ros):
     call, node, executor, _ = ros
     got = []
-    node.create_subscription(Image, '/w0/sim_node/image_raw', got.append, 10)
+    from rclpy.qos import qos_profile_sensor_data  # what the images offer (best effort)
+    node.create_subscription(Image, '/w0/sim_node/image_raw', got.append, qos_profile_sensor_data)
     for _ in range(50):
         call('w0', 'step', _step(2))
         executor.spin_once(timeout_sec=0.05)
@@ -122,7 +123,8 @@ def test_free_run_steps_from_the_action_topic(tmp_path):
     try:
         with ros_client('free_run_client') as (node, executor):
             got = []
-            node.create_subscription(Image, '/fr/sim_node/image_raw', got.append, 10)
+            from rclpy.qos import qos_profile_sensor_data
+            node.create_subscription(Image, '/fr/sim_node/image_raw', got.append, qos_profile_sensor_data)
             pub = node.create_publisher(Action, '/fr/sim_node/action', 10)
             deadline = time.monotonic() + 30
             while len(got) < 5 and time.monotonic() < deadline:
@@ -261,7 +263,8 @@ def test_mujoco_tasks_through_sim_node(tmp_path, task, encoding, size, joints):
     try:
         with ros_client('mj_client') as (node, executor):
             got = []
-            node.create_subscription(JointState, '/mj/sim_node/joint_states', got.append, 10)
+            # public (the node's namespace), where robot_state_publisher listens
+            node.create_subscription(JointState, '/mj/joint_states', got.append, 10)
             clients = {name: node.create_client(srv, f'/mj/sim_node/{name}')
                        for name, srv in (('reset', Reset), ('step', Step), ('set_state', SetState))}
             assert clients['reset'].wait_for_service(timeout_sec=30.0), (tmp_path / 'mj.log').read_text()

@@ -7,7 +7,9 @@ from trl_sim.sim_config import SimNodeConfig
 @pytest.mark.parametrize('fields,needle', [({'mode': 'fast'}, "parameter mode = 'fast'"),
                                            ({'rate_hz': -1.0}, 'parameter rate_hz = -1.0: must be > 0'),
                                            ({'max_steps': -5}, 'parameter max_steps = -5: must be >= 0'),
-                                           ({'envs': 0}, 'parameter envs = 0: must be >= 1')])
+                                           ({'envs': 0}, 'parameter envs = 0: must be >= 1'),
+                                           ({'image_qos': 'fast'},
+                                            r"parameter image_qos = 'fast': one of \['sensor_data', 'reliable'\]")])
 def test_refusals_name_the_parameter(fields, needle):
     with pytest.raises(ValueError, match=needle):
         SimNodeConfig(**fields).validate()
@@ -24,3 +26,17 @@ def test_several_environments_share_the_task_not_their_state():
     assert all((t.grid == one[0].grid).all() for t in three)  # one task: the layout of seed 4
     three[1].step(2)
     assert three[0].get_state() == one[0].get_state() != three[1].get_state()
+
+
+def test_sim_time_is_refused_in_free_run_mode_and_the_clock_counts_steps():
+    from trl_sim.sim_clock import SimClock
+    with pytest.raises(ValueError, match='use_sim_time = true with mode free_run: .* publishes no /clock'):
+        SimNodeConfig(mode='free_run').validate().check_sim_time(True)
+    SimNodeConfig(mode='free_run').validate().check_sim_time(False)
+    SimNodeConfig().validate().check_sim_time(True)  # lockstep: it publishes /clock
+    published = []
+    clock = SimClock(0.04, published.append)
+    assert [clock.tick() for _ in range(3)] == [40_000_000, 80_000_000, 120_000_000] == published
+    assert clock.sec_nanosec() == (0, 120_000_000)
+    with pytest.raises(ValueError, match='must be > 0'):
+        SimClock(0.0)

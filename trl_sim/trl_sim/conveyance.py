@@ -40,6 +40,7 @@ def basket_centre(i: int):
 class Conveyance(MujocoTask):
     scene = 'conveyance'
     camera = 'gripper_cam'
+    base_body, end_effector = '', 'carriage'  # the rails are fixed: base_link is the world origin
     joints = CRANE + FINGERS
     free_bodies = ('ball',)
     substeps = 8

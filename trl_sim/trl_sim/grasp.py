@@ -34,6 +34,7 @@ WORKSPACE = np.array([[0.30, 0.65], [-0.15, 0.40], [0.03, 0.45]])
 class Grasp(MujocoTask):
     scene = 'grasp'
     camera = 'depth_cam'
+    base_body, end_effector = 'base', 'tcp'
     joints = ARM + FINGERS
     free_bodies = ('cube',)
     substeps = 20

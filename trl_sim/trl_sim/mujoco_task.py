@@ -18,7 +18,7 @@ from typing import Dict, List, Optional, Sequence
 import mujoco
 import numpy as np
 
-from trl_sim import state_checks
+from trl_sim import camera_model, state_checks, task_frames
 from trl_sim.state_checks import RANGE_TOLERANCE  # noqa: F401 (where it was defined before state_checks)
 from trl_sim.task_api import ObservationSpec, Step, Task, TaskState, check_seed, require_names
 
@@ -36,6 +36,10 @@ class MujocoTask(Task):
     joints: Sequence[str]        # joints of the robot, in TaskState order
     free_bodies: Sequence[str]   # bodies with a free joint, in TaskState order
     substeps: int                # physics steps per control step
+    # TF (trl_sim.task_frames): the robot's base body ('' = the world origin) and its end effector (a site or
+    # body)
+    base_body: str = ''
+    end_effector: str = ''
     # what set_state refuses (trl_sim.state_checks explains each default); a task may set its own
     range_tolerance: float = state_checks.RANGE_TOLERANCE      # rad or m past a limited joint's range
     max_linear_speed: float = state_checks.MAX_LINEAR_SPEED    # m/s, slide joints and objects
@@ -69,6 +73,21 @@ class MujocoTask(Task):
         self.checks = state_checks.StateChecks(self.model, self.joints, self.free_bodies, self.range_tolerance,
                                                self.max_linear_speed, self.max_angular_speed, self.floor_tolerance)
         self.steps = 0
+
+    def camera_info(self) -> Dict[str, object]:
+        """sensor_msgs/CameraInfo's calibration of the observation camera (trl_sim.camera_model)."""
+        fovy = float(self.model.cam_fovy[self.model.camera(self.camera).id])
+        return camera_model.camera_info_fields(fovy, self.width, self.height)
+
+    def frames(self):
+        """The TF frames of the current state (trl_sim.task_frames): moving ones, static ones."""
+        return task_frames.moving_frames(self), task_frames.static_frames()
+
+    @property
+    def control_period_s(self) -> float:
+        """Simulated seconds per step (the physics timestep times substeps): the sim node's /clock advances by
+        this much per lock-step."""
+        return float(self.model.opt.timestep * self.substeps)
 
     @property
     def depth_far(self) -> float:

@@ -37,6 +37,7 @@ YAW_LIMIT = 50.0     # rad, the yaw joint's range
 class PickAndPlace(MujocoTask):
     scene = 'pick_and_place'
     camera = 'panorama'
+    base_body, end_effector = 'agent', 'magnet'
     joints = AGENT
     free_bodies = PLATES
     substeps = 10

@@ -21,6 +21,9 @@ class Task(abc.ABC):
     observation_encoding: str  # how the learner encodes a frame: maze_codes | mono8 | rgb8 | depth
     # every task here counts its episode's steps in the extra 'steps' (Maze and MuJoCo tasks alike)
     episode_counters: Tuple[str, ...] = ('steps',)
+    # simulated seconds per step, by which the sim node's /clock advances: MuJoCo tasks compute it (timestep x
+    # substeps); a Maze has no physics, and 0.1 s (a 10 Hz control loop) is our choice
+    control_period_s: float = 0.1
 
     def spec(self) -> TaskSpec:
         """This task's facts, as the sim node latches them for the learner, on its task spec topic."""

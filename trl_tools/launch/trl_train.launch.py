@@ -23,11 +23,14 @@ def _nodes(context):
     envs = int(LaunchConfiguration('envs').perform(context))
     external = LaunchConfiguration('drivers').perform(context) == 'external'
     curriculum = variant != 'plain_a3c'
+    # one /clock and one TF tree per graph: worker 0's sim node's (as trl_tools.launch_plan does)
+    quiet = {'clock': False, 'tf': False}
     nodes = [] if external else [Node(package='trl_sim', executable='sim_node', namespace=f'/trl/worker{w}',
-                                      parameters=[params, {'envs': envs}], output='log') for w in range(workers)]
+                                      parameters=[params, {'envs': envs, **(quiet if w else {})}], output='log')
+                                 for w in range(workers)]
     if curriculum and not external:
         nodes.append(Node(package='trl_sim', executable='sim_node', namespace='/trl/curriculum',
-                          parameters=[params], output='log'))
+                          parameters=[params, quiet], output='log'))
     if variant == 'trl':
         nodes.append(Node(package='trl_learning', executable='tendency_node', namespace='/trl',
                           parameters=[params], output='log'))

@@ -60,14 +60,16 @@ def test_envs_per_worker_gives_each_worker_sim_node_that_many_environments(tmp_p
     -p envs:=E (its lanes' environments), the curriculum's keeps one; E = 1 starts the nodes as before."""
     def sims(cfg):
         return {n.name: n.extra for n in launch_plan.plan(cfg) if n.executable == 'sim_node'}
-    assert set(map(tuple, sims(launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'a')).values())) \
-        == {()}
+    quiet = ['-p', 'clock:=false', '-p', 'tf:=false']  # one /clock and TF tree per graph: worker 0's
+    assert sims(launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'a')) == {
+        'sim_worker0': [], 'sim_worker1': quiet, 'sim_curriculum': quiet}
     cfg = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'b', workers=2, envs=3)
     assert cfg.params('policy_node')['a3c']['envs_per_worker'] == 3
-    assert sims(cfg) == {'sim_worker0': ['-p', 'envs:=3'], 'sim_worker1': ['-p', 'envs:=3'], 'sim_curriculum': []}
+    assert sims(cfg) == {'sim_worker0': ['-p', 'envs:=3'], 'sim_worker1': ['-p', 'envs:=3'] + quiet,
+                         'sim_curriculum': quiet}
     own = launch_plan.task_config('maze7')
     own.params('policy_node').setdefault('a3c', {})['envs_per_worker'] = 2  # set in a config of one's own
-    assert sims(launch_plan.resolve(own, tmp_path / 'c'))['sim_worker1'] == ['-p', 'envs:=2']
+    assert sims(launch_plan.resolve(own, tmp_path / 'c'))['sim_worker1'] == ['-p', 'envs:=2'] + quiet
     with pytest.raises(ValueError, match='--envs-per-worker 0: must be >= 1'):
         launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'd', envs=0)
     own.params('policy_node')['a3c']['envs_per_worker'] = 0
@@ -280,6 +282,7 @@ def test_the_launch_file_for_full_installs_is_installed_and_starts_the_same_node
     # the same options as trl train: --drivers external (no sim node), --variant plain_a3c (no curriculum)
     assert "DeclareLaunchArgument('drivers'" in source and "== 'external'" in source
     assert "variant != 'plain_a3c'" in source and "policy['curriculum'] = ''" in source
+    assert "quiet = {'clock': False, 'tf': False}" in source  # one /clock and TF tree, as the plan
 
 
 def test_a_supervisor_given_a_runs_params_yaml_hands_the_nodes_absolute_paths(tmp_path):
@@ -321,3 +324,19 @@ def test_plain_a3c_starts_no_curriculum_and_a_budget_and_until_reach_the_policy_
         train.prepare(None, budget_steps=10, resume=str(run))
     with pytest.raises(ValueError, match='--until curriculum: the run was made with task_start'):
         train.prepare(None, until='curriculum', resume=str(run))
+
+
+def test_record_storage_reaches_the_recorder_and_bad_storage_is_refused(tmp_path, capsys):
+    cfg = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'a', record=True, storage='mcap')
+    [recorder] = [n for n in launch_plan.plan(cfg) if n.executable == 'recorder']
+    assert recorder.extra[-2:] == ['-p', 'storage:=mcap'] and cfg.launcher['record_storage'] == 'mcap'
+    plain = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'b', record=True)
+    assert [n for n in launch_plan.plan(plain) if n.executable == 'recorder'][0].extra[-1] == 'storage:=sqlite3'
+    with pytest.raises(ValueError, match='--storage mcap: only with --record'):
+        launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'c', storage='mcap')
+    own = launch_plan.task_config('maze7')
+    own.launcher['record_storage'] = 'zip'  # trl_train.record_storage of a config of one's own
+    with pytest.raises(ValueError, match='--storage zip: one of sqlite3, mcap'):
+        launch_plan.resolve(own, tmp_path / 'd', record=True)
+    assert train.train('maze7', runs_root=str(tmp_path / 'runs'), dry_run=True, record=True, storage='mcap') == 0
+    assert '-p storage:=mcap' in capsys.readouterr().out

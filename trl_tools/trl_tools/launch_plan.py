@@ -20,8 +20,9 @@ from typing import Dict, List, Optional
 
 import yaml
 
-LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 'max_minutes', 'eval_episodes',
-                 'max_env_steps', 'until', 'drivers', 'goal'}
+LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 'record_storage', 'max_minutes',
+                 'eval_episodes', 'max_env_steps', 'until', 'drivers', 'goal'}
+RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES)
 # who serves the drivers: 'sim' (the launcher starts a sim_node per worker and one for the curriculum) or
 # 'external' (robot drivers, or simulators of your own, already running at the drivers' namespaces; the goal and
 # keyframes come from files recorded on them: trl_train.goal, trl_train.keyframes)
@@ -169,10 +170,24 @@ def until(cfg: TaskConfig) -> str:
     return 'task_start' if not uses_curriculum(cfg) else str(cfg.launcher.get('until', 'curriculum'))
 
 
+def set_record(cfg: TaskConfig, record: bool, storage: Optional[str] = None) -> None:
+    """--record [--storage S]: whether this start records its bag, and in which storage (trl_train.record_storage
+    of the config, else sqlite3). ValueError for a storage the recorder does not write, or --storage alone."""
+    if storage is not None:
+        if not record:
+            raise ValueError(f'--storage {storage}: only with --record (the storage of the bag it records)')
+        cfg.launcher['record_storage'] = storage
+    chosen = cfg.launcher.get('record_storage', 'sqlite3')
+    if chosen not in RECORD_STORAGES:
+        raise ValueError(f"--storage {chosen}: one of {', '.join(RECORD_STORAGES)}")
+    cfg.launcher['record'] = bool(record)
+
+
 def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = None,
             variant: Optional[str] = None, record: bool = False,
             envs: Optional[int] = None, max_env_steps: Optional[int] = None,
-            until_: Optional[str] = None, drivers: Optional[str] = None) -> TaskConfig:
+            until_: Optional[str] = None, drivers: Optional[str] = None,
+            storage: Optional[str] = None) -> TaskConfig:
     """A copy with the command-line overrides and the run folder's paths filled in, relative to the run folder
     (`run_dir` is where it will be; session_config makes them absolute for the nodes). `envs`: the policy node's
     a3c.envs_per_worker (--envs-per-worker); `max_env_steps`: the budget (--budget-steps, 0 = none); `until_`:
@@ -210,7 +225,7 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
         out.launcher['workers'] = workers
     if variant is not None:
         out.launcher['variant'] = variant
-    out.launcher['record'] = bool(record)
+    set_record(out, record, storage)
     w, v = int(out.launcher.get('workers', 2)), str(out.launcher.get('variant', 'trl'))
     if w < 1:
         raise ValueError(f'--workers {w}: must be >= 1')
@@ -372,12 +387,14 @@ def plan(cfg: TaskConfig, eval_only: bool = False) -> List[NodeLaunch]:
     workers, envs = int(cfg.launcher.get('workers', 2)), envs_per_worker(cfg)
     # worker w's lanes: its sim node's environments (trl_learning.endpoints); E = 1 is the command of old
     extra = ['-p', f'envs:={envs}'] if envs > 1 else []
-    nodes = [NodeLaunch(f'sim_worker{w}', 'trl_sim', 'sim_node', f'/trl/worker{w}', list(extra))
+    # one /clock and one TF tree per graph: worker 0's sim node's (each sim node counts its own steps)
+    quiet = ['-p', 'clock:=false', '-p', 'tf:=false']
+    nodes = [NodeLaunch(f'sim_worker{w}', 'trl_sim', 'sim_node', f'/trl/worker{w}', extra + (quiet if w else []))
              for w in range(workers)] if not external(cfg) else []
     if eval_only:
         return nodes[:1]
     if uses_curriculum(cfg) and not external(cfg):
-        nodes.append(NodeLaunch('sim_curriculum', 'trl_sim', 'sim_node', '/trl/curriculum'))
+        nodes.append(NodeLaunch('sim_curriculum', 'trl_sim', 'sim_node', '/trl/curriculum', list(quiet)))
     if cfg.launcher.get('variant', 'trl') == 'trl':
         nodes.append(NodeLaunch('tendency_node', 'trl_learning', 'tendency_node', '/trl'))
     if uses_curriculum(cfg):
@@ -387,6 +404,7 @@ def plan(cfg: TaskConfig, eval_only: bool = False) -> List[NodeLaunch]:
         # the bag folder: the launcher sets launcher['bag'] to an absolute path in the run folder (bag, bag-2 ...)
         nodes.append(NodeLaunch('recorder', 'trl_tools', 'recorder', '/trl',
                                 ['-p', f'topics:={yaml.safe_dump(topics, default_flow_style=True).strip()}',
-                                 '-p', f'output:={cfg.launcher.get("bag", "bag")}']))
+                                 '-p', f'output:={cfg.launcher.get("bag", "bag")}',
+                                 '-p', f'storage:={cfg.launcher.get("record_storage", "sqlite3")}']))
     nodes.append(NodeLaunch('policy_node', 'trl_learning', 'policy_node', '/trl'))
     return nodes

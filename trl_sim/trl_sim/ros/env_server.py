@@ -1,7 +1,9 @@
 """One environment of sim_node: its four driver services, topics and latched task spec, under a namespace below
 the node ('' = the node's own name, the one-environment case). The task logic is trl_sim's pure core; this only
 translates messages."""
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
+from rclpy.qos import QoSDurabilityPolicy, QoSProfile, qos_profile_sensor_data
 from sensor_msgs.msg import CameraInfo, Image, JointState
 from trl_msgs.msg import Action
 from trl_msgs.srv import GetState, Reset, SetState, Step
@@ -13,16 +15,35 @@ from trl_common.ros.task_spec import publish_task_spec
 
 
 class EnvServer:
-    """One environment's services and topics under `ns` below the node ('' : the node's own name)."""
+    """One environment's services and topics under `ns` below the node ('' : the node's own name).
 
-    def __init__(self, node: Node, task, ns: str, frame_id: str, free_run: bool):
-        self.node, self.task, self.frame_id = node, task, frame_id
+    `clock`: the node's SimClock (trl_sim.sim_clock) when it owns /clock; `ticks`: this environment's steps
+    advance it; `sim_stamps`: stamps are that clock's time (the node runs with use_sim_time), else the node's
+    clock. `frames`: publish /tf (and /tf_static once) for this environment's task, if it has frames.
+    `image_qos`: 'sensor_data' or 'reliable', offered on image_raw and camera_info."""
+
+    def __init__(self, node: Node, task, ns: str, frame_id: str, free_run: bool, *, clock=None, ticks=False,
+                 sim_stamps=False, frames=False, image_qos='sensor_data'):
+        self.node, self.task = node, task
+        self.camera_info = task.camera_info() if hasattr(task, 'camera_info') else None  # mazes have no camera
+        self.frame_id = frame_id or ('camera_optical_frame' if self.camera_info is not None else 'camera')
         self.encoding = task.observation_spec.encoding
         self.has_joints = bool(task.get_state().joint_names)
+        self.clock, self.ticks, self.sim_stamps = clock, ticks and clock is not None, sim_stamps and clock is not None
         at = f'~/{ns}/' if ns else '~/'
-        self.image_pub = node.create_publisher(Image, at + 'image_raw', 10)
-        self.info_pub = node.create_publisher(CameraInfo, at + 'camera_info', 10)
-        self.joint_pub = node.create_publisher(JointState, at + 'joint_states', 10)
+        images = qos_profile_sensor_data if image_qos == 'sensor_data' else QoSProfile(depth=10)
+        self.image_pub = node.create_publisher(Image, at + 'image_raw', images)
+        self.info_pub = node.create_publisher(CameraInfo, at + 'camera_info', images)
+        # public (the node's namespace), where robot_state_publisher in that namespace listens
+        self.joint_pub = node.create_publisher(JointState, f'{ns}/joint_states' if ns else 'joint_states', 10)
+        self.tf_pub = None
+        if frames and hasattr(task, 'frames'):
+            from tf2_msgs.msg import TFMessage
+            self.TFMessage = TFMessage
+            self.tf_pub = node.create_publisher(TFMessage, '/tf', QoSProfile(depth=100))
+            latched = QoSProfile(depth=1, durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
+            self.tf_static_pub = node.create_publisher(TFMessage, '/tf_static', latched)
+            self.tf_static_pub.publish(TFMessage(transforms=self._transforms(task.frames()[1], self._stamp())))
         # the task's facts, latched: the learner's nodes read their action count, shapes and encodings here
         self.spec_pub = publish_task_spec(node, task.spec(), at + 'task_spec')
         # reset, step and set_state change the task: a retried request (its reply was lost) is answered from
@@ -41,7 +62,23 @@ class EnvServer:
 
     # ----------------------------------------------------------------------------- services
     def _stamp(self):
+        if self.sim_stamps:
+            sec, nanosec = self.clock.sec_nanosec()
+            return Time(sec=sec, nanosec=nanosec)
         return self.node.get_clock().now().to_msg()
+
+    @staticmethod
+    def _transforms(frames, stamp):
+        from geometry_msgs.msg import TransformStamped
+        out = []
+        for f in frames:
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, f.parent, f.child
+            t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = f.translation
+            (t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z,
+             t.transform.rotation.w) = f.rotation
+            out.append(t)
+        return out
 
     def _observation(self, obs):
         stamp = self._stamp()
@@ -49,11 +86,10 @@ class EnvServer:
         # topics cost a serialisation each per step: skipped while nobody listens (lock-step training)
         if self.image_pub.get_subscription_count():
             self.image_pub.publish(msg.image)
-        if self.info_pub.get_subscription_count():
-            info = CameraInfo()
-            info.header = msg.image.header
-            info.height, info.width = msg.image.height, msg.image.width
-            self.info_pub.publish(info)
+        if self.camera_info is not None and self.info_pub.get_subscription_count():
+            self.info_pub.publish(CameraInfo(header=msg.image.header, **self.camera_info))
+        if self.tf_pub is not None and self.tf_pub.get_subscription_count():
+            self.tf_pub.publish(self.TFMessage(transforms=self._transforms(self.task.frames()[0], stamp)))
         if self.has_joints and self.joint_pub.get_subscription_count():  # no state copy when unheard
             joints = ros_convert.state_to_msg(self.task.get_state(), stamp).joints
             joints.header.stamp = stamp
@@ -86,6 +122,8 @@ class EnvServer:
         """Step with a checked action (`check_action`) and fill `out` (a Step response or a trl_msgs/StepResult:
         observation, reward, terminated, truncated); the node's ~/step_batch steps its environments with it."""
         result = self.task.step(action)
+        if self.ticks:
+            self.clock.tick()  # before the observation: its stamp is the time after the step
         out.observation = self._observation(result.observation)
         out.reward = ros_convert.reward_msg(result.reward_terms)
         out.terminated, out.truncated = bool(result.terminated), bool(result.truncated)

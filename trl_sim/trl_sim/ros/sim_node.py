@@ -12,7 +12,15 @@ again from memory, not applied twice):
 Topics:
   ~/task_spec (trl_msgs/TaskSpec, latched): the task's action count, observation shape and encodings, step limit;
   ~/image_raw (sensor_msgs/Image), ~/camera_info (sensor_msgs/CameraInfo) after every reset, step or set_state;
-  ~/joint_states (sensor_msgs/JointState) for tasks with joints;
+  joint_states (sensor_msgs/JointState; in the node's namespace, where robot_state_publisher listens) for
+  tasks with joints; ~/image_raw and ~/camera_info offer the sensor-data QoS (best effort, keep last 5;
+  -p image_qos:=reliable for reliable): subscribe with qos_profile_sensor_data, or best effort;
+  camera_info (MuJoCo tasks) has K, R, P from the camera's fovy and the image size (trl_sim.camera_model),
+  plumb_bob with zero distortion, frame camera_optical_frame;
+  /clock (rosgraph_msgs/Clock, lockstep mode, -p clock:=true): 0 at start, plus the task's control period per
+  step of environment 0; with use_sim_time:=true the node's stamps are that time (free-run mode refuses it);
+  /tf, /tf_static (MuJoCo tasks, environment 0, -p tf:=true): world -> base_link -> end_effector, base_link ->
+  camera_link -> camera_optical_frame (trl_sim.task_frames);
   ~/action (trl_msgs/Action, subscribed) in free-run mode, where the node steps at `rate_hz` with the latest
   action, like a driver's control loop, and starts a new episode when one ends.
 With -p envs:=E (E > 1) the node hosts E environments of the task, environment k with all of the above under
@@ -26,7 +34,10 @@ The node only translates messages; the task logic is trl_sim's pure core.
 """
 import sys
 
+from builtin_interfaces.msg import Time
 from rclpy.node import Node
+from rclpy.qos import QoSProfile
+from rosgraph_msgs.msg import Clock
 
 from trl_msgs.msg import StepResult
 from trl_msgs.srv import StepBatch
@@ -35,6 +46,7 @@ from trl_common.reply_cache import ReplyCache
 from trl_common.ros.node_runtime import declare_config, guarded, run_node
 from trl_common.ros.task_spec import publish_task_spec
 from trl_sim.ros.env_server import EnvServer
+from trl_sim.sim_clock import SimClock
 from trl_sim.sim_config import SimNodeConfig
 from trl_sim.sim_envs import env_namespaces, make_envs
 
@@ -45,11 +57,21 @@ class SimNode(Node):
         # read-only, described: read once, at start; `ros2 param set` is refused, not silently ignored
         self.config = declare_config(self, SimNodeConfig).validate()
         cfg = self.config
+        use_sim_time = bool(self.get_parameter('use_sim_time').value)
+        cfg.check_sim_time(use_sim_time)
         free_run = cfg.mode == 'free_run'
+        tasks = make_envs(cfg)
+        self.clock = None
+        if cfg.clock and not free_run:  # sim time: environment 0's steps (trl_sim.sim_clock)
+            clock_pub = self.create_publisher(Clock, '/clock', QoSProfile(depth=1))
+            self.clock = SimClock(tasks[0].control_period_s,
+                                  lambda ns: clock_pub.publish(Clock(clock=Time(sec=ns // 10**9, nanosec=ns % 10**9))))
+            self.clock.publish(0)
         # envs > 1: the node's own ~/task_spec too (all its environments run one task), for the nodes that
         # follow the node rather than one environment (the tendency node's task_spec)
-        self.envs = [EnvServer(self, task, ns, cfg.frame_id, free_run)
-                     for task, ns in zip(make_envs(cfg), env_namespaces(cfg.envs))]
+        self.envs = [EnvServer(self, task, ns, cfg.frame_id, free_run, clock=self.clock, ticks=k == 0,
+                               sim_stamps=use_sim_time, frames=cfg.tf and k == 0, image_qos=cfg.image_qos)
+                     for k, (task, ns) in enumerate(zip(tasks, env_namespaces(cfg.envs)))]
         if cfg.envs > 1:
             self.spec_pub = publish_task_spec(self, self.envs[0].task.spec())
             self.batches = 0  # ~/step_batch calls that stepped (the first is logged: a learner batches its lanes)
@@ -97,7 +119,8 @@ class SimNode(Node):
 
 def main(args=None):
     usage = ('usage: sim_node [--ros-args -p task:=maze40 -p mode:=lockstep|free_run -p rate_hz:=20 '
-             '-p seed:=-1 -p max_steps:=0 -p frame_id:=camera -p envs:=1]\n' + __doc__.split('\n\n')[1])
+             '-p seed:=-1 -p max_steps:=0 -p envs:=1 -p clock:=true -p tf:=true -p image_qos:=sensor_data]\n'
+             + __doc__.split('\n\n')[1])
     return run_node('sim_node', SimNode, usage, args)
 
 
