@@ -41,7 +41,8 @@ def test_records_topics_and_finalises_on_sigterm(tmp_path):
     try:
         with ros_client('rec_test') as (node, executor):
             step = node.create_client(Step, '/rec/sim_node/step')
-            pub = node.create_publisher(PhaseStatus, '/rec/status', 10)
+            from trl_common.ros.node_runtime import latched_qos
+            pub = node.create_publisher(PhaseStatus, '/rec/status', latched_qos())  # as phase_status is
             assert step.wait_for_service(timeout_sec=30)
             deadline = time.monotonic() + 30
             while time.monotonic() < deadline and node.count_subscribers('/rec/status') == 0:
@@ -76,6 +77,18 @@ def test_records_topics_and_finalises_on_sigterm(tmp_path):
 
     out = subprocess.run([TRL, 'bag', 'info', str(bag)], capture_output=True, text=True, timeout=60)
     assert out.returncode == 0 and 'Type: trl_msgs/msg/PhaseStatus' in out.stdout
+
+    # metadata.yaml: the publishers' real QoS (playback keeps the status latched, the images best effort) and
+    # the distro
+    import yaml
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['ros_distro'] == 'jazzy'
+    qos = {t['topic_metadata']['name']: t['topic_metadata']['offered_qos_profiles']
+           for t in meta['topics_with_message_count']}
+    [status], [image] = qos['/rec/status'], qos['/rec/sim_node/image_raw']
+    # (DDS discovery carries no history depth: the graph says 0, as `ros2 bag record` writes it too)
+    assert (status['durability'], status['reliability']) == ('transient_local', 'reliable')
+    assert (image['durability'], image['reliability']) == ('volatile', 'best_effort')  # history: unknown (graph)
 
 
 @pytest.mark.parametrize('params,needle', [([], 'parameter topics: give at least one topic'),
@@ -145,3 +158,34 @@ def test_sigkill_leaves_the_flushed_messages_and_reindex_rebuilds_metadata(tmp_p
         assert reader.message_count == 20 and [c.msgcount for c in reader.connections] == [20]
         texts = [store.deserialize_cdr(raw, c.msgtype).data for c, _, raw in reader.messages()]
     assert texts == [f'hello {i}' for i in range(20)]
+
+
+def test_trl_bag_record_records_mcap_until_ctrl_c_and_refuses_bad_input(tmp_path):
+    bag = tmp_path / 'bag'
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/brec'], tmp_path / 'sim.log')
+    rec = start_process([TRL, 'bag', 'record', '/brec/sim_node/image_raw', '-o', str(bag), '--storage', 'mcap'],
+                        tmp_path / 'rec.log')
+    try:
+        with ros_client('bag_record_test') as (node, executor):
+            step = node.create_client(Step, '/brec/sim_node/step')
+            assert step.wait_for_service(timeout_sec=30)
+            deadline = time.monotonic() + 30
+            while time.monotonic() < deadline and node.count_subscribers('/brec/sim_node/image_raw') < 1:
+                executor.spin_once(timeout_sec=0.1)
+            for i in range(8):
+                call_service(node, executor, step, Step.Request(action=Action(discrete=i % 4)))
+            while time.monotonic() < deadline and not _flushed(bag, {'/brec/sim_node/image_raw': 8}):
+                executor.spin_once(timeout_sec=0.1)
+        rec.send_signal(signal.SIGINT)
+        assert rec.wait(timeout=15) == 0, (tmp_path / 'rec.log').read_text()
+    finally:
+        stop_process(rec)
+        stop_process(sim)
+    info = bag_info(bag)
+    assert info.storage == 'mcap' and {t.name: t.count for t in info.topics}['/brec/sim_node/image_raw'] >= 8
+    relative = subprocess.run([TRL, 'bag', 'record', 'image_raw', '-o', str(tmp_path / 'x')], capture_output=True,
+                              text=True, timeout=60)
+    assert relative.returncode == 2 and 'topics must be absolute names' in relative.stderr
+    zipped = subprocess.run([TRL, 'bag', 'record', '/a', '-o', str(tmp_path / 'y'), '--storage', 'zip'],
+                            capture_output=True, text=True, timeout=60)
+    assert zipped.returncode == 2 and "invalid choice: 'zip' (choose from 'sqlite3', 'mcap')" in zipped.stderr

@@ -12,6 +12,11 @@ STORAGE_IDS = {'.db3': 'sqlite3', '.mcap': 'mcap'}
 NO_MESSAGES = 2**63 - 1  # rosbags' start time of a bag without messages
 
 
+def ros_distro() -> str:
+    """The distro whose types and QoS the bag holds: the sourced one, else jazzy (the ros-jazzy-* wheels)."""
+    return os.environ.get('ROS_DISTRO') or 'jazzy'
+
+
 def storage_files(bag) -> List[pathlib.Path]:
     """The storage files (*.db3, *.mcap) in a bag folder, by name."""
     return sorted(p for p in pathlib.Path(bag).iterdir() if p.suffix in STORAGE_IDS and p.is_file())
@@ -41,7 +46,7 @@ def write_metadata(bag, storage_file: str, topics: Sequence[Tuple[object, int]],
         'compression_mode': '',
         'files': [{'path': storage_file, **span(), 'message_count': count}],
         'custom_data': None,
-        'ros_distro': 'rosbags',
+        'ros_distro': ros_distro(),
     }
     yaml = YAML(typ='safe')
     yaml.default_flow_style = False

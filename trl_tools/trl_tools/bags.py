@@ -57,13 +57,15 @@ class BagWriter:
         self._dirty = True
         self.flush()  # metadata.yaml from the start: the folder is a bag even if the recorder dies at once
 
-    def add_topic(self, topic: str, msgtype: str) -> None:
-        """msgtype as ROS names it, 'sensor_msgs/msg/Image'."""
+    def add_topic(self, topic: str, msgtype: str, offered_qos=()) -> None:
+        """msgtype as ROS names it, 'sensor_msgs/msg/Image'; offered_qos: the publishers' profiles (rosbags Qos,
+        trl_tools.bag_qos), which playback offers again."""
         if topic in self._connections:
             return
         if msgtype not in self.typestore.fielddefs:
             raise ValueError(f'{topic}: type {msgtype} is unknown to the bag typestore')
-        self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=self.typestore)
+        self._connections[topic] = self._writer.add_connection(topic, msgtype, typestore=self.typestore,
+                                                               offered_qos_profiles=list(offered_qos))
         self.counts[topic] = 0
         self._dirty = True
 
@@ -90,8 +92,13 @@ class BagWriter:
 
     def close(self) -> None:
         if self._writer is not None:
+            w = self._writer
+            name = w.storage.path.name
             self._writer.close()
             self._writer = None
+            # rosbags' own metadata.yaml says ros_distro 'rosbags': written again as the flushes write it
+            write_metadata(self.path, name, [(c, w.counts[c.id]) for c in w.connections], w.min_timestamp,
+                           max(0, w.max_timestamp - w.min_timestamp))
 
     def __enter__(self):
         return self

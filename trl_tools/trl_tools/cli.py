@@ -21,6 +21,21 @@ def _bag_info(args) -> int:
     return 0
 
 
+def _bag_record(args) -> int:
+    """The recorder node in the foreground (Ctrl-C finalises the bag): this process becomes it."""
+    import os
+    import yaml
+    from trl_tools.launch_plan import executable
+    bad = [t for t in args.topics if not t.startswith('/')]
+    if bad:
+        print(f'trl bag record: topics must be absolute names (/ns/topic), got {bad}', file=sys.stderr)
+        return 2
+    recorder = executable('trl_tools', 'recorder')
+    topics = yaml.safe_dump(list(args.topics), default_flow_style=True).strip()
+    os.execv(recorder, [recorder, '--ros-args', '-p', f'topics:={topics}', '-p', f'output:={args.output}',
+                        '-p', f'storage:={args.storage}'])
+
+
 def _bag_reindex(args) -> int:
     from trl_tools.bag_reindex import reindex
     try:
@@ -39,7 +54,7 @@ def _train(args) -> int:
     task = args.task or (None if args.resume else DEFAULT_TASK)
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
                        args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker,
-                       args.budget_steps, args.until, drivers=args.drivers)
+                       args.budget_steps, args.until, drivers=args.drivers, storage=args.storage)
 
 
 def _experiment(args) -> int:
@@ -104,6 +119,8 @@ def build_parser() -> argparse.ArgumentParser:
                    'the curriculum (default); external: start none, wait for drivers already serving at the '
                    'configured namespaces (robots); the goal and keyframes from trl_train.goal / keyframes files')
     t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')
+    t.add_argument('--storage', choices=['sqlite3', 'mcap'], help='the bag\'s storage with --record (default: '
+                   'the config\'s trl_train.record_storage, else sqlite3)')
     t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')
     t.add_argument('--runs', default='runs', help='folder for new run folders (default: runs)')
     t.add_argument('--max-minutes', type=float, help='time budget (default: the config\'s max_minutes)')
@@ -153,6 +170,12 @@ def build_parser() -> argparse.ArgumentParser:
     info = bag.add_parser('info', help='print what `ros2 bag info` would: duration, messages, topics')
     info.add_argument('bag', help='the bag folder')
     info.set_defaults(func=_bag_info)
+    rec = bag.add_parser('record', help='record topics to a new bag until Ctrl-C (the recorder node: the '
+                         'publishers\' QoS adopted and written to metadata.yaml)')
+    rec.add_argument('topics', nargs='+', metavar='TOPIC', help='absolute topic names')
+    rec.add_argument('-o', '--output', required=True, help='the bag folder to create (must not exist)')
+    rec.add_argument('--storage', choices=['sqlite3', 'mcap'], default='sqlite3', help='sqlite3 (default) or mcap')
+    rec.set_defaults(func=_bag_record)
     reindex = bag.add_parser('reindex', help='rebuild metadata.yaml from the storage file (as `ros2 bag reindex`), '
                              'e.g. after the recorder was killed')
     reindex.add_argument('bag', help='the bag folder')

@@ -159,7 +159,7 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
 
 def prepare(task: Optional[str], workers=None, variant=None, record=False, resume=None,
             runs_root='runs', envs=None, budget_steps=None, until=None,
-            run_dir=None, drivers=None) -> (pathlib.Path, launch_plan.TaskConfig):
+            run_dir=None, drivers=None, storage=None) -> (pathlib.Path, launch_plan.TaskConfig):
     """The run folder and its config: a resumed one checked, or a new one made (`run_dir`: its place; default:
     a new folder under runs_root)."""
     if resume:
@@ -175,11 +175,11 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
                                    ('--drivers', drivers, cfg.launcher.get('drivers', 'sim'))):
             if value is not None and value != saved:
                 raise ValueError(f'{flag} {value}: the run was made with {saved}; a resume keeps its config')
-        cfg.launcher['record'] = bool(record)
+        launch_plan.set_record(cfg, record, storage)
         return run_dir, cfg
     cfg = launch_plan.task_config(task)
     run_dir = pathlib.Path(run_dir) if run_dir else launch_plan.new_run_dir(runs_root, cfg.name)
-    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs, budget_steps, until, drivers)
+    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs, budget_steps, until, drivers, storage)
     try:
         run_dir.mkdir(parents=True)
     except OSError as exc:
@@ -306,17 +306,18 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curric
 def train(task: Optional[str], workers=None, variant=None, record=False, resume=None, runs_root='runs',
           max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False,
           envs: Optional[int] = None, budget_steps: Optional[int] = None, until: Optional[str] = None,
-          run_dir: Optional[str] = None, drivers: Optional[str] = None) -> int:
+          run_dir: Optional[str] = None, drivers: Optional[str] = None, storage: Optional[str] = None) -> int:
     """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1).
     `budget_steps`: stop after this many env steps (0: no budget); `until`: 'curriculum' (end when the
     curriculum is done) or 'task_start' (end when the task-start curve reaches the mastery threshold; the
     curriculum, once done, keeps handing out the task start). Either way the final evaluation from the task start
     judges the run: exit 0 only when it reaches the mastery threshold. `run_dir`: the new run's folder (default:
     a new one under runs_root). `drivers`: 'sim' (start sim nodes) or 'external' (wait for drivers already
-    running; the goal and keyframes from trl_train.goal / keyframes)."""
+    running; the goal and keyframes from trl_train.goal / keyframes). `storage`: the bag's with --record (sqlite3,
+    mcap; default: the config's trl_train.record_storage, else sqlite3)."""
     try:
         return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-                      budget_steps, until, run_dir, drivers)
+                      budget_steps, until, run_dir, drivers, storage)
     except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
         print(f'trl train: {exc}', file=sys.stderr)
         return 1
@@ -336,10 +337,10 @@ def curve_reached(run_dir: pathlib.Path, threshold: float):
 
 
 def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-           budget_steps, until, run_dir, drivers) -> int:
+           budget_steps, until, run_dir, drivers, storage) -> int:
     try:
         run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs, budget_steps, until, run_dir,
-                               drivers)
+                               drivers, storage)
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2

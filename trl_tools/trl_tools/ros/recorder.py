@@ -3,7 +3,10 @@
     ros2 run trl_tools recorder --ros-args -p topics:="['/sim/sim_node/image_raw']" -p output:=runs/bag
 
 Messages are taken raw (CDR bytes, as published) and stamped with the receive time. A topic is subscribed as
-soon as it appears in the ROS graph, with the type the graph names. Ctrl-C or SIGTERM closes the bag, which is
+soon as a publisher of it appears in the ROS graph, with the type the graph names and a QoS that publisher can
+serve (best effort if it offers best effort, transient local if it latches: trl_tools.bag_qos); the publishers'
+own profiles are written to the bag's offered_qos_profiles, so playback offers them again. A publisher that
+appears later with another profile is not adapted to. Ctrl-C or SIGTERM closes the bag, which is
 then finalised and readable by rosbags and `ros2 bag`. Every FLUSH_S the bag is flushed (storage committed,
 metadata.yaml rewritten), so a recorder killed with SIGKILL loses at most the last FLUSH_S of messages: a sqlite3
 bag reads as it is, an mcap one after `trl bag reindex BAG`.
@@ -15,9 +18,19 @@ from rcl_interfaces.msg import ParameterDescriptor
 from rclpy.node import Node
 
 from trl_common.ros.node_runtime import run_node
+from trl_tools import bag_qos
 from trl_tools.bags import STORAGES, BagWriter
 
 FLUSH_S = 1.0  # what a kill may lose; a flush costs a commit (with fsync) and a metadata.yaml rewrite
+
+
+def _profile(qos) -> dict:
+    """An rclpy QoSProfile (a publisher's, from the graph) as trl_tools.bag_qos takes it."""
+    return {'history': int(qos.history), 'depth': int(qos.depth), 'reliability': int(qos.reliability),
+            'durability': int(qos.durability), 'liveliness': int(qos.liveliness),
+            'deadline_ns': qos.deadline.nanoseconds, 'lifespan_ns': qos.lifespan.nanoseconds,
+            'lease_ns': qos.liveliness_lease_duration.nanoseconds,
+            'avoid_ros_namespace_conventions': bool(qos.avoid_ros_namespace_conventions)}
 
 
 def get_message(ros_type: str):
@@ -53,15 +66,23 @@ class Recorder(Node):
         self._discover()
 
     def _discover(self):
+        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
         graph = dict(self.get_topic_names_and_types())
         for topic in self.topics:
             if topic in self.subscribed or topic not in graph:
                 continue
+            offered = [_profile(info.qos_profile) for info in self.get_publishers_info_by_topic(topic)]
+            if not offered:
+                continue  # only subscribers so far: wait for a publisher, whose QoS decides ours
             ros_type = graph[topic][0]           # 'sensor_msgs/msg/Image'
-            self.bag.add_topic(topic, ros_type)
-            self.create_subscription(get_message(ros_type), topic, self._writer_for(topic), 100, raw=True)
+            self.bag.add_topic(topic, ros_type, bag_qos.bag_profiles(offered))
+            policies = bag_qos.subscription_policies(offered)
+            qos = QoSProfile(depth=100, reliability=ReliabilityPolicy(policies['reliability']),
+                             durability=DurabilityPolicy(policies['durability']))
+            self.create_subscription(get_message(ros_type), topic, self._writer_for(topic), qos, raw=True)
             self.subscribed.add(topic)
-            self.get_logger().info(f'recording {topic} [{ros_type}]')
+            self.get_logger().info(f'recording {topic} [{ros_type}] ({qos.reliability.name.lower()}, '
+                                   f'{qos.durability.name.lower()})')
 
     def _writer_for(self, topic):
         def write(raw: bytes):
