@@ -168,9 +168,10 @@ def test_one_run_ctrl_c_each_node_sigkilled_then_resumed_to_the_task_start(tmp_p
     # sampled actions from the task start after the final window reached the 80 % mastery threshold: a policy
     # that learned nothing succeeds in ~0 of these (maze5: 12 steps to the exit, 60 allowed)
     assert ev['episodes'] == 10 and ev['success_rate'] >= 0.5, ev
-    for png in ('learning_curve.png', 'phase_scatter.png'):
-        img = cv2.imread(str(run / png))
-        assert img is not None and img.shape == (500, 800, 3) and img.min() < 100  # drawn, not blank
+    for figure in ('learning_curve', 'phase_scatter'):  # matplotlib: PNG and SVG (trl_tools.plots)
+        img = cv2.imread(str(run / f'{figure}.png'))
+        assert img is not None and img.shape[0] > 400 and img.min() < 100 and img.max() > 200  # drawn, not blank
+        assert (run / f'{figure}.svg').read_text().lstrip().startswith('<?xml')
     for name in ('params.yaml', 'launcher.yaml', 'goal.yaml', 'policy.pt', 'tendency.pt', 'phase_states.csv',
                  'summary.json', 'logs/policy_node.log', 'logs/curriculum_node.log'):
         assert (run / name).is_file(), name
