@@ -3,8 +3,8 @@
 This stands for your robot. Its state is what `get_state` reports and `set_state` must be able to restore:
 here the joints `base_x` and `base_y` (the cell, as JointState positions) and one episode counter, `elapsed`
 (steps taken in the episode: the driver names it in its task spec's `episode_counters`, so that the curriculum
-zeroes it in every start state and leaves it out of the kernel). A real robot's get_state reads its encoders; its set_state
-drives there and returns when it arrived, or refuses.
+zeroes it in every start state and leaves it out of the kernel). A real robot's get_state reads its encoders;
+its set_state drives there and returns when it arrived, or refuses.
 
 Layout: rows of '.' (free), '#' (wall), 'S' (the task start) and 'G' (the goal cell: reaching it ends the episode
 with reward 1). Actions: 0 north, 1 south, 2 east, 3 west; into a wall or off the grid the base stays.

@@ -4,8 +4,8 @@ Run folder (runs/<task>-<time>/): params.yaml (every node's parameters, paths in
 and launcher.yaml, params.session.yaml (the same with absolute paths, rewritten at every start: what the nodes
 get), goal.yaml and keyframes.yaml (written from the task), logs/<node>.log, policy.pt and tendency.pt
 (checkpoints), curriculum.json (resume point), metrics.csv (per episode), phases.csv and phase_states.csv (per
-phase), status.json, learning_curve.png/.svg, phase_scatter.png/.svg, eval.json, bag/ (with --record). A run folder can be
-copied or moved: `--resume` runs it where it is now and writes nothing to the old place.
+phase), status.json, learning_curve.png/.svg, phase_scatter.png/.svg, eval.json, bag/ (with --record). A run
+folder can be copied or moved: `--resume` runs it where it is now and writes nothing to the old place.
 
 A full disk: the file that could not be written is named ("No space left on device writing <file>", from the
 launcher or from the node that hit it) and the launcher exits 1; checkpoints are written atomically, so the
