@@ -36,6 +36,21 @@ def _bag_record(args) -> int:
                         '-p', f'storage:={args.storage}'])
 
 
+def _heatmap(args) -> int:
+    from trl_tools.ros.heatmap_run import run_heatmap
+    try:
+        written = run_heatmap(args.run, args.grid or (), args.fix or (), args.n, args.height, args.out)
+    except ValueError as exc:
+        print(f'trl heatmap: {exc}', file=sys.stderr)
+        return 2
+    except RuntimeError as exc:  # a node that does not answer (ServiceError)
+        print(f'trl heatmap: {exc}', file=sys.stderr)
+        return 1
+    for path in written:
+        print(f'trl heatmap: wrote {path}')
+    return 0
+
+
 def _bag_reindex(args) -> int:
     from trl_tools.bag_reindex import reindex
     try:
@@ -165,6 +180,16 @@ def build_parser() -> argparse.ArgumentParser:
                        (', then keyframe<k>' if kind == 'keyframe' else '') + ')')
         r.add_argument('--timeout', type=float, default=10.0, help='seconds to wait for the driver (default 10)')
         r.set_defaults(func=_record(kind))
+    h = sub.add_parser('heatmap', help='the run\'s tendency classifier over a grid of states set on a sim node '
+                       '(the paper\'s Fig. 5, 7, 13): <run>/heatmap.csv, .png, .svg')
+    h.add_argument('run', help='a run folder of variant trl (its tendency.pt)')
+    h.add_argument('--grid', nargs='+', metavar='NAME=LO:HI:N', help='one or two joint axes (default: every free '
+                   'cell of a maze; conveyance: crane_x and crane_y over the rails)')
+    h.add_argument('--fix', nargs='+', metavar='NAME=VALUE', help='joints or extras held at a value')
+    h.add_argument('--n', type=int, default=25, help='points per axis of conveyance\'s default grid (default 25)')
+    h.add_argument('--height', type=float, help='conveyance: crane_z of the grid (default: the task start\'s)')
+    h.add_argument('--out', help='the figure\'s path (default <run>/heatmap.png; .csv and .svg beside it)')
+    h.set_defaults(func=_heatmap)
     bag = sub.add_parser('bag', help='rosbag2 tools').add_subparsers(dest='bag_command', metavar='BAG_COMMAND',
                                                                      required=True)
     info = bag.add_parser('info', help='print what `ros2 bag info` would: duration, messages, topics')
