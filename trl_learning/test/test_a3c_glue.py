@@ -374,3 +374,24 @@ def test_the_update_is_clipped_to_max_grad_norm(monkeypatch):
     assert w.shared.logits.detach().numpy()[0] == pytest.approx(
         np.array(BANDIT_LOGITS[0]) - lr * scale * grad_logits, rel=1e-4)
     assert w.shared.values.detach().numpy() == pytest.approx(-lr * scale * grad_value, rel=1e-4)
+
+
+@pytest.mark.parametrize('case', sorted(CASES))
+def test_the_logged_loss_terms_are_the_closed_forms_parts_per_step(monkeypatch, case):
+    """lanes_loss(..., terms): policy loss, value loss and entropy per step, each the closed form's part (for
+    TensorBoard); the episode's outcome carries their mean over its updates."""
+    from trl_learning.a3c_loss import lanes_loss
+    w, r, cfg, bootstrap = _one_rollout(monkeypatch, case, 'custom')
+    terms = {}
+    lanes_loss(w.local, [r], [w.rewards(r)], cfg, terms)
+    R = expected_returns(LOSS_TASK[:T], 0.0 if case == 'terminated' else bootstrap, cfg.gamma)
+    values = VALUES[LOSS_IDS[:T]]
+    logps = [log_softmax(LOGITS[k]) for k in LOSS_IDS[:T]]
+    policy = sum(-lp[a] * (R[t] - values[t]) for t, (lp, a) in enumerate(zip(logps, r.actions)))
+    value = sum(0.5 * (R[t] - values[t]) ** 2 for t in range(T))
+    entropy = sum(-(np.exp(lp) * lp).sum() for lp in logps)
+    assert terms == pytest.approx({'policy_loss': policy / T, 'value_loss': value / T, 'entropy': entropy / T},
+                                  rel=1e-5, abs=1e-6)
+    w.note_loss({'policy_loss': 1.0, 'value_loss': 2.0, 'entropy': 3.0})
+    w.note_loss({'policy_loss': 3.0, 'value_loss': 4.0, 'entropy': 5.0})
+    assert w.episode_updates == 2 and w.episode_loss == {'policy_loss': 4.0, 'value_loss': 6.0, 'entropy': 8.0}

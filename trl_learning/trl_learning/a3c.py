@@ -132,6 +132,10 @@ class EpisodeOutcome:
     wall_time: float = 0.0  # time.time() when the worker finished the episode
     hinted_steps: int = 0   # steps whose reward got a tendency hint (not revisited, variant with hints)
     phase_index: int = 0    # curriculum phase of the start state (set by the node suite's episode hook)
+    # the loss terms per step, averaged over the updates made during the episode (for logs: TensorBoard)
+    policy_loss: float = 0.0
+    value_loss: float = 0.0
+    entropy: float = 0.0
 
 
 def pull(local: nn.Module, shared: nn.Module) -> None:
@@ -231,6 +235,7 @@ class Worker:
         self.total_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
         self.episode_hinted = 0
+        self.episode_loss, self.episode_updates = {}, 0
 
     @property
     def device(self) -> torch.device:
@@ -248,6 +253,7 @@ class Worker:
         self.episode_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
         self.episode_hinted = 0
+        self.episode_loss, self.episode_updates = {}, 0
         self.episode_observations = [self.obs] if self.hook is not None and self.hook.needs_observations else None
         if self.shaper is not None:
             self.shaper.start_episode(self.obs, self.x[0].numpy() if self._kernel_shares_encoding() else None)
@@ -328,7 +334,16 @@ class Worker:
     def loss(self, r: Rollout, rewards: np.ndarray, model: Optional[ActorCritic] = None) -> torch.Tensor:
         """A3C loss: policy gradient with the n-step (or GAE) advantage, critic MSE, entropy bonus
         (trl_learning.a3c_loss, here for one lane)."""
-        return lanes_loss(model or self.local, [r], [rewards], self.config)
+        terms = {}
+        loss = lanes_loss(model or self.local, [r], [rewards], self.config, terms)
+        self.note_loss(terms)
+        return loss
+
+    def note_loss(self, terms: dict) -> None:
+        """Count an update's loss terms into the episode's means (EpisodeOutcome.policy_loss, ...)."""
+        for name, value in terms.items():
+            self.episode_loss[name] = self.episode_loss.get(name, 0.0) + value
+        self.episode_updates += 1
 
     def apply(self, loss: torch.Tensor) -> None:
         self.local.zero_grad()
@@ -352,9 +367,10 @@ class Worker:
         self.episode_task_return += float(np.sum(r.task_rewards))
         self.episode_total_return += float(np.sum(rewards))
         if r.terminated or r.truncated:
+            means = {k: v / max(1, self.episode_updates) for k, v in self.episode_loss.items()}
             outcome = EpisodeOutcome(self.id, self.start_id, bool(r.terminated and self.episode_task_return > 0),
                                      self.episode_steps, self.episode_task_return, self.episode_total_return, 0,
-                                     hinted_steps=self.episode_hinted)
+                                     hinted_steps=self.episode_hinted, **means)
             if self.hook is not None:
                 self.hook.on_episode(outcome, self.episode_observations)
             self.obs = None  # the next rollout begins a new episode (and resets the LSTM state)
@@ -443,7 +459,10 @@ class BatchedWorker:
         rs = self.rollouts()
         hints = self.hints(rs)
         rewards = [lane.rewards(r, h) for lane, r, h in zip(self.lanes, rs, hints)]
-        self.lanes[0].apply(lanes_loss(self.local, rs, rewards, self.config))  # one replay for all E lanes
+        terms = {}
+        self.lanes[0].apply(lanes_loss(self.local, rs, rewards, self.config, terms))  # one replay for all E lanes
+        for lane in self.lanes:  # each lane's episode logs the batch's terms (one update for all of them)
+            lane.note_loss(terms)
         return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards)) if o]
 
 

@@ -6,7 +6,7 @@ runs over a mask of the real steps. The loss is the sum of the lanes' own A3C lo
 per-worker loss: policy gradient with the n-step (or GAE) advantage, critic squared error, entropy bonus.
 Returns and advantages come from trl_learning.returns, per lane (they are short numpy loops).
 """
-from typing import Sequence
+from typing import Optional, Sequence
 
 import numpy as np
 import torch
@@ -14,8 +14,10 @@ import torch
 from trl_learning.returns import gae, n_step_returns
 
 
-def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config) -> torch.Tensor:
-    """Sum of the A3C losses of `rollouts` (each with its shaped `rewards`), replayed through `model`."""
+def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config,
+               terms: Optional[dict] = None) -> torch.Tensor:
+    """Sum of the A3C losses of `rollouts` (each with its shaped `rewards`), replayed through `model`. `terms`: a
+    dict to fill with the update's policy_loss, value_loss and entropy per step (plain floats, for logs)."""
     lengths = [len(r.actions) for r in rollouts]
     steps, lanes = max(lengths), len(rollouts)
     x = torch.zeros((steps, lanes) + tuple(model.input_shape))
@@ -50,4 +52,9 @@ def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config)
     m = tensor(mask)
     policy_loss = -(log_probs * tensor(advantages) * m).sum()
     value_loss = 0.5 * (((tensor(returns) - values) ** 2) * m).sum()
-    return policy_loss + config.value_loss_coef * value_loss - config.entropy_coef * (entropy * m).sum()
+    entropy_sum = (entropy * m).sum()
+    if terms is not None:
+        n = float(mask.sum())
+        terms.update(policy_loss=float(policy_loss) / n, value_loss=float(value_loss) / n,
+                     entropy=float(entropy_sum) / n)
+    return policy_loss + config.value_loss_coef * value_loss - config.entropy_coef * entropy_sum

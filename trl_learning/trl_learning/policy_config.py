@@ -40,6 +40,9 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     """A step the driver refuses, or does not answer within step_timeout_s, ends that episode as truncated
     (reported like any other) and training goes on; this many failed steps in a row on one driver stop the run
     with the driver's error (it is taken for down)."""
+    tensorboard: bool = True
+    """Write TensorBoard scalars (returns, success, task-start success, phase, hint rate, losses, env steps/s) to
+    run_dir/tensorboard: `tensorboard --logdir <run>/tensorboard`."""
     max_env_steps: int = 0
     """Stop after this many env steps in all (a resumed run counts from its checkpoint); 0: until stopped."""
     checkpoint_every_steps: int = 20000

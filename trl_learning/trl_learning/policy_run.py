@@ -17,7 +17,9 @@ from trl_learning.training_stats import MetricsCsv, StatsWindow
 
 
 class PolicyRun:
-    def __init__(self, a3c: A3C, run_dir: Optional[pathlib.Path], variant: str, stats_window: int, logger):
+    def __init__(self, a3c: A3C, run_dir: Optional[pathlib.Path], variant: str, stats_window: int, logger,
+                 tensorboard: bool = False):
+        """`tensorboard`: write TensorBoard scalars to run_dir/tensorboard (trl_learning.tensorboard_log)."""
         self.a3c, self.run_dir, self.variant, self.log = a3c, run_dir, variant, logger
         self.checkpoint = run_dir / 'policy.pt' if run_dir else None
         if self.checkpoint is not None and self.checkpoint.exists():
@@ -29,11 +31,22 @@ class PolicyRun:
                         f'{a3c.global_steps}: counting on from {self.metrics.last_env_steps}')
             a3c.global_steps = self.metrics.last_env_steps
         self.stats = StatsWindow(stats_window, a3c.global_steps, a3c.episodes)
+        self.tensorboard = None
+        if tensorboard and run_dir is not None:
+            from trl_learning.tensorboard_log import TensorBoardLog
+            self.tensorboard = TensorBoardLog(run_dir / 'tensorboard')
 
     def on_outcome(self, outcome) -> None:
         self.stats.add(outcome)
         if self.metrics is not None:
             self.metrics.append(outcome)
+        if self.tensorboard is not None:
+            self.tensorboard.episode(outcome)
+
+    def on_task_start(self, point) -> None:
+        """A task-start evaluation (TaskStartCurve's on_point)."""
+        if self.tensorboard is not None:
+            self.tensorboard.task_start(point)
 
     def save(self) -> None:
         if self.checkpoint is not None and self.a3c.global_steps:
@@ -55,6 +68,8 @@ class PolicyRun:
             self.save()
             if self.metrics is not None:
                 self.metrics.close()
+            if self.tensorboard is not None:
+                self.tensorboard.close()
         self.log.info(f'stopped at {a3c.global_steps} env steps, {a3c.episodes} episodes')
 
 

@@ -110,6 +110,7 @@ class TaskStartCurve:
         if path is not None and path.exists():
             drop_torn_last_line(path)  # a row cut short by a crash: dropped, not glued to the next
         self.points = read_curve(path) if path is not None else []
+        self.on_point = None  # called with each new point, in the process that adds it (TensorBoard's log)
 
     @property
     def on(self) -> bool:
@@ -134,6 +135,8 @@ class TaskStartCurve:
                 self._append(point)
             except OSError as exc:
                 raise no_space_error(exc, self.path) or exc
+        if self.on_point is not None:
+            self.on_point(point)
         return point
 
     def _append(self, p: CurvePoint) -> None:

@@ -1,4 +1,6 @@
-"""The Gymnasium adapter passes Gymnasium's own env checker and keeps terminated apart from truncated."""
+"""The Gymnasium adapter: Gymnasium's own env checker (render included), images with a channel axis, the
+registration (gymnasium.make('trl/<task>-v0')), render's RGB images, terminated kept apart from truncated."""
+import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
@@ -7,11 +9,35 @@ from trl_sim.gym_adapter import TaskGymEnv
 from trl_sim.maze import Maze, solve
 
 
-@pytest.mark.parametrize('name', ['maze7', 'grasp', 'conveyance', 'pick_and_place'])
-def test_passes_gymnasiums_env_checker(name):
+@pytest.mark.parametrize('name,shape,dtype', [('maze7', (9, 9, 1), np.uint8), ('grasp', (64, 64, 1), np.float32),
+                                              ('conveyance', (64, 64, 3), np.uint8),
+                                              ('pick_and_place', (32, 160, 3), np.uint8)])
+def test_made_by_name_it_passes_gymnasiums_env_checker_with_hwc_images(name, shape, dtype):
+    env = gymnasium.make(f'trl_sim.gym_adapter:trl/{name}-v0', render_mode='rgb_array')
+    assert env.observation_space.shape == shape and env.observation_space.dtype == dtype
+    check_env(env.unwrapped)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == shape and obs.dtype == dtype
+    frame = env.render()
+    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3 and frame.shape[:2] == shape[:2]
+    assert frame.std() > 0  # a picture, not a blank
+    env.close()
+
+
+def test_render_shows_the_maze_and_the_camera_image():
+    maze = Maze(7, 50, layout_seed=3)
+    env = TaskGymEnv(maze, render_mode='rgb_array')
+    obs, _ = env.reset(seed=0)
+    frame = env.render()
+    agent = np.argwhere(obs[..., 0] == 3)
+    assert len(agent) == 1 and tuple(frame[tuple(agent[0])]) == (220, 50, 40)  # the agent's cell, red
     from trl_sim.tasks import make_task
-    task = Maze(7, 50, layout_seed=3) if name == 'maze7' else make_task(name)
-    check_env(TaskGymEnv(task), skip_render_check=True)
+    conveyance = TaskGymEnv(make_task('conveyance'), render_mode='rgb_array')
+    image, _ = conveyance.reset(seed=0)
+    assert np.array_equal(conveyance.render(), image)  # rgb8: the camera image itself
+    assert TaskGymEnv(maze).render() is None  # no render_mode: nothing
+    with pytest.raises(ValueError, match="render_mode 'human'"):
+        TaskGymEnv(maze, render_mode='human')
 
 
 def test_reset_to_an_arbitrary_state_and_reach_the_goal():
@@ -33,3 +59,12 @@ def test_truncation_is_reported_as_truncated():
     assert truncated and not terminated
     assert env.observation_space.contains(env.reset()[0])
     assert isinstance(env.reset()[0], np.ndarray)
+
+
+def test_importing_the_adapter_registers_every_shipped_task():
+    import trl_sim.gym_adapter  # noqa: F401
+    from trl_sim.gym_adapter import REGISTERED
+    assert all(f'trl/{name}-v0' in gymnasium.registry for name in REGISTERED)
+    env = gymnasium.make('trl/maze11-v0', max_episode_steps=5)
+    env.reset(seed=1)
+    assert env.unwrapped.task.name == 'maze11'

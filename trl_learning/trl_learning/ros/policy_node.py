@@ -103,7 +103,8 @@ class PolicyNode:
             batched = check_drivers(probe, probe.endpoints, self.a3c_config.workers)
         finally:
             probe.close()
-        self.run = PolicyRun(a3c, self.run_dir, cfg.variant, cfg.stats_window, self.node.get_logger())
+        self.run = PolicyRun(a3c, self.run_dir, cfg.variant, cfg.stats_window, self.node.get_logger(),
+                             tensorboard=cfg.tensorboard)
         self.stats = self.run.stats
         endpoints = dataclasses.replace(cfg.endpoints(self.a3c_config.envs_per_worker), step_batch_lanes=batched)
         how = f"lanes {list(batched)} step through their sim node's ~/step_batch" if batched else 'no batch'
@@ -117,6 +118,7 @@ class PolicyNode:
 
         curve = TaskStartCurve(self.run_dir / CURVE_FILE if self.run_dir else None, cfg.eval_every_steps,
                                cfg.eval_episodes)
+        curve.on_point = self.run.on_task_start
 
         def chunk(steps):
             a3c.train(steps=steps, **parts, outcome_sink=self.on_outcome, timeout_s=7 * 24 * 3600.0,
