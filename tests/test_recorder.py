@@ -183,6 +183,15 @@ def test_trl_bag_record_records_mcap_until_ctrl_c_and_refuses_bad_input(tmp_path
         stop_process(sim)
     info = bag_info(bag)
     assert info.storage == 'mcap' and {t.name: t.count for t in info.topics}['/brec/sim_node/image_raw'] >= 8
+    # an independent reader (the mcap libraries, not rosbags) decodes every message from the file's own schemas
+    from mcap_ros2.reader import read_ros2_messages
+    [storage] = list(bag.glob('*.mcap'))
+    images = [m.ros_msg for m in read_ros2_messages(str(storage)) if m.channel.topic == '/brec/sim_node/image_raw']
+    assert len(images) >= 8 and all(i.encoding == 'mono8' and (i.width, i.height) == (9, 9) for i in images)
+    import yaml
+    meta = yaml.safe_load((bag / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    [qos] = meta['topics_with_message_count'][0]['topic_metadata']['offered_qos_profiles']
+    assert meta['ros_distro'] == 'jazzy' and qos['reliability'] == 'best_effort'
     relative = subprocess.run([TRL, 'bag', 'record', 'image_raw', '-o', str(tmp_path / 'x')], capture_output=True,
                               text=True, timeout=60)
     assert relative.returncode == 2 and 'topics must be absolute names' in relative.stderr
