@@ -172,6 +172,8 @@ def test_one_run_ctrl_c_each_node_sigkilled_then_resumed_to_the_task_start(tmp_p
         img = cv2.imread(str(run / f'{figure}.png'))
         assert img is not None and img.shape[0] > 400 and img.min() < 100 and img.max() > 200  # drawn, not blank
         assert (run / f'{figure}.svg').read_text().lstrip().startswith('<?xml')
+    assert list((run / 'tensorboard').glob('events.out.tfevents.*')), 'no TensorBoard events'
+    assert f'tensorboard --logdir {run / "tensorboard"}' in resumed.stdout
     for name in ('params.yaml', 'launcher.yaml', 'goal.yaml', 'policy.pt', 'tendency.pt', 'phase_states.csv',
                  'summary.json', 'logs/policy_node.log', 'logs/curriculum_node.log'):
         assert (run / name).is_file(), name

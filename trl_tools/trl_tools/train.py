@@ -537,4 +537,7 @@ def finish_plots(run_dir: pathlib.Path) -> bool:
         return full is None
     for path in written:
         _print(f'trl train: wrote {path}')
+    if (run_dir / 'tensorboard').is_dir():
+        _print(f'trl train: TensorBoard scalars in {run_dir / "tensorboard"}: tensorboard --logdir '
+               f'{run_dir / "tensorboard"}')
     return True
