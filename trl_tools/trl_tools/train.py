@@ -338,6 +338,12 @@ def curve_reached(run_dir: pathlib.Path, threshold: float):
 
 def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
            budget_steps, until, run_dir, drivers, storage) -> int:
+    if not dry_run:
+        from trl_tools.ros.graph_check import refusal, running_suite
+        found = running_suite()
+        if found:  # before the run folder is made: a refused start leaves nothing behind
+            print(f'trl train: {refusal(found)}', file=sys.stderr)
+            return 2
     try:
         run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs, budget_steps, until, run_dir,
                                drivers, storage)
