@@ -22,3 +22,20 @@ def test_a_second_training_on_the_same_domain_is_refused(tmp_path):
     assert 'another training runs on ROS domain' in out.stderr and '/trl/policy_node up' in out.stderr
     assert 'export ROS_DOMAIN_ID=N' in out.stderr
     assert not (tmp_path / 'runs').exists()  # refused before the run folder is made
+
+
+def test_a_node_in_the_graph_that_does_not_answer_is_not_a_training():
+    """A node killed a moment ago stays in the DDS graph until its lease runs out; it answers nothing. Here: a
+    /trl/policy_node whose executor is stopped (in the graph, silent)."""
+    from trl_tools.ros.graph_check import running_suite
+    silent = ThreadNode('policy_node', namespace='/trl')  # never spun: its parameter service does not answer
+    try:
+        assert running_suite(discovery_s=1.0, answer_s=1.0) == []
+    finally:
+        silent.close()
+    answering = ThreadNode('curriculum_node', namespace='/trl')
+    answering.start('answering')
+    try:
+        assert running_suite() == ['/trl/curriculum_node']
+    finally:
+        answering.close()
