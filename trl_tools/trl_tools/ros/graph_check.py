@@ -8,11 +8,14 @@ from typing import List
 SUITE = ('/trl/policy_node', '/trl/curriculum_node', '/trl/tendency_node')
 
 
-def running_suite(discovery_s: float = 1.0, answer_s: float = 2.0) -> List[str]:
-    """The SUITE nodes up on this domain: in the graph after `discovery_s` of listening (DDS discovery on this
-    machine's loopback profile takes well under a second) AND answering their parameter service within
-    `answer_s`. The answer matters: a node killed a moment ago (SIGKILL, OOM) stays in the graph until its DDS
-    lease runs out, and a `trl train --resume` right after the crash must not be refused for it."""
+def running_suite(discovery_s: float = 3.5, answer_s: float = 4.0) -> List[str]:
+    """The SUITE nodes up on this domain: in the graph after `discovery_s` of listening AND answering their
+    parameter service within `answer_s` more. The answer matters: a node killed a moment ago (SIGKILL, OOM)
+    stays in the graph until its DDS lease runs out, and a `trl train --resume` right after the crash must not be
+    refused for it. The clients are made first, so that they match the services while the graph is listened to
+    (a request sent before its client matched the service is lost). `discovery_s` is longer than Fast DDS's
+    participant announcement period (3 s): a new participant's first announcements can go unanswered on a loaded
+    machine (measured here: 1 of 6 checks after 2 s missed a running node), and the next round then finds it."""
     import rclpy
     from rcl_interfaces.srv import ListParameters
     from rclpy.executors import SingleThreadedExecutor
@@ -22,20 +25,16 @@ def running_suite(discovery_s: float = 1.0, answer_s: float = 2.0) -> List[str]:
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
     try:
+        clients = {name: node.create_client(ListParameters, f'{name}/list_parameters') for name in SUITE}
         found, deadline = set(), time.monotonic() + discovery_s
         while time.monotonic() < deadline:
-            names = {f'{ns.rstrip("/")}/{name}' for name, ns in node.get_node_names_and_namespaces()}
-            found |= names & set(SUITE)
-            executor.spin_once(timeout_sec=0.1)
-        if not found:
-            return []
-        clients = {name: node.create_client(ListParameters, f'{name}/list_parameters') for name in found}
+            found |= {f'{ns.rstrip("/")}/{n}' for n, ns in node.get_node_names_and_namespaces()} & set(SUITE)
+            executor.spin_once(timeout_sec=0.05)
         answered, calls, deadline = set(), {}, time.monotonic() + answer_s
-        while time.monotonic() < deadline and len(answered) < len(clients):
-            for name, client in clients.items():
-                # a request sent before the client matched the service is lost: send once it is ready
-                if name not in calls and client.service_is_ready():
-                    calls[name] = client.call_async(ListParameters.Request(depth=1))
+        while found - answered and time.monotonic() < deadline:
+            for name in found - answered:
+                if name not in calls and clients[name].service_is_ready():
+                    calls[name] = clients[name].call_async(ListParameters.Request(depth=1))
                 if name in calls and calls[name].done():
                     answered.add(name)
             executor.spin_once(timeout_sec=0.05)
