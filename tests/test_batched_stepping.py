@@ -288,7 +288,8 @@ def test_the_node_suite_trains_with_two_environments_per_worker(tmp_path):
     cfg.params('policy_node').update(max_env_steps=1200, checkpoint_every_steps=1200)
     launch_plan.write_params(cfg, run / 'params.yaml')
     nodes = launch_plan.plan(cfg)
-    assert [n.extra for n in nodes if n.name.startswith('sim_worker')] == [['-p', 'envs:=2']] * 2
+    assert [n.extra for n in nodes if n.name.startswith('sim_worker')] == [
+        ['-p', 'envs:=2'], ['-p', 'envs:=2', '-p', 'clock:=false', '-p', 'tf:=false']]  # one /clock: worker 0's
     sup = Supervisor(run, run / 'params.yaml')
     started = time.monotonic()
     try:

@@ -12,10 +12,10 @@ import pytest
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy, qos_profile_sensor_data
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import CameraInfo, Image
-from trl_msgs.msg import Action
-from trl_msgs.srv import Reset, Step
 
-from helpers.ros_proc import REPO, call_service, ros_client, start_process, stop_process
+from helpers.ros_proc import REPO, ros_client, start_process, stop_process
+from trl_common.ros.driver_client import DriverClient
+from trl_common.ros.service_link import ServiceLink
 
 pytestmark = pytest.mark.ros
 SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
@@ -31,6 +31,12 @@ def _spin_until(executor, condition, timeout=20.0):
     return condition()
 
 
+def _link(name):
+    """The calls go through a ServiceLink: a first reply after discovery can be lost (ros2/rmw#372); its retries
+    keep the request_id, so a step is never taken twice (the clock test counts them)."""
+    return ServiceLink(name, timeout_s=30.0, retry_after_s=1.0)
+
+
 def _node(tmp_path, ns, *params):
     return start_process([SIM, '--ros-args', *params, '-r', f'__ns:={ns}'], tmp_path / f'{ns.strip("/")}.log')
 
@@ -44,28 +50,36 @@ def test_the_tf2_msgs_type_is_jazzys():
 
 @pytest.mark.parametrize('task,period_ns', [('maze7', 100_000_000), ('grasp', 40_000_000)])
 def test_clock_advances_by_the_control_period_per_step_and_stamps_follow_it(tmp_path, task, period_ns):
-    proc = _node(tmp_path, '/clk', '-p', f'task:={task}', '-p', 'use_sim_time:=true')
+    ns = f'/clk_{task}'  # a namespace of its own: the previous case's node may linger in the graph a while
+    proc = _node(tmp_path, ns, '-p', f'task:={task}', '-p', 'use_sim_time:=true')
     try:
         with ros_client('clock_client') as (node, executor):
             ticks = []
             node.create_subscription(Clock, '/clock', lambda m: ticks.append(m.clock.sec * 10**9 + m.clock.nanosec),
                                      QoSProfile(depth=100))
-            step = node.create_client(Step, '/clk/sim_node/step')
-            reset = node.create_client(Reset, '/clk/sim_node/reset')
-            assert step.wait_for_service(timeout_sec=30.0) and reset.wait_for_service(timeout_sec=30.0)
-            assert _spin_until(executor, lambda: node.count_publishers('/clock') == 1)
-            stamps = []
-            for i in range(5):
-                r = call_service(node, executor, step, Step.Request(action=Action(discrete=i % 2)))
-                stamps.append(r.observation.image.header.stamp.sec * 10**9 + r.observation.image.header.stamp.nanosec)
-            call_service(node, executor, reset, Reset.Request())  # a reset takes no time
-            call_service(node, executor, step, Step.Request(action=Action(discrete=0)))
-            assert _spin_until(executor, lambda: len(ticks) >= 6 and ticks[-1] >= 6 * period_ns)
+            link = _link('clock_steps')
+            try:
+                driver = DriverClient(link, f'{ns}/sim_node')
+                driver.reset()  # up; a reset takes no time
+
+                def publishing():
+                    return any(i.node_namespace == ns for i in node.get_publishers_info_by_topic('/clock'))
+                assert _spin_until(executor, publishing), 'no /clock publisher'
+                _spin_until(executor, lambda: False, timeout=0.5)  # our subscription matched it too
+                stamps = []
+                for i in range(5):
+                    stamp = driver.step(i % 2).observation.image.header.stamp
+                    stamps.append(stamp.sec * 10**9 + stamp.nanosec)
+                driver.reset()
+                driver.step(0)
+            finally:
+                link.close()
+            assert _spin_until(executor, lambda: ticks and ticks[-1] == 6 * period_ns), ticks
     finally:
-        assert stop_process(proc) == 0, (tmp_path / 'clk.log').read_text()
+        assert stop_process(proc) == 0, (tmp_path / f'{ns.strip("/")}.log').read_text()
+    assert stamps == [k * period_ns for k in range(1, 6)]  # use_sim_time: each step's stamp is the new sim time
     steps = [t for t in ticks if t > 0]
-    assert steps[:6] == [k * period_ns for k in range(1, 7)], ticks  # exactly one period per lock-step
-    assert stamps == [k * period_ns for k in range(1, 6)]  # use_sim_time: the stamps are sim time
+    assert steps == [k * period_ns for k in range(1, 7)], ticks  # exactly one period per lock-step, none for reset
 
 
 def test_camera_info_and_tf_give_the_cameras_model_and_pose(tmp_path):
@@ -84,22 +98,23 @@ def test_camera_info_and_tf_give_the_cameras_model_and_pose(tmp_path):
             node.create_subscription(TFMessage, '/tf', tf.append, QoSProfile(depth=100))
             node.create_subscription(TFMessage, '/tf_static', static.append,
                                      QoSProfile(depth=1, durability=DurabilityPolicy.TRANSIENT_LOCAL))
-            step = node.create_client(Step, '/cam/sim_node/step')
-            assert step.wait_for_service(timeout_sec=30.0)
-            assert _spin_until(executor, lambda: node.count_publishers('/tf') >= 1 and static)
-            assert _spin_until(executor, lambda: node.count_subscribers('/cam/sim_node/camera_info') >= 1)
-            result = None
-            for _ in range(40):
-                result = call_service(node, executor, step, Step.Request(action=Action(discrete=1)))
-                if _spin_until(executor, lambda: infos and tf, timeout=0.2):
-                    break
-            from trl_msgs.srv import GetState
-            get = node.create_client(GetState, '/cam/sim_node/get_state')
-            assert get.wait_for_service(timeout_sec=10.0)
-            state = state_from_msg(call_service(node, executor, get, GetState.Request()).state)
-            tf.clear()
-            call_service(node, executor, step, Step.Request(action=Action(discrete=6)))  # one more step, from `state`
-            assert _spin_until(executor, lambda: tf)
+            link = _link('camera_steps')
+            try:
+                driver = DriverClient(link, '/cam/sim_node')
+                driver.reset()
+                assert _spin_until(executor, lambda: node.count_publishers('/tf') >= 1 and static)
+                result = None
+                for _ in range(40):
+                    result = driver.step(1)
+                    if _spin_until(executor, lambda: infos and tf, timeout=0.2):
+                        break
+                tf.clear()
+                driver.step(6)
+                state = state_from_msg(driver.get_state().state)  # the state that step's /tf is of
+            finally:
+                link.close()
+            _spin_until(executor, lambda: False, timeout=1.0)  # every queued /tf taken in: the last is that step's
+            assert tf
     finally:
         assert stop_process(proc) == 0, (tmp_path / 'cam.log').read_text()
     assert result is not None and infos, 'no camera_info heard'
@@ -123,10 +138,9 @@ def test_camera_info_and_tf_give_the_cameras_model_and_pose(tmp_path):
                                                 t.transform.translation.z]
         return m
     optical = matrix(edges['base_link']) @ matrix(edges['camera_link']) @ matrix(edges['camera_optical_frame'])
-    # the same state and step in this process (deterministic physics): MuJoCo's own camera pose
+    # the same state in this process: MuJoCo's own camera pose (kinematics of the joint positions only)
     task = make_task('grasp')
     task.set_state(state)
-    task.step(6)
     pos, rot = camera_model.camera_pose(task.model, task.data, task.camera)
     assert np.allclose(optical[:3, 3], pos, atol=1e-3)
     assert np.allclose(optical[:3, :3], rot @ camera_model.OPTICAL_IN_CAMERA, atol=1e-3)
@@ -143,16 +157,22 @@ def test_images_offer_sensor_data_qos_and_reliable_on_request(tmp_path):
             node.create_subscription(Image, '/qbe/sim_node/image_raw', got['be_sensor'].append,
                                      qos_profile_sensor_data)
             node.create_subscription(Image, '/qrel/sim_node/image_raw', got['rel_reliable'].append, reliable)
-            steps = {ns: node.create_client(Step, f'/{ns}/sim_node/step') for ns in ('qbe', 'qrel')}
-            assert all(c.wait_for_service(timeout_sec=30.0) for c in steps.values())
-            infos = {i.qos_profile.reliability for i in node.get_publishers_info_by_topic('/qbe/sim_node/image_raw')}
-            assert infos == {ReliabilityPolicy.BEST_EFFORT}
-            for _ in range(40):
-                for c in steps.values():
-                    call_service(node, executor, c, Step.Request(action=Action(discrete=2)))
-                if _spin_until(executor, lambda: got['be_sensor'] and got['rel_reliable'], timeout=0.2):
-                    break
-            _spin_until(executor, lambda: False, timeout=0.5)
+            link = _link('qos_steps')
+            try:
+                drivers = [DriverClient(link, f'/{ns}/sim_node') for ns in ('qbe', 'qrel')]
+                for d in drivers:
+                    d.reset()
+                infos = {i.qos_profile.reliability
+                         for i in node.get_publishers_info_by_topic('/qbe/sim_node/image_raw')}
+                assert infos == {ReliabilityPolicy.BEST_EFFORT}
+                for _ in range(40):
+                    for d in drivers:
+                        d.step(2)
+                    if _spin_until(executor, lambda: got['be_sensor'] and got['rel_reliable'], timeout=0.2):
+                        break
+                _spin_until(executor, lambda: False, timeout=0.5)
+            finally:
+                link.close()
     finally:
         for p in procs:
             stop_process(p)
