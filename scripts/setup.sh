@@ -148,6 +148,13 @@ WS_KEY="$VENV_KEY-$(cd "$ROOT" && {
 } | sha256sum | cut -c1-16)"
 STAMP="$WS/install/.trl-build-stamp"
 if (( FORCE )) || [[ ! -f "$STAMP" ]] || [[ "$(cat "$STAMP")" != "$WS_KEY" ]]; then
+  # Nodes of this workspace that run keep the message types they loaded; nodes started after the rebuild load
+  # the new ones (a training's final evaluation then cannot read its own sim nodes' task spec if a .msg changed).
+  running=$(pgrep -f -- "$WS/install/" | tr '\n' ' ' || true)
+  if [[ -n "${running// /}" ]]; then
+    say "warning: rebuilding ros2_ws while processes of this workspace run (pids ${running% }): a training of this"
+    say "  checkout keeps its old message types; its later node starts get the new ones"
+  fi
   say "building ros2_ws with colcon"
   rm -f "$STAMP"
   (

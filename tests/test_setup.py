@@ -131,6 +131,26 @@ def test_interrupted_build_is_not_trusted_by_the_next_run(repo_copy, tmp_path):
     assert builds.read_text().count('built') == 2
 
 
+def test_a_rebuild_beside_running_nodes_of_the_workspace_warns(repo_copy, tmp_path):
+    (tmp_path / 'ok').mkdir()
+    ok = _stand_in_colcon(tmp_path / 'ok', 'mkdir -p install; touch install/setup.bash')
+    env = dict(os.environ, TRL_COLCON=ok)
+    assert _run(cwd=repo_copy, env=env).returncode == 0
+    node = repo_copy / 'ros2_ws' / 'install' / 'trl_sim' / 'lib' / 'trl_sim' / 'sim_node'
+    # a process of this workspace (its command line names the installed executable, as a node's does)
+    proc = subprocess.Popen(['bash', '-c', f'exec -a "{node}" sleep 60'])
+    try:
+        (repo_copy / 'trl_sim' / 'trl_sim' / 'new_module.py').write_text('')  # a new file: a rebuild
+        out = _run(cwd=repo_copy, env=env)
+    finally:
+        proc.kill()
+        proc.wait()
+    assert out.returncode == 0 and 'building ros2_ws' in out.stderr
+    assert f'warning: rebuilding ros2_ws while processes of this workspace run (pids {proc.pid})' in out.stderr
+    quiet = _run(cwd=repo_copy, env=env)  # nothing to rebuild: nothing to warn of
+    assert 'warning' not in quiet.stderr
+
+
 def test_a_missing_system_package_prints_the_exact_install_line(tmp_path):
     """cmake hidden from PATH: the check names the Debian package in a ready-to-run apt-get line."""
     import sys
