@@ -1,7 +1,7 @@
 """The run folder's figures, drawn with matplotlib (PNG, and SVG for papers).
 
-learning_curve.png/.svg: against env steps, the success of the last 50 episodes (all start states: the
-curriculum's and the task's), the task-start success (task_start_eval.csv, the measure of the paper's figures)
+learning_curve.png/.svg: against env steps, the success of the last 50 training episodes (every start state:
+the curriculum's and the task's), the task-start success (task_start_eval.csv, the measure of the paper's figures)
 and the mastery threshold, with a dotted line and the phase's number where each phase began.
 
 phase_scatter.png/.svg: the start states of every phase, coloured by phase (a colour bar), as the paper's Fig. 5
@@ -63,7 +63,7 @@ def learning_curve(metrics: Sequence[dict], phase_starts: Sequence[Tuple[int, fl
     if len(metrics):
         steps, rate = rolling_success(metrics, window)
         ax.plot(steps, rate, color='tab:blue', linewidth=1.5,
-                label=f'curriculum starts: success of the last {window} episodes')
+                label=f'training episodes (every start): success of the last {window}')
     if task_start:
         xs, ys = zip(*task_start)
         ax.plot(xs, ys, color='tab:orange', marker='o', markersize=3, linewidth=1.5,
@@ -78,7 +78,7 @@ def learning_curve(metrics: Sequence[dict], phase_starts: Sequence[Tuple[int, fl
     ax.set_ylabel('success rate')
     ax.set_ylim(-0.02, 1.08)
     ax.set_title('learning curve', loc='left')
-    ax.legend(loc='lower right', fontsize=8)
+    ax.legend(loc='best', fontsize=8)
     fig.tight_layout()
     written = _save(fig, pathlib.Path(path))
     plt.close(fig)
