@@ -22,6 +22,12 @@ RECORDER = str(INSTALL / 'trl_tools/lib/trl_tools/recorder')
 TRL = str(INSTALL / 'trl_tools/lib/trl_tools/trl')
 
 
+def _spin_while(executor, deadline, busy):
+    """Spin until `busy()` is false or the monotonic `deadline` passes."""
+    while time.monotonic() < deadline and busy():
+        executor.spin_once(timeout_sec=0.1)
+
+
 def _flushed(bag, least):
     """metadata.yaml (rewritten by the recorder after every flush) counts at least `least[topic]` per topic."""
     import yaml
@@ -49,14 +55,13 @@ def test_records_topics_and_finalises_on_sigterm(tmp_path):
                 pub.publish(PhaseStatus(phase_index=1))
                 executor.spin_once(timeout_sec=0.1)
             assert node.count_subscribers('/rec/status') == 1, (tmp_path / 'rec.log').read_text()
-            while time.monotonic() < deadline and node.count_subscribers('/rec/sim_node/image_raw') < 1:
-                executor.spin_once(timeout_sec=0.1)
+            _spin_while(executor, deadline, lambda: node.count_subscribers('/rec/sim_node/image_raw') < 1)
             for i in range(10):
                 call_service(node, executor, step, Step.Request(action=Action(discrete=i % 4)))
                 pub.publish(PhaseStatus(phase_index=2, k=20, success_rate=0.5, state='training'))
             # the recorder flushes every second: wait until its metadata counts what was sent
-            while time.monotonic() < deadline and not _flushed(bag, {'/rec/sim_node/image_raw': 10, '/rec/status': 10}):
-                executor.spin_once(timeout_sec=0.1)
+            _spin_while(executor, deadline,
+                        lambda: not _flushed(bag, {'/rec/sim_node/image_raw': 10, '/rec/status': 10}))
         rec.send_signal(signal.SIGTERM)
         assert rec.wait(timeout=15) == 0, (tmp_path / 'rec.log').read_text()
     finally:
@@ -170,12 +175,10 @@ def test_trl_bag_record_records_mcap_until_ctrl_c_and_refuses_bad_input(tmp_path
             step = node.create_client(Step, '/brec/sim_node/step')
             assert step.wait_for_service(timeout_sec=30)
             deadline = time.monotonic() + 30
-            while time.monotonic() < deadline and node.count_subscribers('/brec/sim_node/image_raw') < 1:
-                executor.spin_once(timeout_sec=0.1)
+            _spin_while(executor, deadline, lambda: node.count_subscribers('/brec/sim_node/image_raw') < 1)
             for i in range(8):
                 call_service(node, executor, step, Step.Request(action=Action(discrete=i % 4)))
-            while time.monotonic() < deadline and not _flushed(bag, {'/brec/sim_node/image_raw': 8}):
-                executor.spin_once(timeout_sec=0.1)
+            _spin_while(executor, deadline, lambda: not _flushed(bag, {'/brec/sim_node/image_raw': 8}))
         rec.send_signal(signal.SIGINT)
         assert rec.wait(timeout=15) == 0, (tmp_path / 'rec.log').read_text()
     finally:

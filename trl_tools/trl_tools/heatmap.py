@@ -190,9 +190,8 @@ def value_grid(panel: Panel, values: np.ndarray) -> np.ndarray:
 
 def draw(path: pathlib.Path, panels: Sequence[Panel], hints: Sequence[np.ndarray], points, title: str):
     """The heat maps of T(O) in [-1, 1] side by side (PNG and SVG), phases' start states on top."""
-    import matplotlib
-    matplotlib.use('Agg')
-    from matplotlib import pyplot as plt
+    from trl_tools.plots import pyplot, save_png_svg
+    plt = pyplot()
     fig, axs = plt.subplots(1, len(panels), figsize=(6.2 * len(panels), 5.4), squeeze=False)
     for ax, panel, h in zip(axs[0], panels, hints):
         img = value_grid(panel, h)
@@ -219,10 +218,6 @@ def draw(path: pathlib.Path, panels: Sequence[Panel], hints: Sequence[np.ndarray
         fig.colorbar(shown, ax=ax, fraction=0.046, pad=0.04).set_label('tendency hint T(O)')
     fig.suptitle(title, fontsize=11)
     fig.tight_layout()
-    written = []
-    for ext in ('png', 'svg'):
-        out = pathlib.Path(path).with_suffix(f'.{ext}')
-        fig.savefig(out, dpi=110)
-        written.append(out)
+    written = save_png_svg(fig, pathlib.Path(path), dpi=110)
     plt.close(fig)
     return written

@@ -21,18 +21,19 @@ from trl_learning.training_stats import read_metrics
 WINDOW = 50  # episodes in the curriculum-start success rate
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
     matplotlib.use('Agg')  # files only, no display
     from matplotlib import pyplot as plt
     return plt
 
 
-def _save(fig, path: pathlib.Path) -> List[pathlib.Path]:
+def save_png_svg(fig, path: pathlib.Path, dpi: int = 120) -> List[pathlib.Path]:
+    """`fig` as path.png and path.svg."""
     written = []
     for ext in ('png', 'svg'):
         out = path.with_suffix(f'.{ext}')
-        fig.savefig(out, dpi=120)
+        fig.savefig(out, dpi=dpi)
         written.append(out)
     return written
 
@@ -58,7 +59,7 @@ def learning_curve(metrics: Sequence[dict], phase_starts: Sequence[Tuple[int, fl
                    window: int = WINDOW) -> List[pathlib.Path]:
     """`phase_starts`: (phase index, env steps where it began); `task_start`: (env steps, success rate) of the
     task-start evaluations."""
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.6))
     if len(metrics):
         steps, rate = rolling_success(metrics, window)
@@ -80,7 +81,7 @@ def learning_curve(metrics: Sequence[dict], phase_starts: Sequence[Tuple[int, fl
     ax.set_title('learning curve', loc='left')
     ax.legend(loc='best', fontsize=8)
     fig.tight_layout()
-    written = _save(fig, pathlib.Path(path))
+    written = save_png_svg(fig, pathlib.Path(path))
     plt.close(fig)
     return written
 
@@ -91,7 +92,7 @@ def phase_scatter(points: Sequence[Tuple[int, float, float]], xlabel: str, ylabe
     (col, row)) or ('image', rgb, (xmin, xmax, ymin, ymax)) in the points' units. `cells`: integer ticks, row 0 at
     the top. `marks`: (label, x, y) stars (task start, goal)."""
     import matplotlib.ticker
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 6))
     if background is not None and background[0] == 'maze':
         grid = np.asarray(background[1])
@@ -124,7 +125,7 @@ def phase_scatter(points: Sequence[Tuple[int, float, float]], xlabel: str, ylabe
     ax.set_aspect('equal', adjustable='box')
     ax.set_title('start states by phase', loc='left')
     fig.tight_layout()
-    written = _save(fig, pathlib.Path(path))
+    written = save_png_svg(fig, pathlib.Path(path))
     plt.close(fig)
     return written
 
