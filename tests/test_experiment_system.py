@@ -7,6 +7,7 @@ import subprocess
 
 import cv2
 import numpy as np
+import pytest
 
 from helpers.ros_proc import REPO
 from helpers.train_run import TRL
@@ -39,6 +40,8 @@ def _cell(values, spec):
     return '-' if not values else f'{np.mean(values):{spec}} +- {np.std(values):{spec}}'
 
 
+@pytest.mark.slow
+@pytest.mark.timeout(1200)  # four trainings through the node suite: minutes, more under load
 def test_an_experiment_writes_every_file_its_table_agrees_with_the_run_folders_and_it_resumes(tmp_path):
     out = _trl('experiment', 'ablation', '--tasks', CONFIG, '--seeds', 2, '--variants', 'trl', 'plain_a3c',
                '--budget-steps', 800, '--results', tmp_path)

@@ -47,6 +47,7 @@ def _trl(*args, timeout=480):
 
 
 @pytest.mark.timeout(900)
+@pytest.mark.slow
 def test_external_drivers_train_to_the_task_start_and_bad_input_is_refused(tmp_path):
     sims = [start_process([DRIVER, '--ros-args', '-p', LAYOUT, '-r', f'__ns:={ns}'], tmp_path / f'driver{i}.log')
             for i, ns in enumerate(NAMESPACES)]

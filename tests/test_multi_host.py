@@ -58,6 +58,7 @@ def _in(netns, command, domain):
 
 
 @pytest.mark.timeout(900)
+@pytest.mark.slow
 def test_the_learner_trains_drivers_on_another_host_and_survives_a_cut_link(two_hosts, tmp_path):
     learner, drivers, link = two_hosts
     domain = 100 + os.getpid() % 100

@@ -84,6 +84,7 @@ def _kill_each_node_once(run, tmp_path):
 
 
 @pytest.mark.timeout(1800)  # an end-to-end run: minutes under load
+@pytest.mark.slow
 def test_one_run_ctrl_c_each_node_sigkilled_then_resumed_to_the_task_start(tmp_path):
     proc = _start_train(tmp_path, '--record', sigint_ignored=True)
     try:

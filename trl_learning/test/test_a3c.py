@@ -144,6 +144,7 @@ def test_a_worker_error_reaches_the_caller():
         a3c.train(MazeFactory(7, 20, layout_seed=3), 10)
 
 
+@pytest.mark.slow
 def test_seeded_run_learns_a_small_maze_from_its_start():
     """7 x 7 maze (layout seed 3: shortest path 12 steps; a uniform random policy succeeds ~17 % of the time
     within 100 steps). Two Hogwild workers are not bit-for-bit reproducible, so the budget is generous: train in

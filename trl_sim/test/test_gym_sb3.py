@@ -7,6 +7,12 @@ import pytest
 import trl_sim.gym_adapter  # noqa: F401 (registers trl/<task>-v0)
 
 
+@pytest.fixture(autouse=True)
+def _sb3_logs_in_tmp_path(tmp_path, monkeypatch):
+    """SB3's learn() makes a log folder even when it logs nothing: $SB3_LOGDIR, else a new /tmp/SB3-<date>."""
+    monkeypatch.setenv('SB3_LOGDIR', str(tmp_path / 'sb3'))
+
+
 def _success(model, episodes=50):
     env = gymnasium.make('trl/maze7-v0')
     wins = 0
