@@ -186,3 +186,38 @@ def test_misleading_keyframes_lie_on_detours_far_from_the_solution_path_and_apar
         assert off >= 10  # deep in a dead end, not next to the path
     with pytest.raises(ValueError, match='detour cells'):
         misleading_keyframes(Maze(5, layout_seed=0), 4, min_apart=10)
+
+
+def _path_cells(maze):
+    cells, cell = [maze.start], maze.start
+    for a in solve(maze):
+        cell = (cell[0] + MOVES[a][0], cell[1] + MOVES[a][1])
+        cells.append(cell)
+    return cells
+
+
+def test_path_keyframes_sit_evenly_on_the_shortest_path_as_maze100s_shipped_set_does():
+    """k / (K + 1) of the way along the start-exit shortest path. On maze100 with K = 8 each lies within one step
+    (along that path) of the shipped keyframe of the same name, which were placed the same way by hand."""
+    from trl_sim.maze import load_keyframes, path_keyframes
+    maze = Maze(100)
+    index = {cell: i for i, cell in enumerate(_path_cells(maze))}
+    steps = len(index) - 1
+    made, shipped = path_keyframes(maze, 8), load_keyframes(maze)
+    for k, ((name, state), (ship_name, ship_state)) in enumerate(zip(made, shipped), start=1):
+        here = index[tuple(int(v) for v in state.extra_values[:2])]
+        there = index[tuple(int(v) for v in ship_state.extra_values[:2])]
+        assert name == ship_name == f'{k}/9 of the way'
+        assert here == round(k * steps / 9) and abs(here - there) <= 1
+    small = Maze(11, 200, layout_seed=1)  # the keyframes pilot's layout (docs/results.md): 38 steps
+    cells = [tuple(int(v) for v in s.extra_values[:2]) for _, s in path_keyframes(small, 2)]
+    assert [_path_cells(small).index(c) for c in cells] == [13, 25]
+    assert small.pos == small.start  # the agent's cell is kept
+
+
+def test_path_keyframes_refuse_a_count_the_path_cannot_hold():
+    from trl_sim.maze import path_keyframes
+    with pytest.raises(ValueError, match='count = 0, must be >= 1'):
+        path_keyframes(Maze(7), 0)
+    with pytest.raises(ValueError, match='too short for 40 keyframes'):
+        path_keyframes(Maze(7), 40)

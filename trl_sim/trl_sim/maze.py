@@ -249,13 +249,8 @@ def load_keyframes(maze: Maze, path=None) -> list:
     return out
 
 
-def misleading_keyframes(maze: Maze, count: int, min_apart: Optional[int] = None) -> list:
-    """`count` misleading keyframes for the keyframes experiment (paper Fig. 6, 10): states on a detour, the free
-    cells farthest (in steps through the maze) from the shortest path between the start and the exit, so
-    deep in dead ends. Picked greedily, farthest first, each at least `min_apart` cells (Manhattan; default
-    n / 4) from those already picked. Returns [(name, TaskState)] as load_keyframes does; ValueError when the
-    maze has too few such cells."""
-    from collections import deque
+def _solution_path(maze: Maze) -> list:
+    """The cells of the shortest path from the start to the exit, both included (the agent's cell is kept)."""
     saved = maze.pos
     maze.pos = maze.start
     try:
@@ -265,6 +260,36 @@ def misleading_keyframes(maze: Maze, count: int, min_apart: Optional[int] = None
             path.append(cell)
     finally:
         maze.pos = saved
+    return path
+
+
+def path_keyframes(maze: Maze, count: int) -> list:
+    """`count` keyframes along the shortest path from the start to the exit, the k-th at k / (count + 1) of its
+    L steps (cell index round(k L / (count + 1))), as a demonstrator passing through would give them: how the
+    shipped maze100 set is placed (1/9 ... 8/9 of the way). For the keyframes experiment on layouts that ship
+    none. Returns [(name, TaskState)] as load_keyframes does; ValueError for count < 1 or a path too short to
+    hold `count` distinct cells between its ends."""
+    if count < 1:
+        raise ValueError(f'path_keyframes: count = {count}, must be >= 1')
+    path = _solution_path(maze)
+    steps = len(path) - 1
+    if steps < count + 1:
+        raise ValueError(f'{maze.name}: the shortest path has {steps} steps, too short for {count} keyframes')
+    out = []
+    for k in range(1, count + 1):
+        r, c = path[int(round(k * steps / (count + 1)))]
+        out.append((f'{k}/{count + 1} of the way', maze.cell_state(r, c)))
+    return out
+
+
+def misleading_keyframes(maze: Maze, count: int, min_apart: Optional[int] = None) -> list:
+    """`count` misleading keyframes for the keyframes experiment (paper Fig. 6, 10): states on a detour, the free
+    cells farthest (in steps through the maze) from the shortest path between the start and the exit, so
+    deep in dead ends. Picked greedily, farthest first, each at least `min_apart` cells (Manhattan; default
+    n / 4) from those already picked. Returns [(name, TaskState)] as load_keyframes does; ValueError when the
+    maze has too few such cells."""
+    from collections import deque
+    path = _solution_path(maze)
     distance = {c: 0 for c in path}
     queue = deque(path)
     while queue:  # breadth-first from the whole path at once: each cell's steps to its nearest path cell

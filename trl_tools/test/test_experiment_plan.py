@@ -48,3 +48,33 @@ def test_a_resume_refuses_another_budget_and_a_folder_that_is_no_experiment(tmp_
     assert 'experiment.json: corrupt' in capsys.readouterr().err
     assert experiment.experiment('ablation', tasks=['maze7'], results_root=str(tmp_path)) == 2
     assert 'holds an experiment already' in capsys.readouterr().err
+
+
+def _cells(path):
+    from trl_common.state_files import load_states
+    from trl_sim.maze import Maze
+    return [(name, int(s.extra_values[0]), int(s.extra_values[1]))
+            for name, s in load_states(path, Maze(7).get_state(), 'keyframe')]
+
+
+def test_the_keyframes_experiments_sets_are_written_to_the_results(tmp_path):
+    """maze100 runs with its shipped 8 (+ 4 misleading); a maze that ships none (maze11) with 2 along its
+    shortest path (+ 2 misleading, the 'at least 2'); both files stay in the results; a MuJoCo task is refused."""
+    from trl_sim.maze import Maze, load_keyframes
+    exp = experiment.EXPERIMENTS['keyframes']
+    plan = experiment.make_plan('keyframes', seeds=1, tasks=['maze11', 'maze100'], budget_steps=200_000)
+    for task in ('maze11', 'maze100'):
+        for variant in ('keyframes', 'misleading'):
+            cfg = experiment.run_config(plan, task, exp.variant(variant), 0, tmp_path)
+            assert cfg['trl_train']['keyframes'] == str(tmp_path / (
+                f'keyframes-{task}' + ('-misleading' if variant == 'misleading' else '') + '.yaml'))
+    shipped = [(n, int(s.extra_values[0]), int(s.extra_values[1])) for n, s in load_keyframes(Maze(100))]
+    assert _cells(tmp_path / 'keyframes-maze100.yaml') == shipped
+    mixed = _cells(tmp_path / 'keyframes-maze100-misleading.yaml')
+    assert mixed[:8] == shipped and len(mixed) == 12 and all(n.startswith('misleading') for n, *_ in mixed[8:])
+    assert _cells(tmp_path / 'keyframes-maze11.yaml') == [('1/3 of the way', 6, 8), ('2/3 of the way', 4, 2)]
+    small = _cells(tmp_path / 'keyframes-maze11-misleading.yaml')
+    assert small[:2] == _cells(tmp_path / 'keyframes-maze11.yaml') and len(small) == 4
+    grasp = experiment.make_plan('keyframes', seeds=1, tasks=['grasp'], budget_steps=200_000)
+    with pytest.raises(ValueError, match="task grasp: the keyframes experiment's sets are made for mazes only"):
+        experiment.run_config(grasp, 'grasp', exp.variant('keyframes'), 0, tmp_path)

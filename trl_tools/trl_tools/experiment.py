@@ -57,6 +57,12 @@ class Experiment:
                          f"{', '.join(v.name for v in self.variants)}")
 
 
+# The keyframes experiment on a maze layout without shipped keyframes (a generated maze11, say): this many along
+# the shortest path, at k / 3 of the way. Our choice for the smaller mazes: maze100's 8 lie ~67 steps apart at a
+# max_walk_steps of 40 (1.7 x); maze11's 38-step path with 2 gives ~13 steps apart at its 10 (1.3 x).
+PATH_KEYFRAMES = 2
+
+
 def _fixed(x: int) -> Variant:
     return Variant(f'fixed{x}', {'variant': 'trl'},
                    {'curriculum_node': {'step_size_mode': 'fixed', 'fixed_step_size': x}},
@@ -80,10 +86,12 @@ EXPERIMENTS = {e.name: e for e in [
         _fixed(5), _fixed(10),
     ], about='the phase administrator (Eq. 4) against fixed walk lengths'),
     Experiment('keyframes', 'Fig. 6 and 10', ['maze100'], [
-        Variant('keyframes', {'variant': 'trl', 'keyframes': 'shipped'}, about='the 8 shipped keyframes'),
+        Variant('keyframes', {'variant': 'trl', 'keyframes': 'experiment'},
+                about='the task\'s keyframe set: maze100\'s 8 shipped keyframes; on a maze layout that ships '
+                f'none, {PATH_KEYFRAMES} along its shortest path (trl_sim.maze.path_keyframes)'),
         Variant('misleading', {'variant': 'trl', 'keyframes': 'misleading'},
-                about='the 8 shipped keyframes and 4 misleading ones (dead ends off the solution path, '
-                'trl_sim.maze.misleading_keyframes)'),
+                about='that set with misleading keyframes mixed in, half as many and at least 2 (4 with maze100\'s '
+                '8): dead ends off the solution path (trl_sim.maze.misleading_keyframes)'),
     ], budget_steps=3_000_000, about='robustness to misleading keyframes'),
     Experiment('grasp', 'Sec. 5.4', ['grasp'], [
         Variant('trl', {'variant': 'trl', 'keyframes': 'shipped'}, about='TRL with the 5 shipped keyframes'),
@@ -159,7 +167,9 @@ def run_config(plan: Plan, task: str, variant: Variant, seed: int, results: path
     cfg = launch_plan.task_config(task)
     launcher = dict(cfg.launcher)
     launcher.update(copy.deepcopy(variant.launcher))
-    if launcher.get('keyframes') == 'misleading':
+    if launcher.get('keyframes') == 'experiment':
+        launcher['keyframes'] = str(keyframe_set_file(task, results).resolve())
+    elif launcher.get('keyframes') == 'misleading':
         launcher['keyframes'] = str(misleading_keyframes_file(task, results).resolve())
     launcher.update(until='task_start', max_env_steps=plan.budget_steps)
     if plan.max_minutes is not None:
@@ -174,21 +184,46 @@ def run_config(plan: Plan, task: str, variant: Variant, seed: int, results: path
     return {'trl_train': launcher, **out.sections}
 
 
-def misleading_keyframes_file(task: str, results: pathlib.Path) -> pathlib.Path:
-    """results/<name>/keyframes-<task>-misleading.yaml: the task's shipped keyframes and misleading ones mixed in
-    (trl_sim.maze.misleading_keyframes; mazes only)."""
-    from trl_common.state_files import save_states
-    from trl_sim.maze import misleading_keyframes
+def _experiment_keyframes(maze) -> list:
+    """The keyframes experiment's set for a maze: its shipped keyframes where its layout ships them (maze100),
+    else PATH_KEYFRAMES along its shortest path."""
+    from trl_sim.maze import keyframes_file, path_keyframes, shipped_layout
     from trl_sim.tasks import shipped_keyframes
+    if shipped_layout(maze.n) is not None and keyframes_file(maze.n).exists():
+        return list(shipped_keyframes(maze))
+    return path_keyframes(maze, PATH_KEYFRAMES)
+
+
+def _keyframes_file(task: str, results: pathlib.Path, misleading: bool) -> pathlib.Path:
+    from trl_common.state_files import save_states
+    from trl_sim.maze import Maze, misleading_keyframes
     from trl_tools.train import _make_task
     from trl_tools.experiment_report import task_name
-    path = results / f'keyframes-{task_name(task)}-misleading.yaml'
+    path = results / f'keyframes-{task_name(task)}{"-misleading" if misleading else ""}.yaml'
     if not path.exists():
         maze = _make_task(launch_plan.task_config(task))
-        named = list(shipped_keyframes(maze)) + misleading_keyframes(maze, 4)
+        if not isinstance(maze, Maze):
+            raise ValueError(f"task {task}: the keyframes experiment's sets are made for mazes only")
+        named = _experiment_keyframes(maze)
+        comment = f'keyframes of {maze.name}: ' + ', '.join(n for n, _ in named)
+        if misleading:
+            extra = misleading_keyframes(maze, max(2, (len(named) + 1) // 2))
+            named, comment = named + extra, f'{comment}, then {len(extra)} misleading (dead ends)'
         path.parent.mkdir(parents=True, exist_ok=True)
-        save_states(path, named, comment=f'keyframes of {maze.name}: shipped, then 4 misleading (dead ends)')
+        save_states(path, named, comment=comment)
     return path
+
+
+def keyframe_set_file(task: str, results: pathlib.Path) -> pathlib.Path:
+    """results/<name>/keyframes-<task>.yaml: the keyframes experiment's set of a maze (_experiment_keyframes),
+    written once, so that what the runs used stays in the results."""
+    return _keyframes_file(task, results, misleading=False)
+
+
+def misleading_keyframes_file(task: str, results: pathlib.Path) -> pathlib.Path:
+    """results/<name>/keyframes-<task>-misleading.yaml: that set with half as many misleading keyframes (at least
+    2) mixed in (trl_sim.maze.misleading_keyframes; mazes only)."""
+    return _keyframes_file(task, results, misleading=True)
 
 
 def _write_json(path: pathlib.Path, data) -> None:
