@@ -16,7 +16,7 @@ SIM = str(REPO / 'ros2_ws/install/trl_sim/lib/trl_sim/sim_node')
 
 @pytest.mark.timeout(300)
 def test_every_tasks_sim_node_passes_the_check(tmp_path):
-    tasks = ('maze7', 'grasp', 'conveyance', 'pick_and_place')
+    tasks = ('maze7', 'grasp', 'conveyance', 'pick_and_place', 'mario')
     sims = {t: start_process([SIM, '--ros-args', '-p', f'task:={t}', '-r', f'__ns:=/chk{os.getpid()}/{t}'],
                              tmp_path / f'{t}.log') for t in tasks}
     try:

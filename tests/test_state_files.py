@@ -6,7 +6,7 @@ from trl_common.state_files import entry_from_state, load_states, save_states, s
 from trl_sim.tasks import make_task
 
 
-@pytest.mark.parametrize('name', ['maze7', 'grasp', 'conveyance', 'pick_and_place'])
+@pytest.mark.parametrize('name', ['maze7', 'grasp', 'conveyance', 'pick_and_place', 'mario'])
 def test_goal_states_are_reached_and_round_trip_through_yaml(name, tmp_path):
     task = make_task(name)
     goal = goal_state(task)
@@ -16,6 +16,7 @@ def test_goal_states_are_reached_and_round_trip_through_yaml(name, tmp_path):
     template = make_task(name).get_state()
     [(label, loaded)] = load_states(path, template)
     assert label == 'goal' and loaded.vector().tolist() == pytest.approx(goal.vector().tolist(), abs=1e-12)
+    assert loaded.snapshot == goal.snapshot  # empty but for an emulator's (mario): the bytes, base64 in the file
     assert path.read_text().startswith(f'# goal of {name}')
 
 
@@ -45,3 +46,15 @@ def test_entry_from_state_keeps_only_what_is_set():
     maze = make_task('maze7')
     entry = entry_from_state('exit', goal_state(maze))
     assert entry == {'name': 'exit', 'extras': {'row': 6.0, 'col': 3.0, 'steps': 0.0}}
+
+
+def test_a_snapshot_round_trips_as_base64_and_bad_text_is_named():
+    mario = make_task('mario')
+    mario.step(3)
+    state = mario.get_state()
+    entry = entry_from_state('jump', state)
+    assert isinstance(entry['snapshot'], str) and state_from_entry(entry, mario.get_state()) == state
+    without = state_from_entry({'name': 'k'}, state)  # no snapshot in the entry: the template's
+    assert without.snapshot == state.snapshot
+    with pytest.raises(ValueError, match='goal.yaml: snapshot is not base64 text'):
+        state_from_entry({'name': 'k', 'snapshot': 'not base64!'}, state, 'goal.yaml')

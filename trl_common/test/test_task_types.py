@@ -82,3 +82,14 @@ def test_a_state_file_round_trips_a_hand_made_state(tmp_path):
     (name, back), = load_states(path, state)
     assert name == 'goal' and back.vector().tolist() == state.vector().tolist()
     assert entry_from_state('goal', state)['joints'] == {'j1': 0.5}
+
+
+def test_a_snapshot_is_carried_but_never_part_of_the_state_vector():
+    from trl_common.task_types import TaskState
+    a = TaskState(extra_names=['x', 'steps'], extra_values=[2.5, 0.0], snapshot=b'\x00emulator')
+    b = TaskState(extra_names=['x', 'steps'], extra_values=[2.5, 0.0], snapshot=b'\x01emulator')
+    assert a.vector().tolist() == b.vector().tolist() == [2.5, 0.0] and a != b
+    assert TaskState().snapshot == b''
+    a.check_shape()
+    with pytest.raises(ValueError, match='state: snapshot must be bytes, not list'):
+        TaskState(snapshot=[1, 2]).check_shape()

@@ -1,11 +1,14 @@
 """TaskStates as YAML, the one format for goal states and keyframes of every task and of robot drivers.
 
 A file is a list of entries: {name, joints: {joint: position}, velocities: {joint: velocity},
-objects: {body: [x y z qw qx qy qz]}, twists: {body: [vx vy vz wx wy wz]}, extras: {name: value}}; every key but
-`name` is optional. Values an entry leaves out are taken from a template state (a driver's reset state, for
+objects: {body: [x y z qw qx qy qz]}, twists: {body: [vx vy vz wx wy wz]}, extras: {name: value},
+snapshot: base64 text}; every key but `name` is optional (`snapshot`: an emulator's save state,
+TaskState.snapshot). Values an entry leaves out are taken from a template state (a driver's reset state, for
 example), with velocities and twists zero: a key state only says what matters. A real driver's user makes one
 by teleoperating the robot and saving `get_state` with `entry_from_state`.
 """
+import base64
+import binascii
 import pathlib
 from typing import Dict, List, Sequence, Tuple
 
@@ -13,7 +16,7 @@ import yaml
 
 from trl_common.task_types import TaskState, read_entries
 
-KEYS = {'name', 'joints', 'velocities', 'objects', 'twists', 'extras'}
+KEYS = {'name', 'joints', 'velocities', 'objects', 'twists', 'extras', 'snapshot'}
 
 
 def _mapping(entry: dict, key: str, where: str) -> Dict:
@@ -49,6 +52,13 @@ def state_from_entry(entry, template: TaskState, where: str = 'state') -> TaskSt
             if template.object_twists or twists else [])
     except (TypeError, ValueError) as exc:
         raise ValueError(f'{where}: {exc}') from exc
+    if 'snapshot' in entry:
+        try:
+            state.snapshot = base64.b64decode(str(entry['snapshot']), validate=True)
+        except (binascii.Error, ValueError) as exc:
+            raise ValueError(f'{where}: snapshot is not base64 text: {exc}') from exc
+    else:
+        state.snapshot = bytes(template.snapshot)
     try:
         state.check_shape()
     except ValueError as exc:
@@ -68,6 +78,8 @@ def entry_from_state(name: str, state: TaskState) -> dict:
             entry['twists'] = {n: [float(v) for v in t] for n, t in zip(state.object_names, state.object_twists)}
     if state.extra_names:
         entry['extras'] = {n: float(v) for n, v in zip(state.extra_names, state.extra_values)}
+    if state.snapshot:
+        entry['snapshot'] = base64.b64encode(bytes(state.snapshot)).decode('ascii')
     return entry
 
 

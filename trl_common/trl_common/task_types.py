@@ -4,7 +4,8 @@ action and observation specs, and the rule for quoting a caller's input in a ref
 Like dm_env / Gymnasium, an episode ends either `terminated` (a terminal state of the MDP: do not bootstrap) or
 `truncated` (the max-steps limit: bootstrap), never both. Rewards come as named terms ('task' = r_f).
 A task's resettable state (paper Assumption 1) is a plain dict of named float values, so it maps one to one
-onto trl_msgs/TaskState: joints (name -> position, velocity), object poses, and named extras.
+onto trl_msgs/TaskState: joints (name -> position, velocity), object poses, and named extras; plus, for an
+emulator, its opaque save state (snapshot).
 The simulator (trl_sim), a robot driver and the learner (trl_learning) all use these types.
 """
 import dataclasses
@@ -59,6 +60,10 @@ class TaskState:
     extra_names: List[str] = dataclasses.field(default_factory=list)
     extra_values: List[float] = dataclasses.field(default_factory=list)
     object_twists: List[List[float]] = dataclasses.field(default_factory=list)  # [vx vy vz wx wy wz] or empty
+    # An emulator's or simulator's own save state, opaque to everyone but the driver that made it (Mario's NES
+    # snapshot). Only that driver reads it; it refuses one that is not its own (a header and checksum). Not
+    # part of vector(): the kernel and de-duplication see the named values only. Empty for every other task.
+    snapshot: bytes = b''
 
     def vector(self) -> np.ndarray:
         """All values in a fixed order, for the curriculum's kernel and de-duplication."""
@@ -85,6 +90,8 @@ class TaskState:
             if len(twist) != 6 or not all(_finite(v) for v in twist):
                 raise ValueError(f'state: object_twists: twist of {quote(name)} must be 6 finite values '
                                  f'(vx vy vz wx wy wz)')
+        if not isinstance(self.snapshot, (bytes, bytearray)):
+            raise ValueError(f'state: snapshot must be bytes, not {type(self.snapshot).__name__}')
         if len(self.extra_values) != len(self.extra_names):
             raise ValueError(f'state: {len(self.extra_names)} extra names but {len(self.extra_values)} values')
         for field in ('joint_positions', 'joint_velocities', 'extra_values'):

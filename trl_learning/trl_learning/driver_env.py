@@ -80,7 +80,7 @@ class DriverCurriculumEnv:
         values = [0.0 if n in self.counters else float(v) for n, v in zip(state.extra_names, state.extra_values)]
         return TaskState(list(state.joint_names), list(state.joint_positions), list(state.joint_velocities),
                          list(state.object_names), [list(p) for p in state.object_poses], list(state.extra_names),
-                         values, [list(t) for t in state.object_twists])
+                         values, [list(t) for t in state.object_twists], bytes(state.snapshot))
 
     def goal_state(self) -> TaskState:
         return self.goal

@@ -25,3 +25,9 @@ geometry_msgs/Twist[] object_twists
 # Integers are carried exactly in float64 up to 2^53.
 string[] extra_names
 float64[] extra_values
+
+# An emulator's or simulator's own save state (Mario's NES snapshot), opaque to everyone but the driver that
+# made it: only that driver reads it, and it refuses one that is not its own (its header: format, ROM and
+# emulator version, size and checksum). Empty for drivers whose state the fields above describe whole. The
+# learner stores and sends it back as it is; the curriculum's kernel reads the named values only.
+uint8[] snapshot

@@ -112,3 +112,33 @@ class TestPickAndPlaceContract(TaskContract):
         task.set_state(task.state_with(agent, stack, {'target_x': 0.8, 'target_y': 0.8, 'target_yaw': 0.0,
                                                       'held': -1.0}))
         return task.step(5)
+
+
+class TestMarioContract(TaskContract):
+    """Super Mario Bros. 1-1 (trl_sim.mario): the start is the shipped one, every run from a snapshot repeats bit
+    for bit; the scripted state is mid-air in a jump to the right."""
+
+    randomised_reset = False
+    short_max_steps = 20      # no episode from the start ends sooner (the first goomba is ~39 steps away)
+    hold_action = 1           # R: on the flagpole nothing an action does ends the slide
+    scripted_steps = 4       # up in the first jump
+
+    def make_object_under_test(self, max_steps=None):
+        return make_task('mario', max_steps=max_steps)
+
+    def scripted_action(self, task):
+        from trl_sim.mario_playthrough import HOP
+        return HOP[task.steps % len(HOP)]
+
+    def scripted_state_is_reached(self, task):
+        return task.position()[1] < 11.0  # off the ground
+
+    def reach_termination(self, task):
+        from trl_sim.mario import shipped_goal
+        from trl_sim.mario_playthrough import HOP
+        task.set_state(shipped_goal(task))
+        for i in range(80):
+            step = task.step(HOP[i % len(HOP)])
+            if step.terminated:
+                return step
+        raise AssertionError('hopping right from the shipped goal did not end the episode in 80 steps')

@@ -5,7 +5,7 @@ import pytest
 
 from trl_sim import tasks
 
-NAMES = ['maze7', 'maze40', 'maze100', 'grasp', 'conveyance', 'pick_and_place']
+NAMES = ['maze7', 'maze40', 'maze100', 'grasp', 'conveyance', 'pick_and_place', 'mario']
 
 
 @pytest.fixture(scope='module', params=NAMES)
@@ -27,7 +27,7 @@ def test_the_spec_says_what_the_task_does(task):
         task.step(action)
     with pytest.raises(ValueError, match='out of range'):
         task.step(spec.num_actions)
-    assert spec.observation_encoding == ('maze_codes' if task.name.startswith('maze') else
+    assert spec.observation_encoding == ('maze_codes' if task.name.startswith(('maze', 'mario')) else
                                          {'rgb8': 'rgb8', '32FC1': 'depth'}[spec.image_encoding])
 
 
@@ -52,3 +52,6 @@ def test_names_make_the_right_task_and_an_unknown_one_lists_the_known():
         tasks.make_task('maze2')
     with pytest.raises(ValueError, match='registered twice'):
         tasks.register(tasks.REGISTRY['grasp'])
+    assert tasks.make_task('mario').level == '1-1' and tasks.make_task('mario2-1').level == '2-1'
+    with pytest.raises(ValueError, match="unknown task 'mario1'"):
+        tasks.make_task('mario1')

@@ -18,13 +18,13 @@ class SimNodeConfig:
     image_qos: str = 'sensor_data'
 
     DESCRIPTIONS = {
-        'task': 'task name: maze7, maze40, maze100, mazeN, grasp, conveyance, pick_and_place',
+        'task': 'task name: maze7, maze40, maze100, mazeN, grasp, conveyance, pick_and_place, mario, marioW-S',
         'seed': 'layout seed for generated mazes and the reset RNG; -1 = the task default',
         'max_steps': 'steps before an episode is truncated; 0 = the task default',
         'mode': "'lockstep' (the step service drives the task) or 'free_run' (step at rate_hz from ~/action)",
         'rate_hz': 'control rate of free-run mode, Hz (> 0)',
         'frame_id': ("frame_id of the images and camera_info; '' = the task's: camera_optical_frame (MuJoCo "
-                     "tasks, REP 103 optical convention, on /tf) or camera (mazes)"),
+                     "tasks, REP 103 optical convention, on /tf) or camera (mazes, mario)"),
         'envs': ('environments this node hosts (>= 1): 1 serves ~/reset, ~/step, ~/set_state, ~/get_state; E > 1 '
                  'serves E independent ones of the same task under ~/env0/ .. ~/env<E-1>/ (each its own services, '
                  'topics and task_spec; reset seed = seed + k)'),
@@ -32,7 +32,7 @@ class SimNodeConfig:
                   'control period per step of environment 0, so use_sim_time nodes and bags get sim time; one '
                   'node per ROS graph should (trl train: worker 0\'s sim node)'),
         'tf': ('publish /tf and /tf_static of environment 0 (MuJoCo tasks: world -> base_link -> end_effector, '
-               'base_link -> camera_link -> camera_optical_frame); mazes have no frames'),
+               'base_link -> camera_link -> camera_optical_frame); mazes and mario have no frames'),
         'image_qos': ("QoS offered on image_raw and camera_info: 'sensor_data' (best effort, keep last 5, as camera "
                       "drivers offer) or 'reliable' (reliable, keep last 10)"),
     }

@@ -4,7 +4,8 @@ limit) come from the task object itself (`Task.spec()`), which sim_node publishe
 learner. Adding a task: its module, its model folder, and one `register(...)` line below (docs/add_a_task.md).
 
 Entries name their code as 'module:attribute' strings, imported on use, so MuJoCo is imported only for the
-MuJoCo tasks. `mazeN` is an N x N maze (shipped layout for 40 and 100, generated from the seed otherwise).
+MuJoCo tasks. `mazeN` is an N x N maze (shipped layout for 40 and 100, generated from the seed otherwise);
+`mario` is Super Mario Bros. 1-1, `marioW-S` another level (mario1-2).
 """
 import dataclasses
 import importlib
@@ -50,7 +51,10 @@ def entry_for(name: str) -> Tuple[TaskEntry, dict]:
         if size < 3:
             raise ValueError(f"task '{name}': a maze needs N >= 3")
         return REGISTRY['maze'], {'size': size}
-    if name in REGISTRY and name != 'maze':
+    match = re.fullmatch(r'mario(\d-\d)?', name or '')
+    if match:
+        return REGISTRY['mario'], {'level': match.group(1) or '1-1'}
+    if name in REGISTRY and name not in ('maze', 'mario'):
         return REGISTRY[name], {}
     raise ValueError(f"unknown task '{name}'; known tasks: {', '.join(known())}")
 
@@ -81,3 +85,6 @@ register(TaskEntry('conveyance', 'trl_sim.conveyance:make', 'trl_sim.goals:scrip
                    'trl_sim.keyframe_files:load_keyframes', 'arm carries a ball to the green basket (App. C)'))
 register(TaskEntry('pick_and_place', 'trl_sim.pick_and_place:make', 'trl_sim.goals:scripted_goal',
                    'trl_sim.keyframe_files:load_keyframes', 'arm stacks plates with a magnet (App. C)'))
+register(TaskEntry('mario', 'trl_sim.mario:make', 'trl_sim.mario:shipped_goal', 'trl_sim.mario:shipped_keyframes',
+                   'Super Mario Bros. 1-1 through a 16 x 13 tile view (paper App. C.2)',
+                   listed='mario (1-1), marioW-S (another level: mario1-2)'))

@@ -72,7 +72,7 @@ def _with(state: TaskState, values: Dict[str, float]) -> TaskState:
     extras = [values.get(n, v) for n, v in zip(state.extra_names, state.extra_values)]
     return TaskState(list(state.joint_names), joints, [0.0] * len(joints), list(state.object_names),
                      [list(p) for p in state.object_poses], list(state.extra_names), extras,
-                     [[0.0] * 6 for _ in state.object_names])
+                     [[0.0] * 6 for _ in state.object_names], bytes(state.snapshot))
 
 
 def maze_panel(grid: np.ndarray, template: TaskState) -> Panel:

@@ -1,4 +1,6 @@
 """Translation between the pure task API and trl_msgs (message types only; no node, no rclpy executor)."""
+import array
+
 import numpy as np
 from geometry_msgs.msg import Pose, Twist
 from sensor_msgs.msg import Image
@@ -14,7 +16,8 @@ def state_from_msg(msg: TaskStateMsg) -> TaskState:
     twists = [[t.linear.x, t.linear.y, t.linear.z, t.angular.x, t.angular.y, t.angular.z]
               for t in msg.object_twists]
     return TaskState(list(msg.joints.name), list(msg.joints.position), list(msg.joints.velocity),
-                     list(msg.object_names), poses, list(msg.extra_names), list(msg.extra_values), twists)
+                     list(msg.object_names), poses, list(msg.extra_names), list(msg.extra_values), twists,
+                     bytes(msg.snapshot))
 
 
 def state_to_msg(state: TaskState, stamp=None, frame_id: str = 'world') -> TaskStateMsg:
@@ -38,6 +41,7 @@ def state_to_msg(state: TaskState, stamp=None, frame_id: str = 'world') -> TaskS
         msg.object_twists.append(twist)
     msg.extra_names = list(state.extra_names)
     msg.extra_values = [float(v) for v in state.extra_values]
+    msg.snapshot = array.array('B', bytes(state.snapshot))  # an array takes rclpy's fast path, no per-byte check
     return msg
 
 
