@@ -58,6 +58,8 @@ def test_bad_input_is_refused_naming_it(tmp_path):
     out = subprocess.run([TRL, 'heatmap', str(run), '--grid', 'row=0:6:7'], capture_output=True, text=True,
                          timeout=60)
     assert out.returncode == 2 and "a maze's heat map is every free cell" in out.stderr
+    out = subprocess.run([TRL, 'heatmap', str(run), '--at', 'start'], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and '--at: picks the screen of a Mario heat map; maze7 has none' in out.stderr
     out = subprocess.run([TRL, 'heatmap', str(tmp_path / 'nothing')], capture_output=True, text=True, timeout=60)
     assert out.returncode == 2 and 'no such run folder' in out.stderr
 
@@ -83,3 +85,40 @@ def test_grids_outside_a_tasks_limits_are_refused_naming_the_bound():
     extras = dict(zip(closed.states[5].extra_names, closed.states[5].extra_values))
     assert state['finger_0_joint'] == 0.06 and extras['grip'] == 1.0 and extras['target_x'] == state['crane_x']
     task.set_state(closed.states[5])  # a state the task takes (at rest, in range)
+
+
+@pytest.mark.timeout(240)
+def test_the_mario_heat_map_places_him_on_every_open_tile_of_the_chosen_screen(tmp_path):
+    """Fig. 5 for Mario: a classifier trained here to say 'the right half of the screen succeeds' comes back
+    tile by tile over the screen of the first keyframe; solid tiles are left out; bad choices are refused."""
+    import dataclasses
+    from trl_learning.checkpoint import atomic_torch_save
+    from trl_learning.tendency import TendencyClassifier
+    from trl_learning.tendency_inputs import ClassifierInputs
+    from trl_tools import launch_plan
+    assert train.train('mario', runs_root=str(tmp_path / 'runs'), dry_run=True) == 0
+    [run] = list((tmp_path / 'runs').iterdir())
+    task = train._make_task(launch_plan.read_run_config(run))
+    key = task.shipped_states()['1/5 of the level']
+    view = task.set_state(key)
+    left = task.screen_left()
+    inputs = ClassifierInputs((13, 16), 'mono8', 'maze_codes', 10000)
+    classifier = TendencyClassifier(inputs.net_shape, epochs=100, seed=0)
+    for r, c in np.argwhere(view != 1):
+        obs = task.set_state(dataclasses.replace(key, extra_values=[left + c, r + 0.5, 0.0]))
+        classifier.add_episode(inputs.batch([('mono8', lambda o=obs: o)]), bool(c > 7))
+    assert classifier.update().accuracy == 1.0
+    atomic_torch_save(dict(classifier.state_dict(), trained_phase=1), run / 'tendency.pt')
+    out = subprocess.run([TRL, 'heatmap', str(run), '--at', '1/5 of the level'], capture_output=True, text=True,
+                         timeout=180)
+    assert out.returncode == 0, out.stdout + out.stderr
+    with open(run / 'heatmap.csv', newline='') as f:
+        rows = list(csv.DictReader(f))
+    assert {(float(r['x']), float(r['y'])) for r in rows} == {(left + c, r + 0.5) for r, c in np.argwhere(view != 1)}
+    right = [float(r['hint']) for r in rows if float(r['x']) > left + 7]
+    rest = [float(r['hint']) for r in rows if float(r['x']) <= left + 7]
+    assert min(right) > 0.5 and max(rest) < -0.5
+    for args, needle in ((['--at', 'castle'], "--at 'castle': one of the shipped states ['start', 'goal'"),
+                         (['--grid', 'x=0:5:6'], 'a Mario heat map is every open tile of one screen')):
+        bad = subprocess.run([TRL, 'heatmap', str(run), *args], capture_output=True, text=True, timeout=60)
+        assert bad.returncode == 2 and needle in bad.stderr, bad.stderr

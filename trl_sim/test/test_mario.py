@@ -133,10 +133,6 @@ def test_a_snapshot_that_is_not_this_drivers_is_refused_and_changes_nothing(task
         with pytest.raises(ValueError, match=needle):
             task.set_state(_with_snapshot(here, snapshot))
         assert task.get_state() == other and np.array_equal(task.observe(), view)
-    moved = dataclasses.replace(here, extra_values=[here.extra_values[0] + 3, *here.extra_values[1:]])
-    with pytest.raises(ValueError, match=r'x = .* tiles, but the snapshot has Mario at x = '):
-        task.set_state(moved)
-    assert task.get_state() == other
     with pytest.raises(ValueError, match='snapshot must be bytes'):
         task.set_state(_with_snapshot(here, 'text'))
     assert struct.calcsize('<8sB8s16sI8s') == size
@@ -184,3 +180,23 @@ def test_other_levels_boot_by_name():
     assert (other.reset() == MARIO).sum() == 1
     with pytest.raises(ValueError, match='no shipped goal and keyframes'):
         shipped_goal(other)
+
+
+def test_set_state_moves_mario_on_the_snapshots_screen_and_refuses_where_he_cannot_be(task):
+    """The heat map's sweep: x, y that differ from the snapshot's place Mario there (the view shows him there,
+    get_state reports it, the game goes on from it); off the screen, inside a solid tile or between pixels:
+    refused, nothing changed."""
+    task.reset()
+    start = task.get_state()
+    obs = task.set_state(dataclasses.replace(start, extra_values=[7.0, 6.5, 0.0]))
+    assert tuple(np.argwhere(obs == MARIO)[0]) == (6, 7) and task.position() == (7.0, 6.5)
+    assert task.get_state().extra_values == [7.0, 6.5, 0.0]
+    falls = [task.step(1) for _ in range(8)]
+    assert task.position()[1] > 6.5 and not falls[-1].terminated  # he falls from there, the game runs on
+    view = task.observe()
+    before = task.get_state()
+    for x, y, needle in [(20.0, 10.5, r"off the snapshot's screen \(x 0 .. 15"), (3.0, 11.5, 'inside a solid tile'),
+                         (6.03, 10.0, 'whole pixels'), (5.0, -2.0, "off the snapshot's screen")]:
+        with pytest.raises(ValueError, match=needle):
+            task.set_state(dataclasses.replace(start, extra_values=[x, y, 0.0]))
+        assert task.get_state() == before and np.array_equal(task.observe(), view)

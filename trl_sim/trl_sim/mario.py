@@ -55,6 +55,7 @@ RAM_PLAYER_STATE = 0x000E   # 0x06 dead, 0x0B dying, 0x08 normal
 RAM_FLOAT_STATE = 0x001D    # 3: sliding down the flagpole
 RAM_X_PAGE, RAM_X = 0x006D, 0x0086
 RAM_Y, RAM_Y_VIEWPORT = 0x00CE, 0x00B5  # viewport > 1: fallen below the screen
+RAM_X_SPEED, RAM_Y_SPEED = 0x0057, 0x009F
 RAM_ENEMY_ON, RAM_ENEMY_X_PAGE, RAM_ENEMY_X, RAM_ENEMY_Y = 0x000F, 0x006E, 0x0087, 0x00CF  # 5 slots each
 RAM_SCREEN_PAGE, RAM_SCREEN_X = 0x071A, 0x071C  # the screen's left edge in level pixels
 RAM_TILES = 0x0500          # two 13 x 16 pages of metatiles, the level around the screen
@@ -265,6 +266,10 @@ class Mario(Task):
         """name -> TaskState of the level's states file: 'start', 'goal' and the keyframes."""
         return dict(_shipped_all(self))
 
+    def screen_left(self) -> float:
+        """The screen's left edge in level tiles (the view's column 0)."""
+        return (self.nes[RAM_SCREEN_PAGE] * 256 + self.nes[RAM_SCREEN_X]) / TILE
+
     def position(self) -> Tuple[float, float]:
         """Mario's (x, y) in tiles: from the level's left edge, from the screen's top (below it when > 15)."""
         return self.x_pixels() / TILE, ((self.nes[RAM_Y_VIEWPORT] - 1) * 256 + self.nes[RAM_Y]) / TILE
@@ -275,8 +280,10 @@ class Mario(Task):
                          snapshot=self.snapshot())
 
     def set_state(self, state: TaskState) -> np.ndarray:
-        """Load the state's snapshot. Its extras x and y, where given, must be where the snapshot puts Mario
-        (a state whose numbers and snapshot disagree is refused: the curriculum's kernel reads the numbers)."""
+        """Load the state's snapshot; where its extras x or y differ from where the snapshot has Mario, move him
+        there (the tendency heat map's sweep, as a Maze's set_state places its agent): within the snapshot's
+        screen, in whole pixels (1/16 tile), not into a solid tile, his speed zeroed; else ValueError and
+        nothing changes. The numbers of the state set are then the ones get_state reports."""
         state.check_shape()
         if state.joint_names or state.object_names:
             raise ValueError(f'state: mario has no joints or objects; got joints {quote(state.joint_names)}, '
@@ -290,13 +297,36 @@ class Mario(Task):
         before = self.nes.save().copy()
         self.nes.load(payload)
         x, y = self.position()
-        for name, here in (('x', x), ('y', y)):
-            if name in values and abs(values[name] - here) > 1e-6:
+        want = (values.get('x', x), values.get('y', y))
+        if want != (x, y):
+            try:
+                self._place(*want)
+            except ValueError:
                 self.nes.load(before)  # nothing changes on a refusal
-                raise ValueError(f'state: {name} = {quote(values[name], 60)} tiles, but the snapshot has Mario at '
-                                 f'{name} = {here:g}')
+                raise
         self.steps = int(steps)
         return self.observe()
+
+    def _place(self, x: float, y: float) -> None:
+        """Move Mario to (x, y) tiles on the loaded snapshot's screen (RAM writes; the game takes them on its
+        next frame)."""
+        px, py = x * TILE, y * TILE
+        if px != int(px) or py != int(py):
+            raise ValueError(f'state: x = {quote(x, 40)}, y = {quote(y, 40)} tiles: Mario moves in whole pixels '
+                             '(multiples of 1/16 tile)')
+        px, py = int(px), int(py)
+        left = self.nes[RAM_SCREEN_PAGE] * 256 + self.nes[RAM_SCREEN_X]
+        if not (left <= px <= left + (COLS - 1) * TILE and 0 <= py <= (ROWS - 1) * TILE + TILE // 2):
+            raise ValueError(f'state: x = {quote(x, 40)}, y = {quote(y, 40)} tiles is off the snapshot\'s screen '
+                             f'(x {left / TILE:g} .. {left / TILE + COLS - 1:g}, y 0 .. {ROWS - 0.5:g} tiles)')
+        column = px + TILE // 2
+        tile = RAM_TILES + ((column // 256) % 2) * ROWS * COLS + (py + TILE // 2 - TILE) // TILE * COLS \
+            + (column % 256) // TILE
+        if py + TILE // 2 >= TILE and self.nes[tile]:
+            raise ValueError(f'state: x = {x:g}, y = {y:g} tiles is inside a solid tile')
+        self.nes[RAM_X_PAGE], self.nes[RAM_X], self.nes[RAM_Y] = px // 256, px % 256, py
+        self.nes[RAM_Y_VIEWPORT] = 1
+        self.nes[RAM_X_SPEED] = self.nes[RAM_Y_SPEED] = 0
 
 
 def make(seed=None, max_steps=None, level: str = '1-1') -> Mario:

@@ -39,7 +39,7 @@ def _bag_record(args) -> int:
 def _heatmap(args) -> int:
     from trl_tools.ros.heatmap_run import run_heatmap
     try:
-        written = run_heatmap(args.run, args.grid or (), args.fix or (), args.n, args.height, args.out)
+        written = run_heatmap(args.run, args.grid or (), args.fix or (), args.n, args.height, args.out, args.at)
     except ValueError as exc:
         print(f'trl heatmap: {exc}', file=sys.stderr)
         return 2
@@ -189,6 +189,8 @@ def build_parser() -> argparse.ArgumentParser:
     h.add_argument('--n', type=int, default=25, help='points per axis of conveyance\'s default grid (default 25)')
     h.add_argument('--height', type=float, help='conveyance: crane_z of the grid (default: the task start\'s)')
     h.add_argument('--out', help='the figure\'s path (default <run>/heatmap.png; .csv and .svg beside it)')
+    h.add_argument('--at', metavar='STATE', help='mario: the shipped state whose screen is mapped (start, goal or '
+                   'a keyframe\'s name; default start)')
     h.set_defaults(func=_heatmap)
     bag = sub.add_parser('bag', help='rosbag2 tools').add_subparsers(dest='bag_command', metavar='BAG_COMMAND',
                                                                      required=True)

@@ -7,6 +7,8 @@ Grids:
 - conveyance: the crane over its rails (crane_x, crane_y, `n` x `n` points) at one height (crane_z, default the
   task start's), in two panels: the gripper open and closed (fingers and `grip` set alike; the crane's target is
   where the crane is, so the state is at rest);
+- mario (Fig. 5): Mario on every tile of one screen that is not solid (`--at NAME`: the shipped state whose
+  screen, default the level's start), the rest of the game as in that state;
 - any MuJoCo task: one or two joint axes, NAME=LO:HI:N each (`--grid`), other joints as at the task start, and
   NAME=VALUE fixes (`--fix`, joints or extras). A value outside a joint's range (or a cell outside the maze) is
   refused, naming the bound.
@@ -22,6 +24,7 @@ import numpy as np
 from trl_common.task_types import TaskState
 
 FREE = 0  # trl_sim.maze's free cell code
+MARIO_SOLID = 1  # trl_sim.mario's solid tile code
 
 
 @dataclasses.dataclass
@@ -81,6 +84,17 @@ def maze_panel(grid: np.ndarray, template: TaskState) -> Panel:
     cells = [(int(r), int(c)) for r, c in np.argwhere(grid == FREE)]
     states = [_with(template, {'row': float(r), 'col': float(c), 'steps': 0.0}) for r, c in cells]
     return Panel('every free cell', [Axis('col', 0, n_cols - 1, n_cols), Axis('row', 0, n_rows - 1, n_rows)],
+                 states, cells)
+
+
+def mario_panel(view: np.ndarray, left: float, template: TaskState, title: str) -> Panel:
+    """Paper Fig. 5: Mario placed on every tile of the template's screen that is not solid (`view`: its 13 x 16
+    codes, 1 = solid; `left`: the screen's left edge in level tiles), the rest of the game as in the template;
+    x in level tiles (the tile's left edge), y = row + 0.5 tiles (trl_sim.mario's placement)."""
+    n_rows, n_cols = view.shape
+    cells = [(int(r), int(c)) for r, c in np.argwhere(view != MARIO_SOLID)]
+    states = [_with(template, {'x': left + c, 'y': r + 0.5, 'steps': 0.0}) for r, c in cells]
+    return Panel(title, [Axis('x', left, left + n_cols - 1, n_cols), Axis('y', 0.5, n_rows - 0.5, n_rows)],
                  states, cells)
 
 
@@ -168,9 +182,9 @@ def write_csv(path: pathlib.Path, panels: Sequence[Panel], results: Sequence[Tup
 
 
 def _coords(panel: Panel, i: int):
-    if panel.cells is not None:
+    if panel.cells is not None:  # the cell's (col, row) on the axes (a maze's axes count cells from 0)
         r, c = panel.cells[i]
-        return float(c), float(r)
+        return float(panel.axes[0].values()[c]), float(panel.axes[1].values()[r])
     nx = panel.axes[0].n
     x = panel.axes[0].values()[i % nx]
     y = panel.axes[1].values()[i // nx] if len(panel.axes) > 1 else None
@@ -209,8 +223,11 @@ def draw(path: pathlib.Path, panels: Sequence[Panel], hints: Sequence[np.ndarray
             shown = ax.imshow(img, cmap='coolwarm', vmin=-1, vmax=1, origin='lower', interpolation='nearest',
                               extent=(xa.lo - dx, xa.hi + dx, ya.lo - dy, ya.hi + dy), aspect='auto')
         if points:
+            limits = ax.get_xlim(), ax.get_ylim()
             ax.scatter([p[1] for p in points], [p[2] for p in points], c=[p[0] for p in points], cmap='viridis',
                        s=10, edgecolors='white', linewidths=0.3, label='phase start states')
+            ax.set_xlim(*limits[0])  # the map's part of the task (Mario: one screen of the level)
+            ax.set_ylim(*limits[1])
             ax.legend(loc='upper right', fontsize=7)
         ax.set_xlabel(xa.name)
         ax.set_ylabel(ya.name)

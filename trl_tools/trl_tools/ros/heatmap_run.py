@@ -16,7 +16,7 @@ BATCH = 500  # observations per ~/evaluate request (the node's max_request_obser
 NS = '/trl_heatmap'  # its own nodes' namespace: a training on the same domain keeps its /trl names
 
 
-def _panels(cfg, grid: List[str], fix: List[str], n: int, height: Optional[float]):
+def _panels(cfg, grid: List[str], fix: List[str], n: int, height: Optional[float], at: Optional[str] = None):
     """The run's task (made here, as its sim node makes it) and the panels to evaluate."""
     from trl_tools.train import _make_task
     task = _make_task(cfg)
@@ -24,6 +24,19 @@ def _panels(cfg, grid: List[str], fix: List[str], n: int, height: Optional[float
     template = task.get_state()
     axes = [heatmap.parse_axis(g) for g in grid]
     fixed = dict(heatmap.parse_fix(f) for f in fix)
+    if task.name.startswith('mario'):
+        if axes or fixed or height is not None:
+            raise ValueError('--grid / --fix / --height: a Mario heat map is every open tile of one screen; '
+                             'choose the screen with --at')
+        states = task.shipped_states()
+        name = at or 'start'
+        if name not in states:
+            raise ValueError(f'--at {name!r}: one of the shipped states {list(states)}')
+        task.set_state(states[name])
+        return task, [heatmap.mario_panel(task.observe(), task.screen_left(), task.get_state(),
+                                          f'{task.level}: the screen of {name}')]
+    if at is not None:
+        raise ValueError(f'--at: picks the screen of a Mario heat map; {task.name} has none')
     if hasattr(task, 'grid'):  # a maze
         if axes or fixed:
             raise ValueError('--grid / --fix: a maze\'s heat map is every free cell (nothing to choose)')
@@ -64,7 +77,7 @@ def _evaluate(link, ns: str, panels):
 
 
 def run_heatmap(run: str, grid=(), fix=(), n: int = 25, height: Optional[float] = None,
-                out: Optional[str] = None) -> List[pathlib.Path]:
+                out: Optional[str] = None, at: Optional[str] = None) -> List[pathlib.Path]:
     """ValueError for bad input (naming it); RuntimeError (ServiceError) when a node does not answer."""
     from trl_common.ros.service_link import ServiceLink
     from trl_tools.supervisor import Supervisor
@@ -77,7 +90,7 @@ def run_heatmap(run: str, grid=(), fix=(), n: int = 25, height: Optional[float] 
     if launch_plan.external(cfg):
         raise ValueError(f'{run_dir}: a run on external drivers; the heat map sets states on a sim node of the '
                          f'run\'s task')
-    _, panels = _panels(cfg, list(grid), list(fix), n, height)
+    _, panels = _panels(cfg, list(grid), list(fix), n, height, at)
     sup = Supervisor(run_dir, launch_plan.write_session_params(cfg, run_dir))
     link = None
     try:
