@@ -5,7 +5,7 @@ In-process: Task.step (which builds the observation). Through ROS: trl_msgs/Step
 process, with the fast call_async + spin_once pattern, observation image in every response. Measured one after
 the other in the same run; the ratio is what counts on a shared machine.
 
-Reproduce:  . env.sh && python bench/bench_sim_steps.py [--task maze40|conveyance] [--seconds 3]
+Reproduce:  . env.sh && python bench/bench_sim_steps.py [--task maze40|conveyance|mario] [--seconds 3]
 Issue goals: >= 2,000 steps/s in-process on one core for every MuJoCo task at 64 x 64 (step + render); through
 ROS >= 0.5 x in-process for the Maze.
 """
