@@ -53,10 +53,20 @@ class EveryKthFails(EpisodePolicy):
 def test_a_scripted_policy_gets_its_known_success_rate_and_step_counts():
     env = Corridor(length=4, limit=10)
     r = evaluate_policy(env, EveryKthFails(4), 20)
+    assert np.isnan(r.pop('mean_progress'))  # no progress measure given
     assert r == {'episodes': 20, 'successes': 15, 'success_rate': 0.75,
                  'mean_steps': (15 * 3 + 5 * 10) / 20}  # 3 steps to the end, 10 to the truncation
     assert env.resets == 20
     assert evaluate_policy(Corridor(), EveryKthFails(1), 6)['success_rate'] == 0.0
+
+
+def test_progress_is_asked_at_each_episodes_end_and_averaged():
+    """The completion degree's path: progress() after every episode (here the corridor's position over its
+    length: 1 at the end, 0.7 where a 10-step truncation leaves it), a None answer left out."""
+    env = Corridor(length=4, limit=10)
+    answers = iter([None] + [1.0] * 14 + [0.7] * 5)
+    r = evaluate_policy(env, EveryKthFails(4), 20, progress=lambda: next(answers))
+    assert r['mean_progress'] == pytest.approx((14 * 1.0 + 5 * 0.7) / 19)
 
 
 def test_a_truncated_episode_or_a_negative_return_is_no_success_and_a_stop_cuts_it_short():

@@ -476,7 +476,7 @@ def _evaluate_if_due(lane: Worker, plan, counter, stop, evals) -> None:
     at = counter.value
     pull(lane.local, lane.shared)
     result = evaluate_policy(lane.env, ModelPolicy(lane.local, lane.config.observation_encoding), episodes,
-                             should_stop=stop.is_set)
+                             should_stop=stop.is_set, progress=getattr(lane.env, 'progress', None))
     if result['episodes'] == episodes:  # an evaluation cut short by a stop is not a point of the curve
         evals.put((at, result))
     mark.value = (at // every + 1) * every
@@ -536,8 +536,9 @@ class A3C:
         """Run the current model from the task start for `episodes` episodes on `env` (reset_to(None) / step),
         with sampled actions as in training (our choice: the paper's curves are of the stochastic policy), and
         nothing updated (trl_learning.task_start_eval.evaluate_policy). Returns episodes (run), successes,
-        success_rate, mean_steps."""
-        return evaluate_policy(env, ModelPolicy(self.model, self.config.observation_encoding), episodes, should_stop)
+        success_rate, mean_steps, mean_progress (NaN unless `env` measures progress: env.progress())."""
+        return evaluate_policy(env, ModelPolicy(self.model, self.config.observation_encoding), episodes, should_stop,
+                               progress=getattr(env, 'progress', None))
 
     def train(self, env_factory: Callable[[int], Any], steps: int, shaper_factory: Optional[Callable] = None,
               start_source=None, outcome_sink: Optional[Callable[[EpisodeOutcome], None]] = None,

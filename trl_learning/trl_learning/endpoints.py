@@ -61,6 +61,9 @@ class Endpoints:
     driver_failures: int = 3
     # each driver service's deadline (the policy node's *_timeout_s parameters); None: timeout_s for them too
     driver_timeouts: Optional[DriverTimeouts] = None
+    # (extra, value at the task start, value at the goal): the task-start evaluation's progress measure
+    # (PolicyNodeConfig.progress_extra); () = off
+    progress: Tuple = ()
 
     def batch_node(self, worker: int) -> Optional[str]:
         """Worker `worker`'s multi-environment sim node, whose environment k is lane k (the default mapping with

@@ -56,6 +56,15 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     eval_episodes: int = 20
     """Episodes of each evaluation from the task start: a point of the task-start curve (mode train), or the
     whole of mode eval (`trl train` and `trl eval` ask for their trl_train.eval_episodes)."""
+    progress_extra: str = ''
+    """An extra of the driver's states that tells how far through the task a state is (mario: x). With it, each
+    task-start evaluation episode reports (its value at the episode's end - progress_from) / (progress_to -
+    progress_from), clipped to [0, 1], and task_start_eval.csv their mean (mean_progress): for Mario the
+    paper's completion degree (Table 2). Empty: off."""
+    progress_from: float = 0.0
+    """The progress extra's value at the task start (mario: 2.5 tiles, 1-1's start)."""
+    progress_to: float = 1.0
+    """The progress extra's value at the goal (mario: 197.5625 tiles, 1-1's flagpole)."""
     stats_window: int = 50
     """Episodes in the success-rate window of ~/stats."""
     tendency_scale: float = 1e-3
@@ -78,6 +87,9 @@ class PolicyNodeConfig(DriverTimeoutParameters):
             if getattr(self, name) < 0:
                 raise ValueError(f"parameter {name} = {getattr(self, name)}: must be >= 1 (or 0: the driver's "
                                  f"task_spec's)")
+        if self.progress_extra and not self.progress_from != self.progress_to:
+            raise ValueError(f'parameters progress_from = {self.progress_from} and progress_to = {self.progress_to}: '
+                             f'must differ (the span of progress_extra {self.progress_extra!r})')
         if self.driver_failures < 1:
             raise ValueError(f'parameter driver_failures = {self.driver_failures}: must be >= 1')
         if self.max_env_steps < 0:
@@ -107,7 +119,9 @@ class PolicyNodeConfig(DriverTimeoutParameters):
                          submit_episodes=uses, timeout_s=self.service_timeout_s,
                          retry_after_s=self.service_retry_s, envs_per_worker=envs_per_worker,
                          driver_failures=self.driver_failures,
-                         driver_timeouts=self.driver_timeouts(self.service_retry_s))
+                         driver_timeouts=self.driver_timeouts(self.service_retry_s),
+                         progress=(self.progress_extra, self.progress_from, self.progress_to)
+                         if self.progress_extra else ())
 
     def serve(self, spec, a3c_config, source: str) -> None:
         """Take the driver's task (a TaskSpec read from `source`): the action count, step limit and observation

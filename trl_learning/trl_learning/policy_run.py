@@ -80,6 +80,8 @@ def evaluate_checkpoint(a3c: A3C, env, run_dir: pathlib.Path, episodes: int,
     checkpoint = run_dir / 'policy.pt'
     load_checkpoint(checkpoint, a3c, restore_rng=False)
     result = a3c.evaluate(env, episodes, should_stop)
+    if result['mean_progress'] != result['mean_progress']:  # NaN: no progress measure; JSON has no NaN
+        del result['mean_progress']
     result.update(checkpoint=str(checkpoint), env_steps_trained=a3c.global_steps)
     atomic_json_save(result, run_dir / 'eval.json')
     return result

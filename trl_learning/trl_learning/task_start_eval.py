@@ -20,10 +20,12 @@ import pathlib
 import time
 from typing import Callable, List, Optional
 
+import numpy as np
+
 from trl_learning.checkpoint import drop_torn_last_line, no_space_error
 
 CURVE_FILE = 'task_start_eval.csv'
-CURVE_FIELDS = ['wall_time', 'env_steps', 'episodes', 'successes', 'success_rate', 'mean_steps']
+CURVE_FIELDS = ['wall_time', 'env_steps', 'episodes', 'successes', 'success_rate', 'mean_steps', 'mean_progress']
 
 
 class EpisodePolicy:
@@ -37,14 +39,17 @@ class EpisodePolicy:
 
 
 def evaluate_policy(env, policy: EpisodePolicy, episodes: int,
-                    should_stop: Optional[Callable[[], bool]] = None) -> dict:
+                    should_stop: Optional[Callable[[], bool]] = None,
+                    progress: Optional[Callable[[], Optional[float]]] = None) -> dict:
     """Run `episodes` episodes from the task start (`env.reset_to(None)`, then `env.step(action)` until
     terminated or truncated); nothing is learned. Success = terminated with a positive task return (the
     workers' rule). Returns episodes (run; fewer when should_stop() said so), successes, success_rate,
-    mean_steps."""
+    mean_steps, and mean_progress: the mean of `progress()` asked at each episode's end (how far through the
+    task it got, in [0, 1]; NaN without it, or when it answers None)."""
     if episodes < 1:
         raise ValueError(f'evaluate_policy: episodes = {episodes}: must be >= 1')
     run = successes = steps = 0
+    got = []
     for _ in range(episodes):
         if should_stop is not None and should_stop():
             break
@@ -60,8 +65,11 @@ def evaluate_policy(env, policy: EpisodePolicy, episodes: int,
         run += 1
         successes += int(step.terminated and task_return > 0)
         steps += n
+        value = progress() if progress is not None else None
+        if value is not None:
+            got.append(float(value))
     return {'episodes': run, 'successes': successes, 'success_rate': successes / max(1, run),
-            'mean_steps': steps / max(1, run)}
+            'mean_steps': steps / max(1, run), 'mean_progress': float(np.mean(got)) if got else float('nan')}
 
 
 @dataclasses.dataclass
@@ -72,6 +80,7 @@ class CurvePoint:
     successes: int
     success_rate: float
     mean_steps: float
+    mean_progress: float = float('nan')  # NaN: no progress measure (PolicyNodeConfig.progress_extra)
 
 
 def read_curve(path) -> List[CurvePoint]:
@@ -83,7 +92,7 @@ def read_curve(path) -> List[CurvePoint]:
                 try:
                     points.append(CurvePoint(float(row['wall_time']), int(row['env_steps']), int(row['episodes']),
                                              int(row['successes']), float(row['success_rate']),
-                                             float(row['mean_steps'])))
+                                             float(row['mean_steps']), float(row.get('mean_progress') or 'nan')))
                 except (KeyError, TypeError, ValueError):
                     continue
     except FileNotFoundError:
@@ -128,7 +137,8 @@ class TaskStartCurve:
     def add(self, env_steps: int, result: dict) -> CurvePoint:
         """Record one evaluation (evaluate_policy's dict) made at `env_steps`."""
         point = CurvePoint(time.time(), int(env_steps), int(result['episodes']), int(result['successes']),
-                           float(result['success_rate']), float(result['mean_steps']))
+                           float(result['success_rate']), float(result['mean_steps']),
+                           float(result.get('mean_progress', float('nan'))))
         self.points.append(point)
         if self.path is not None:
             try:
@@ -146,6 +156,6 @@ class TaskStartCurve:
             if new:
                 writer.writerow(CURVE_FIELDS)
             writer.writerow([f'{p.wall_time:.3f}', p.env_steps, p.episodes, p.successes, f'{p.success_rate:.4f}',
-                             f'{p.mean_steps:.2f}'])
+                             f'{p.mean_steps:.2f}', '' if np.isnan(p.mean_progress) else f'{p.mean_progress:.4f}'])
             f.flush()
             os.fsync(f.fileno())

@@ -56,9 +56,10 @@ def rolling_success(metrics: Sequence[dict], window: int = WINDOW) -> Tuple[np.n
 
 def learning_curve(metrics: Sequence[dict], phase_starts: Sequence[Tuple[int, float]], path,
                    task_start: Sequence[Tuple[int, float]] = (), threshold: Optional[float] = None,
-                   window: int = WINDOW) -> List[pathlib.Path]:
+                   window: int = WINDOW, progress: Sequence[Tuple[int, float]] = ()) -> List[pathlib.Path]:
     """`phase_starts`: (phase index, env steps where it began); `task_start`: (env steps, success rate) of the
-    task-start evaluations."""
+    task-start evaluations; `progress`: (env steps, their mean progress), where the task measures it (Mario's
+    completion degree)."""
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.6))
     if len(metrics):
@@ -69,6 +70,10 @@ def learning_curve(metrics: Sequence[dict], phase_starts: Sequence[Tuple[int, fl
         xs, ys = zip(*task_start)
         ax.plot(xs, ys, color='tab:orange', marker='o', markersize=3, linewidth=1.5,
                 label='task start: success of the evaluations')
+    if progress:
+        xs, ys = zip(*progress)
+        ax.plot(xs, ys, color='tab:green', marker='s', markersize=3, linewidth=1.5,
+                label='task start: mean progress of the evaluations (completion degree)')
     if threshold is not None:
         ax.axhline(threshold, color='grey', linestyle=':', linewidth=1, label=f'mastery threshold ({threshold:.0%})')
     for i, (phase, at) in enumerate(phase_starts):
@@ -76,7 +81,7 @@ def learning_curve(metrics: Sequence[dict], phase_starts: Sequence[Tuple[int, fl
                    label='a phase begins (its number at the top)' if i == 0 else None)
         ax.text(at, 1.03, str(phase), ha='center', va='bottom', fontsize=7, color='dimgrey')
     _steps_axis(ax)
-    ax.set_ylabel('success rate')
+    ax.set_ylabel('success rate' + (' / progress' if progress else ''))
     ax.set_ylim(-0.02, 1.08)
     ax.set_title('learning curve', loc='left')
     ax.legend(loc='best', fontsize=8)
@@ -194,9 +199,11 @@ def write_run_plots(run_dir) -> List[pathlib.Path]:
         first = {}
         for r in metrics:
             first.setdefault(int(r['phase_index']), r['env_steps'])
-        curve = [(p.env_steps, p.success_rate) for p in read_curve(run_dir / CURVE_FILE)]
+        points = read_curve(run_dir / CURVE_FILE)
+        curve = [(p.env_steps, p.success_rate) for p in points]
+        progress = [(p.env_steps, p.mean_progress) for p in points if not np.isnan(p.mean_progress)]
         written += learning_curve(metrics, [(k, v) for k, v in sorted(first.items()) if k > 1],
-                                  run_dir / 'learning_curve.png', curve, _threshold(run_dir))
+                                  run_dir / 'learning_curve.png', curve, _threshold(run_dir), progress=progress)
     if phases:
         task = _run_task(run_dir)
         columns = list(phases[0])[3:]

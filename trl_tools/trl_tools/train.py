@@ -452,9 +452,12 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
                'eval_success_rate': result['success_rate'], 'eval_episodes': result['episodes'],
                'mastery_threshold': threshold, 'mastered': mastered,
                'curve_steps_to_threshold': reached.env_steps if reached else None}
+    if 'mean_progress' in result:  # a task that measures progress (PolicyNodeConfig.progress_extra): Mario
+        summary['eval_mean_progress'] = result['mean_progress']
     atomic_text_save(json.dumps(summary, indent=2) + '\n', run_dir / 'summary.json')
+    progress = (f' (mean completion {100 * result["mean_progress"]:.0f} %)' if 'mean_progress' in result else '')
     line = (f'{cfg.name}: {100 * result["success_rate"]:.0f} % of {result["episodes"]} episodes from the task start '
-            f'succeed, after {wall:.0f} s and {steps:,} env steps. Run folder: {run_dir}')
+            f'succeed{progress}, after {wall:.0f} s and {steps:,} env steps. Run folder: {run_dir}')
     if not mastered:  # the final evaluation is the judge, not the curriculum's window
         _print(f'trl train: NOT MASTERED: {line} (below the mastery threshold {threshold:.0%})')
         return 1

@@ -140,8 +140,9 @@ class PolicyNode:
             result = evaluate_checkpoint(self._make_a3c(env), env, self.run_dir, cfg.eval_episodes, self.should_stop)
         finally:
             worker_link.close()
+        progress = f', completion {100 * result["mean_progress"]:.0f} %' if 'mean_progress' in result else ''
         print(f'eval: {result["successes"]}/{result["episodes"]} episodes from the task start succeeded '
-              f'({100 * result["success_rate"]:.0f} %), mean {result["mean_steps"]:.1f} steps', flush=True)
+              f'({100 * result["success_rate"]:.0f} %), mean {result["mean_steps"]:.1f} steps{progress}', flush=True)
         return 0
 
 

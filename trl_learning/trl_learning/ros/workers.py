@@ -102,6 +102,19 @@ class SimServiceEnv:
         self.last_observation = self._image(response.observation)
         return self.last_observation
 
+    def progress(self) -> Optional[float]:
+        """How far through the task the driver's state is, in [0, 1], as Endpoints.progress says to measure it;
+        None when it says nothing. One get_state; ValueError naming the extra when the driver's states lack it."""
+        if not self.link.endpoints.progress:
+            return None
+        extra, start, goal = self.link.endpoints.progress
+        state = self.driver.get_state().state
+        if extra not in state.extra_names:
+            raise ValueError(f'parameter progress_extra = {extra!r}: not an extra of {self.prefix}\'s states '
+                             f'{list(state.extra_names)}')
+        value = state.extra_values[list(state.extra_names).index(extra)]
+        return float(np.clip((value - start) / (goal - start), 0.0, 1.0))
+
     def _as_step(self, r) -> Step:
         terms = dict(zip(r.reward.names, r.reward.values)) or {'task': r.reward.total}
         return Step(self._image(r.observation), terms, bool(r.terminated), bool(r.truncated))
