@@ -136,3 +136,12 @@ def test_the_driver_deadlines_reach_the_workers_endpoints():
     assert endpoints.timeout_s == 30.0  # the curriculum's and tendency node's calls keep service_timeout_s
     with pytest.raises(ValueError, match='parameter reset_timeout_s = 0.0: must be >= service_retry_s'):
         PolicyNodeConfig(reset_timeout_s=0.0).validate()
+
+
+def test_the_progress_measure_reaches_the_workers_and_an_empty_span_is_refused():
+    assert PolicyNodeConfig().validate().endpoints().progress == ()  # off by default
+    on = PolicyNodeConfig(progress_extra='x', progress_from=2.5, progress_to=197.5625).validate().endpoints(2)
+    assert on.progress == ('x', 2.5, 197.5625)
+    with pytest.raises(ValueError, match=r"progress_from = 3.0 and progress_to = 3.0: must differ \(the span of "
+                                         r"progress_extra 'x'\)"):
+        PolicyNodeConfig(progress_extra='x', progress_from=3.0, progress_to=3.0).validate()
