@@ -200,3 +200,12 @@ def test_set_state_moves_mario_on_the_snapshots_screen_and_refuses_where_he_cann
         with pytest.raises(ValueError, match=needle):
             task.set_state(dataclasses.replace(start, extra_values=[x, y, 0.0]))
         assert task.get_state() == before and np.array_equal(task.observe(), view)
+
+
+def test_each_action_is_held_for_four_frames(task):
+    task.reset()
+    counts = []
+    for _ in range(5):
+        counts.append(task.nes[0x0009])  # the game's frame counter
+        task.step(1)
+    assert [(b - a) % 256 for a, b in zip(counts, counts[1:])] == [mario.FRAME_SKIP] * 4 == [4] * 4
