@@ -90,7 +90,8 @@ def test_grids_outside_a_tasks_limits_are_refused_naming_the_bound():
 @pytest.mark.timeout(240)
 def test_the_mario_heat_map_places_him_on_every_open_tile_of_the_chosen_screen(tmp_path):
     """Fig. 5 for Mario: a classifier trained here to say 'the right half of the screen succeeds' comes back
-    tile by tile over the screen of the first keyframe; solid tiles are left out; bad choices are refused."""
+    tile by tile over the screen of the first keyframe, at Mario.placements (no solid tile touched); bad choices
+    are refused."""
     import dataclasses
     from trl_learning.checkpoint import atomic_torch_save
     from trl_learning.tendency import TendencyClassifier
@@ -100,13 +101,14 @@ def test_the_mario_heat_map_places_him_on_every_open_tile_of_the_chosen_screen(t
     [run] = list((tmp_path / 'runs').iterdir())
     task = train._make_task(launch_plan.read_run_config(run))
     key = task.shipped_states()['1/5 of the level']
-    view = task.set_state(key)
-    left = task.screen_left()
+    task.set_state(key)
+    places = task.placements()
+    first = places[0][2] - places[0][1]
     inputs = ClassifierInputs((13, 16), 'mono8', 'maze_codes', 10000)
     classifier = TendencyClassifier(inputs.net_shape, epochs=100, seed=0)
-    for r, c in np.argwhere(view != 1):
-        obs = task.set_state(dataclasses.replace(key, extra_values=[left + c, r + 0.5, 0.0]))
-        classifier.add_episode(inputs.batch([('mono8', lambda o=obs: o)]), bool(c > 7))
+    for _, k, x, y in places:
+        obs = task.set_state(dataclasses.replace(key, extra_values=[x, y, 0.0]))
+        classifier.add_episode(inputs.batch([('mono8', lambda o=obs: o)]), bool(k > 7))
     assert classifier.update().accuracy == 1.0
     atomic_torch_save(dict(classifier.state_dict(), trained_phase=1), run / 'tendency.pt')
     out = subprocess.run([TRL, 'heatmap', str(run), '--at', '1/5 of the level'], capture_output=True, text=True,
@@ -114,9 +116,9 @@ def test_the_mario_heat_map_places_him_on_every_open_tile_of_the_chosen_screen(t
     assert out.returncode == 0, out.stdout + out.stderr
     with open(run / 'heatmap.csv', newline='') as f:
         rows = list(csv.DictReader(f))
-    assert {(float(r['x']), float(r['y'])) for r in rows} == {(left + c, r + 0.5) for r, c in np.argwhere(view != 1)}
-    right = [float(r['hint']) for r in rows if float(r['x']) > left + 7]
-    rest = [float(r['hint']) for r in rows if float(r['x']) <= left + 7]
+    assert {(float(r['x']), float(r['y'])) for r in rows} == {(x, y) for _, _, x, y in places}
+    right = [float(r['hint']) for r in rows if float(r['x']) > first + 7]
+    rest = [float(r['hint']) for r in rows if float(r['x']) <= first + 7]
     assert min(right) > 0.5 and max(rest) < -0.5
     for args, needle in ((['--at', 'castle'], "--at 'castle': one of the shipped states ['start', 'goal'"),
                          (['--grid', 'x=0:5:6'], 'a Mario heat map is every open tile of one screen')):

@@ -53,6 +53,7 @@ def test_a_snapshot_round_trips_as_base64_and_bad_text_is_named():
     mario.step(3)
     state = mario.get_state()
     entry = entry_from_state('jump', state)
+    mario.reset()  # a template with another snapshot: the entry's own must be the one taken
     assert isinstance(entry['snapshot'], str) and state_from_entry(entry, mario.get_state()) == state
     without = state_from_entry({'name': 'k'}, state)  # no snapshot in the entry: the template's
     assert without.snapshot == state.snapshot

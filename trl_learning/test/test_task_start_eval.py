@@ -106,6 +106,22 @@ def test_the_curve_file_marks_and_resume(tmp_path):
     assert not TaskStartCurve(None, 0, 0).on
 
 
+def test_the_progress_column_round_trips_and_an_older_file_keeps_its_columns(tmp_path):
+    path = tmp_path / 'task_start_eval.csv'
+    curve = TaskStartCurve(path, 1000, 5)
+    curve.add(1000, {'episodes': 5, 'successes': 0, 'success_rate': 0.0, 'mean_steps': 60.0, 'mean_progress': 0.25})
+    curve.add(2000, {'episodes': 5, 'successes': 0, 'success_rate': 0.0, 'mean_steps': 60.0})  # none measured
+    [a, b] = read_curve(path)
+    assert a.mean_progress == 0.25 and np.isnan(b.mean_progress)
+    assert path.read_text().splitlines()[2].endswith(',')  # NaN is written as an empty field
+    old = tmp_path / 'old.csv'  # a run folder from before the column: a resume appends rows that fit its header
+    old.write_text(','.join(CURVE_FIELDS[:-1]) + '\n1797000000.000,1000,5,1,0.2000,30.00\n')
+    TaskStartCurve(old, 1000, 5).add(2000, {'episodes': 5, 'successes': 2, 'success_rate': 0.4, 'mean_steps': 20.0,
+                                            'mean_progress': 0.5})
+    rows = [line.split(',') for line in old.read_text().splitlines()]
+    assert {len(r) for r in rows} == {6} and [p.env_steps for p in read_curve(old)] == [1000, 2000]
+
+
 class CorridorFactory:
     """Picklable env factory of A3C.train: every lane gets a corridor where every action moves right, so every
     episode succeeds in 2 steps whatever the policy does: the evaluations' success rate is known, 1."""

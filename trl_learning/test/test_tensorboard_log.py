@@ -25,7 +25,8 @@ def test_episodes_and_task_start_evaluations_are_written_and_read_back(tmp_path)
         run.on_outcome(EpisodeOutcome(0, i, i % 2 == 1, 10 + i, float(i % 2), 0.5 * i, 100 * (i + 1),
                                       wall_time=1000.0 + i, hinted_steps=5, phase_index=2 + i // 2,
                                       policy_loss=0.1 * i, value_loss=0.2, entropy=1.3))
-    run.on_task_start(CurvePoint(1003.0, 400, 10, 7, 0.7, 33.0))
+    run.on_task_start(CurvePoint(1003.0, 400, 10, 7, 0.7, 33.0))  # no progress measure: no progress scalar
+    run.on_task_start(CurvePoint(1004.0, 800, 10, 8, 0.8, 30.0, 0.45))
     run.tensorboard.close()
     got = _scalars(tmp_path / 'tensorboard')
     assert got['episode/success'] == [(100, 0.0), (200, 1.0), (300, 0.0), (400, 1.0)]
@@ -33,7 +34,8 @@ def test_episodes_and_task_start_evaluations_are_written_and_read_back(tmp_path)
     assert got['curriculum/phase'][-1] == (400, 3.0) and got['episode/length'][0] == (100, 10.0)
     assert got['episode/hint_rate'][0][1] == pytest.approx(0.5)
     assert got['loss/policy'][-1][1] == pytest.approx(0.3) and got['loss/entropy'][0][1] == pytest.approx(1.3)
-    assert got['eval/task_start_success'] == [(400, pytest.approx(0.7))]
+    assert got['eval/task_start_success'] == [(400, pytest.approx(0.7)), (800, pytest.approx(0.8))]
+    assert got['eval/task_start_progress'] == [(800, pytest.approx(0.45))]
     assert got['time/env_steps_per_s'][-1] == (400, pytest.approx(100.0))  # 300 steps in 3 s
 
 

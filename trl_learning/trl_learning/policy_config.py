@@ -60,7 +60,8 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     """An extra of the driver's states that tells how far through the task a state is (mario: x). With it, each
     task-start evaluation episode reports (its value at the episode's end - progress_from) / (progress_to -
     progress_from), clipped to [0, 1], and task_start_eval.csv their mean (mean_progress): for Mario the
-    paper's completion degree (Table 2). Empty: off."""
+    paper's completion degree (Table 2), at the episode's end (where he died, or the flagpole). Empty: off. A
+    name the driver's states lack stops the run at the first evaluation, naming it."""
     progress_from: float = 0.0
     """The progress extra's value at the task start (mario: 2.5 tiles, 1-1's start)."""
     progress_to: float = 1.0

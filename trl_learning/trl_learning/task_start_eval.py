@@ -151,11 +151,16 @@ class TaskStartCurve:
 
     def _append(self, p: CurvePoint) -> None:
         new = not self.path.exists() or self.path.stat().st_size == 0
+        # a resumed run's file from before mean_progress keeps its own columns, so every row fits its header
+        fields = CURVE_FIELDS if new else self.path.read_text().split('\n', 1)[0].strip().split(',')
+        values = {'wall_time': f'{p.wall_time:.3f}', 'env_steps': p.env_steps, 'episodes': p.episodes,
+                  'successes': p.successes, 'success_rate': f'{p.success_rate:.4f}',
+                  'mean_steps': f'{p.mean_steps:.2f}',
+                  'mean_progress': '' if np.isnan(p.mean_progress) else f'{p.mean_progress:.4f}'}
         with open(self.path, 'a', newline='') as f:
             writer = csv.writer(f)
             if new:
                 writer.writerow(CURVE_FIELDS)
-            writer.writerow([f'{p.wall_time:.3f}', p.env_steps, p.episodes, p.successes, f'{p.success_rate:.4f}',
-                             f'{p.mean_steps:.2f}', '' if np.isnan(p.mean_progress) else f'{p.mean_progress:.4f}'])
+            writer.writerow([values.get(name, '') for name in fields])
             f.flush()
             os.fsync(f.fileno())

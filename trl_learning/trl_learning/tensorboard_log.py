@@ -50,6 +50,8 @@ class TensorBoardLog:
         """One task-start evaluation (trl_learning.task_start_eval.CurvePoint)."""
         self.writer.add_scalar('eval/task_start_success', point.success_rate, point.env_steps)
         self.writer.add_scalar('eval/task_start_mean_steps', point.mean_steps, point.env_steps)
+        if point.mean_progress == point.mean_progress:  # not NaN: the task measures progress (Mario's completion)
+            self.writer.add_scalar('eval/task_start_progress', point.mean_progress, point.env_steps)
 
     def close(self) -> None:
         self.writer.flush()

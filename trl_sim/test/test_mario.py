@@ -184,8 +184,8 @@ def test_other_levels_boot_by_name():
 
 def test_set_state_moves_mario_on_the_snapshots_screen_and_refuses_where_he_cannot_be(task):
     """The heat map's sweep: x, y that differ from the snapshot's place Mario there (the view shows him there,
-    get_state reports it, the game goes on from it); off the screen, inside a solid tile or between pixels:
-    refused, nothing changed."""
+    get_state reports it, the game goes on from it); off the screen, overlapping a solid tile (8 px under the
+    ground) or between pixels: refused, nothing changed."""
     task.reset()
     start = task.get_state()
     obs = task.set_state(dataclasses.replace(start, extra_values=[7.0, 6.5, 0.0]))
@@ -195,7 +195,8 @@ def test_set_state_moves_mario_on_the_snapshots_screen_and_refuses_where_he_cann
     assert task.position()[1] > 6.5 and not falls[-1].terminated  # he falls from there, the game runs on
     view = task.observe()
     before = task.get_state()
-    for x, y, needle in [(20.0, 10.5, r"off the snapshot's screen \(x 0 .. 15"), (3.0, 11.5, 'inside a solid tile'),
+    for x, y, needle in [(20.0, 10.5, r"off the snapshot's screen \(x 0 .. 15"),
+                         (3.0, 11.5, 'would overlap a solid tile'),
                          (6.03, 10.0, 'whole pixels'), (5.0, -2.0, "off the snapshot's screen")]:
         with pytest.raises(ValueError, match=needle):
             task.set_state(dataclasses.replace(start, extra_values=[x, y, 0.0]))
@@ -209,3 +210,31 @@ def test_each_action_is_held_for_four_frames(task):
         counts.append(task.nes[0x0009])  # the game's frame counter
         task.step(1)
     assert [(b - a) % 256 for a, b in zip(counts, counts[1:])] == [mario.FRAME_SKIP] * 4 == [4] * 4
+
+
+def test_placements_cover_the_screens_open_tiles_and_each_is_taken(task):
+    """Mario.placements on the start screen: open tiles of the view only, never the ground rows; each is where
+    set_state puts him (the view shows him at that row and column), the task start's standing place among them."""
+    task.reset()
+    start = task.get_state()
+    view = task.observe()
+    places = task.placements()
+    assert (10, 2, 2.0, 11.0) in places  # where Mario starts (x 2.5 rounds to the tile column 2)
+    assert all(view[r, k] != SOLID for r, k, _, _ in places) and not any(r >= 11 for r, _, _, _ in places)
+    for r, k, x, y in places[::7]:
+        obs = task.set_state(dataclasses.replace(start, extra_values=[x, y, 0.0]))
+        assert tuple(np.argwhere(obs == MARIO)[0]) == (r, k) and task.position() == (x, y)
+
+
+def test_an_episodes_start_gets_the_levels_full_time_and_a_mid_episode_state_keeps_its_own(task):
+    task.reset()
+    full = task._timer()  # the shipped start's
+    goal = shipped_goal(task)  # made late in a play-through: its snapshot's timer has run down
+    task.set_state(goal)
+    assert task._timer() == full >= 399
+    _run(task, [1] * 40)
+    mid = task.get_state()
+    left = task._timer()
+    assert left < full
+    task.set_state(mid)  # steps > 0: the snapshot's own time
+    assert task._timer() == left and task.get_state() == mid

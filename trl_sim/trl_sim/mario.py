@@ -134,6 +134,7 @@ class Mario(Task):
             self._start = self._payload(shipped.snapshot)
         self.nes.load(self._start)
         self.start_x = self.x_pixels()
+        self._start_timer = tuple(self.nes[RAM_TIMER + i] for i in range(3))
         self.steps = 0
         self.rng = np.random.default_rng()
 
@@ -282,8 +283,13 @@ class Mario(Task):
     def set_state(self, state: TaskState) -> np.ndarray:
         """Load the state's snapshot; where its extras x or y differ from where the snapshot has Mario, move him
         there (the tendency heat map's sweep, as a Maze's set_state places its agent): within the snapshot's
-        screen, in whole pixels (1/16 tile), not into a solid tile, his speed zeroed; else ValueError and
-        nothing changes. The numbers of the state set are then the ones get_state reports."""
+        screen, in whole pixels (1/16 tile), touching no solid tile, his speed zeroed; else ValueError and
+        nothing changes. The numbers of the state set are then the ones get_state reports.
+
+        A state with steps = 0 (an episode's start: the curriculum zeroes the counter of every start state it
+        hands out) gets the level's full time back (the shipped task start's timer): the timer is not among the
+        named values, and would otherwise run down from phase to phase of the curriculum's walks until starts
+        far from the flag could not reach it in time. A mid-episode state (steps > 0) keeps its own."""
         state.check_shape()
         if state.joint_names or state.object_names:
             raise ValueError(f'state: mario has no joints or objects; got joints {quote(state.joint_names)}, '
@@ -304,29 +310,57 @@ class Mario(Task):
             except ValueError:
                 self.nes.load(before)  # nothing changes on a refusal
                 raise
+        if int(steps) == 0:
+            self._refill_timer()
         self.steps = int(steps)
         return self.observe()
 
+    def _solid(self, px: int, row: int) -> bool:
+        """Is the level tile holding level pixel column `px` in metatile row `row` solid (on the loaded pages)?"""
+        return bool(self.nes[RAM_TILES + ((px // 256) % 2) * ROWS * COLS + row * COLS + (px % 256) // TILE])
+
+    def _body_clear(self, px: int, py: int) -> bool:
+        """Does Mario's 16 x 16 body at (px, py) (RAM coordinates: his y is 16 px below the metatile rows' top)
+        touch no solid tile?"""
+        rows = {r for r in ((py - TILE) // TILE, (py - 1) // TILE) if 0 <= r < ROWS}
+        return not any(self._solid(x, r) for x in (px, px + TILE - 1) for r in rows)
+
     def _place(self, x: float, y: float) -> None:
         """Move Mario to (x, y) tiles on the loaded snapshot's screen (RAM writes; the game takes them on its
-        next frame)."""
+        next frame). Standing on metatile row r + 1 is y = r + 1 (the task start: y = 11, view row 10)."""
         px, py = x * TILE, y * TILE
         if px != int(px) or py != int(py):
             raise ValueError(f'state: x = {quote(x, 40)}, y = {quote(y, 40)} tiles: Mario moves in whole pixels '
                              '(multiples of 1/16 tile)')
         px, py = int(px), int(py)
         left = self.nes[RAM_SCREEN_PAGE] * 256 + self.nes[RAM_SCREEN_X]
-        if not (left <= px <= left + (COLS - 1) * TILE and 0 <= py <= (ROWS - 1) * TILE + TILE // 2):
+        if not (left <= px <= left + (COLS - 1) * TILE and TILE <= py <= ROWS * TILE):
             raise ValueError(f'state: x = {quote(x, 40)}, y = {quote(y, 40)} tiles is off the snapshot\'s screen '
-                             f'(x {left / TILE:g} .. {left / TILE + COLS - 1:g}, y 0 .. {ROWS - 0.5:g} tiles)')
-        column = px + TILE // 2
-        tile = RAM_TILES + ((column // 256) % 2) * ROWS * COLS + (py + TILE // 2 - TILE) // TILE * COLS \
-            + (column % 256) // TILE
-        if py + TILE // 2 >= TILE and self.nes[tile]:
-            raise ValueError(f'state: x = {x:g}, y = {y:g} tiles is inside a solid tile')
+                             f'(x {left / TILE:g} .. {left / TILE + COLS - 1:g}, y 1 .. {ROWS} tiles)')
+        if not self._body_clear(px, py):
+            raise ValueError(f'state: x = {x:g}, y = {y:g} tiles: Mario would overlap a solid tile')
         self.nes[RAM_X_PAGE], self.nes[RAM_X], self.nes[RAM_Y] = px // 256, px % 256, py
         self.nes[RAM_Y_VIEWPORT] = 1
         self.nes[RAM_X_SPEED] = self.nes[RAM_Y_SPEED] = 0
+
+    def placements(self):
+        """Where _place can put Mario on the current screen, one per open tile: (view row, index, x, y) with x
+        the level tile columns that fit on the screen whole (ceil of its left edge, on), y = row + 1 (standing
+        on the row below), his body touching no solid tile (the Mario heat map's cells, trl_tools.heatmap)."""
+        left = self.nes[RAM_SCREEN_PAGE] * 256 + self.nes[RAM_SCREEN_X]
+        first = -(-left // TILE)
+        out = []
+        for k in range(COLS):
+            px = (first + k) * TILE
+            if px > left + (COLS - 1) * TILE:
+                break
+            for row in range(ROWS):
+                if self._body_clear(px, TILE * row + TILE):
+                    out.append((row, k, float(first + k), float(row + 1)))
+        return out
+
+    def _refill_timer(self) -> None:
+        self.nes[RAM_TIMER], self.nes[RAM_TIMER + 1], self.nes[RAM_TIMER + 2] = self._start_timer
 
 
 def make(seed=None, max_steps=None, level: str = '1-1') -> Mario:

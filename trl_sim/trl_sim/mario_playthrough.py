@@ -57,24 +57,51 @@ def _safe(task: Mario) -> bool:
 
 def goal_and_keyframes(task: Mario, trail: List[TaskState], keyframes: int = 4,
                        goal_tiles_before_flag: float = 3.0) -> List[Tuple[str, TaskState]]:
-    """The states file of a level: 'goal', the last safe point at least `goal_tiles_before_flag` tiles before
-    the flagpole from which hopping right reaches it (the flagpole itself is a cut-scene: no walk starts
-    there), and `keyframes` safe points at k / (keyframes + 1) of the level's length (the first at or past it)."""
+    """The states file of a level: 'goal', the last safe point on the ground at least `goal_tiles_before_flag`
+    tiles before the flagpole from which hopping right reaches it (the flagpole itself is a cut-scene: no walk
+    starts there), and `keyframes` at k / (keyframes + 1) of the level's length: where Mario lands walking right
+    from the first safe point at or past it (the next one if he dies)."""
     flag = FLAG_X[task.level] / TILE
     goal = None
     for state in reversed(trail):
-        if state.extra_values[0] <= flag - goal_tiles_before_flag and _hops_to_flag(task, state):
+        if state.extra_values[0] <= flag - goal_tiles_before_flag and _grounded(task, state) \
+                and _hops_to_flag(task, state):
             goal = state
             break
     if goal is None:
-        raise RuntimeError(f'mario {task.level}: no safe point of the play-through hops to the flagpole')
+        raise RuntimeError(f'mario {task.level}: no safe point on the ground of the play-through hops to the '
+                           'flagpole')
     start = trail[0].extra_values[0]
     out = [('goal', goal)]
     for k in range(1, keyframes + 1):
         target = start + k * (flag - start) / (keyframes + 1)
-        state = next(s for s in trail if s.extra_values[0] >= target)
+        landed = (_landed(task, s) for s in trail if s.extra_values[0] >= target)
+        state = next((s for s in landed if s is not None), None)
+        if state is None:
+            raise RuntimeError(f'mario {task.level}: no safe point past {target:.1f} tiles lands alive')
         out.append((f'{k}/{keyframes + 1} of the level', state))
     return out
+
+
+def _landed(task: Mario, state: TaskState, budget: int = 30):
+    """Where Mario first stands on the ground walking right from `state` (steps 0), or None if he dies first."""
+    task.set_state(state)
+    for _ in range(budget):
+        if _grounded(task, None):
+            task.steps = 0
+            return task.get_state()
+        if task.step(RIGHT).terminated:
+            return None
+    return None
+
+
+def _grounded(task: Mario, state) -> bool:
+    """Standing on the ground, on the screen (a start state whose view shows Mario, not one mid-jump); `state`
+    None: as the task is now."""
+    from trl_sim.mario import RAM_FLOAT_STATE, RAM_Y_VIEWPORT
+    if state is not None:
+        task.set_state(state)
+    return task.nes[RAM_FLOAT_STATE] == 0 and task.nes[RAM_Y_VIEWPORT] == 1
 
 
 # Hopping right: JR held 6 steps (a full jump), then R 2 steps (A released, so that the next J jumps again).

@@ -7,8 +7,9 @@ Grids:
 - conveyance: the crane over its rails (crane_x, crane_y, `n` x `n` points) at one height (crane_z, default the
   task start's), in two panels: the gripper open and closed (fingers and `grip` set alike; the crane's target is
   where the crane is, so the state is at rest);
-- mario (Fig. 5): Mario on every tile of one screen that is not solid (`--at NAME`: the shipped state whose
-  screen, default the level's start), the rest of the game as in that state;
+- mario (Fig. 5): Mario on every open tile of one screen (`--at NAME`: the shipped state whose screen, default
+  the level's start; trl_sim.mario's placements: his body touching no solid tile), the rest of the game as in
+  that state;
 - any MuJoCo task: one or two joint axes, NAME=LO:HI:N each (`--grid`), other joints as at the task start, and
   NAME=VALUE fixes (`--fix`, joints or extras). A value outside a joint's range (or a cell outside the maze) is
   refused, naming the bound.
@@ -24,7 +25,6 @@ import numpy as np
 from trl_common.task_types import TaskState
 
 FREE = 0  # trl_sim.maze's free cell code
-MARIO_SOLID = 1  # trl_sim.mario's solid tile code
 
 
 @dataclasses.dataclass
@@ -87,15 +87,17 @@ def maze_panel(grid: np.ndarray, template: TaskState) -> Panel:
                  states, cells)
 
 
-def mario_panel(view: np.ndarray, left: float, template: TaskState, title: str) -> Panel:
-    """Paper Fig. 5: Mario placed on every tile of the template's screen that is not solid (`view`: its 13 x 16
-    codes, 1 = solid; `left`: the screen's left edge in level tiles), the rest of the game as in the template;
-    x in level tiles (the tile's left edge), y = row + 0.5 tiles (trl_sim.mario's placement)."""
-    n_rows, n_cols = view.shape
-    cells = [(int(r), int(c)) for r, c in np.argwhere(view != MARIO_SOLID)]
-    states = [_with(template, {'x': left + c, 'y': r + 0.5, 'steps': 0.0}) for r, c in cells]
-    return Panel(title, [Axis('x', left, left + n_cols - 1, n_cols), Axis('y', 0.5, n_rows - 0.5, n_rows)],
-                 states, cells)
+def mario_panel(placements: Sequence[Tuple[int, int, float, float]], template: TaskState, title: str) -> Panel:
+    """Paper Fig. 5: Mario placed on every open tile of one screen (`placements`: trl_sim.mario's
+    Mario.placements(), (view row, column index, x, y) in tiles), the rest of the game as in `template`; x in
+    level tiles, y = the row he stands on (from the screen's top)."""
+    if not placements:
+        raise ValueError('mario heat map: no open tile on the screen')
+    cells = [(int(r), int(k)) for r, k, _, _ in placements]
+    first = min(x - k for _, k, x, _ in placements)
+    n_cols = max(k for _, k, _, _ in placements) + 1
+    states = [_with(template, {'x': x, 'y': y, 'steps': 0.0}) for _, _, x, y in placements]
+    return Panel(title, [Axis('x', first, first + n_cols - 1, n_cols), Axis('y', 1.0, 13.0, 13)], states, cells)
 
 
 def joint_ranges(model) -> Dict[str, Tuple[float, float]]:

@@ -530,8 +530,9 @@ def evaluate(run: str, episodes: Optional[int] = None) -> int:
     if result is None:
         return 1
     _print(f'trl eval: {cfg.name}: success rate {100 * result["success_rate"]:.0f} % '
-           f'({result["successes"]}/{result["episodes"]} episodes from the task start), '
-           f'policy trained for {result["env_steps_trained"]:,} env steps')
+           f'({result["successes"]}/{result["episodes"]} episodes from the task start'
+           + (f', mean completion {100 * result["mean_progress"]:.0f} %' if 'mean_progress' in result else '')
+           + f'), policy trained for {result["env_steps_trained"]:,} env steps')
     return 0
 
 

@@ -33,8 +33,7 @@ def _panels(cfg, grid: List[str], fix: List[str], n: int, height: Optional[float
         if name not in states:
             raise ValueError(f'--at {name!r}: one of the shipped states {list(states)}')
         task.set_state(states[name])
-        return task, [heatmap.mario_panel(task.observe(), task.screen_left(), task.get_state(),
-                                          f'{task.level}: the screen of {name}')]
+        return task, [heatmap.mario_panel(task.placements(), task.get_state(), f'{task.level}: the screen of {name}')]
     if at is not None:
         raise ValueError(f'--at: picks the screen of a Mario heat map; {task.name} has none')
     if hasattr(task, 'grid'):  # a maze
