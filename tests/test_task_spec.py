@@ -57,6 +57,9 @@ def test_sim_node_latches_its_tasks_spec(sim):
     ('policy_node', ['-p', 'sim_node_format:=/ts/w{worker}/sim_node', '-p', "curriculum:=''",
                      '-p', 'max_episode_steps:=100'],
      'parameter max_episode_steps = 100, but the task maze7 of /ts/w0/sim_node/task_spec has max_steps = 77'),
+    ('policy_node', ['-p', 'sim_node_format:=/ts/w{worker}/sim_node', '-p', "curriculum:=''", '-p', 'a3c.workers:=1',
+                     '-p', 'progress_extra:=distance', '-p', 'progress_to:=10.0'],
+     "parameter progress_extra = 'distance': not an extra of /ts/w0/sim_node's states ['row', 'col', 'steps']"),
 ])
 def test_a_node_that_cannot_serve_the_drivers_task_refuses_to_start_naming_the_field(sim, tmp_path, node, params,
                                                                                      needle):

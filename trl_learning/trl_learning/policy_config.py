@@ -61,7 +61,7 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     task-start evaluation episode reports (its value at the episode's end - progress_from) / (progress_to -
     progress_from), clipped to [0, 1], and task_start_eval.csv their mean (mean_progress): for Mario the
     paper's completion degree (Table 2), at the episode's end (where he died, or the flagpole). Empty: off. A
-    name the driver's states lack stops the run at the first evaluation, naming it."""
+    name the driver's states lack is refused at start (exit 2, naming it)."""
     progress_from: float = 0.0
     """The progress extra's value at the task start (mario: 2.5 tiles, 1-1's start)."""
     progress_to: float = 1.0

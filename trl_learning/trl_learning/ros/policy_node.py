@@ -101,6 +101,8 @@ class PolicyNode:
             a3c = self._make_a3c(SimServiceEnv(probe))
             # every lane's driver, before any worker starts; the lanes stepped through their sim node's ~/step_batch
             batched = check_drivers(probe, probe.endpoints, self.a3c_config.workers)
+            if probe.endpoints.progress:  # a progress_extra the driver's states lack: exit 2 now, naming it
+                SimServiceEnv(probe).progress()
         finally:
             probe.close()
         self.run = PolicyRun(a3c, self.run_dir, cfg.variant, cfg.stats_window, self.node.get_logger(),
