@@ -1,11 +1,13 @@
 """Super Mario Bros. through the whole node suite (`trl train`, tests/data/mario_system.yaml): the curriculum
-starts from the shipped goal, the emulator's snapshots travel through the curriculum, policy and sim nodes and
-into curriculum.json, and the task-start curve carries the completion degree (progress_extra x over 1-1)."""
+starts from the shipped goal, the emulator's snapshots travel through the curriculum, policy and sim nodes, and
+the task-start curve carries the completion degree (progress_extra x over 1-1). Not asserted: that phase 1 ends
+within the budget (curriculum.json is written after a phase; under load it may not be)."""
 import csv
 import json
 import subprocess
 
 import pytest
+import yaml
 
 from helpers.ros_proc import REPO
 from helpers.train_run import TRL
@@ -25,8 +27,14 @@ def test_mario_trains_through_the_suite_and_its_curve_has_the_completion_degree(
         rows = list(csv.DictReader(f))
     assert rows and all(0.0 <= float(r['mean_progress']) <= 1.0 for r in rows), rows
     assert any(float(r['mean_progress']) > 0.0 for r in rows)  # Mario walks off his start in sampled episodes
-    curriculum = json.loads((run / 'curriculum.json').read_text())
-    assert all(e.get('snapshot') for e in curriculum['current'])  # the start states keep their snapshots
+    # the curriculum's start states (snapshots) reached the sim node: phase 1's states lie near the shipped goal,
+    # and its episodes were played from them (a state without its snapshot is refused, and the run would fail)
+    goal_x = yaml.safe_load((run / 'goal.yaml').read_text())[0]['extras']['x']
+    with open(run / 'phase_states.csv', newline='') as f:
+        starts = [r for r in csv.DictReader(f) if r['phase_index'] == '1']
+    assert starts and all(abs(float(r['x']) - goal_x) < 4 for r in starts)
+    with open(run / 'metrics.csv', newline='') as f:
+        assert any(r['phase_index'] == '1' and r['start_id'] != '0' for r in csv.DictReader(f))
     final = json.loads((run / 'eval.json').read_text())
     assert 0.0 <= final['mean_progress'] <= 1.0
     assert f'(mean completion {100 * final["mean_progress"]:.0f} %)' in out.stdout
