@@ -44,11 +44,11 @@ def _cell(values, spec):
 @pytest.mark.timeout(1200)  # four trainings through the node suite: minutes, more under load
 def test_an_experiment_writes_every_file_its_table_agrees_with_the_run_folders_and_it_resumes(tmp_path):
     out = _trl('experiment', 'ablation', '--tasks', CONFIG, '--seeds', 2, '--variants', 'trl', 'plain_a3c',
-               '--budget-steps', 800, '--results', tmp_path)
+               '--budget-steps', 1200, '--results', tmp_path)
     assert out.returncode == 0, out.stdout[-3000:] + out.stderr[-2000:]
     results = tmp_path / 'ablation'
     plan = json.loads((results / 'experiment.json').read_text())
-    assert plan['seeds'] == [0, 1] and plan['variants'] == ['trl', 'plain_a3c'] and plan['budget_steps'] == 800
+    assert plan['seeds'] == [0, 1] and plan['variants'] == ['trl', 'plain_a3c'] and plan['budget_steps'] == 1200
     rows = _rows(results / 'runs.csv')
     assert [(r['variant'], int(r['seed'])) for r in rows] == RUNS
     assert set(rows[0]) >= {'experiment', 'task', 'variant', 'seed', 'steps_to_80', 'final_success', 'wall_s'}
