@@ -267,10 +267,6 @@ class Mario(Task):
         """name -> TaskState of the level's states file: 'start', 'goal' and the keyframes."""
         return dict(_shipped_all(self))
 
-    def screen_left(self) -> float:
-        """The screen's left edge in level tiles (the view's column 0)."""
-        return (self.nes[RAM_SCREEN_PAGE] * 256 + self.nes[RAM_SCREEN_X]) / TILE
-
     def position(self) -> Tuple[float, float]:
         """Mario's (x, y) in tiles: from the level's left edge, from the screen's top (below it when > 15)."""
         return self.x_pixels() / TILE, ((self.nes[RAM_Y_VIEWPORT] - 1) * 256 + self.nes[RAM_Y]) / TILE
