@@ -127,3 +127,29 @@ def test_a_corrupt_resume_file_is_named(tmp_path):
     lines = [line for line in out.stderr.splitlines() if line.strip()]
     assert out.returncode == 1 and len(lines) == 1, out.stderr
     assert '/trl/worker0/sim_node/task_spec: no task spec within 2.0 s' in lines[0], out.stderr
+
+
+def test_a_demonstration_state_the_driver_refuses_stops_the_policy_node_naming_it(tmp_path):
+    """A baseline's demonstration is placed on the driver at the policy node's start: a state the sim node
+    refuses (a wall cell of the maze) ends the node with exit 2 and one line naming the file and the state,
+    before any worker starts."""
+    from trl_sim.maze import demonstration
+    maze = make_task('maze7', seed=3)
+    wall = next((r, c) for r in range(7) for c in range(7) if maze.grid[r, c] != 0)
+    folder = tmp_path / 'demonstrations'
+    save_states(folder / '0.yaml', demonstration(maze)[:3] + [('into the wall', maze.cell_state(*wall))])
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-r', '__ns:=/dn/worker0'],
+                        tmp_path / 'sim.log')
+    try:
+        out = subprocess.run([POLICY, '--ros-args', '-r', '__ns:=/dn',
+                              '-p', 'sim_node_format:=/dn/worker{worker}/sim_node',
+                              '-p', 'a3c.workers:=1', '-p', "curriculum:=''", '-p', 'variant:=plain',
+                              '-p', 'baseline:=data_efficient', '-p', f'demonstration_dir:={folder}',
+                              '-p', f'run_dir:={tmp_path / "run"}'], capture_output=True, text=True, timeout=90)
+    finally:
+        stop_process(sim)
+    lines = [line for line in out.stderr.splitlines() if line.strip()]
+    assert out.returncode == 2 and len(lines) == 1, out.stdout + out.stderr
+    assert f'{folder / "0.yaml"}: demonstration state 3 (into the wall): refused by /dn/worker0/sim_node' in lines[0]
+    assert f'cell [{wall[0]}, {wall[1]}] is a wall' in lines[0]
+    assert not (tmp_path / 'run' / 'metrics.csv').exists()

@@ -210,9 +210,9 @@ def test_the_kernel_gets_the_networks_frames_only_when_it_takes_the_same_encodin
     given = []
     shape = HybridReward.shape
 
-    def spy(self, obs, task, kernel_inputs=None, hints=None):
+    def spy(self, obs, task, kernel_inputs=None, hints=None, terminated=False):
         given.append(kernel_inputs)
-        return shape(self, obs, task, kernel_inputs, hints)
+        return shape(self, obs, task, kernel_inputs, hints, terminated)
     monkeypatch.setattr(HybridReward, 'shape', spy)
     [w] = _lanes(1)
     w.shaper = HybridReward(TRLConfig(variant='rcg'), 50, observation_encoding=encoding)

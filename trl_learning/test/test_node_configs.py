@@ -1,5 +1,7 @@
 """The learner's node configurations checked without ROS: each refusal names the parameter and what it needs (the
 nodes turn these into a one-line exit 2; tests/ starts a few nodes to show that end to end)."""
+import re
+
 import pytest
 
 from trl_common.task_types import TaskSpec
@@ -39,9 +41,19 @@ def test_curriculum_config_refusals(tmp_path, fields, needle):
     ({'sim_node_format': '/robot{robot}/driver'}, 'placeholders are {worker}, {env} and {lane} only'),
     ({'mode': 'eval'}, 'parameter run_dir: mode eval needs'),
     ({'tendency_scale': -1.0}, 'parameter tendency_scale'),
+    ({'baseline': 'icm'}, "parameter baseline = 'icm': '' or one of"),
+    ({'demonstration_dir': 'demo'}, "parameter demonstration_dir = 'demo': only the baselines"),
+    ({'baseline': 'pbrs_demo', 'demonstration_dir': 'demo'}, "no curriculum (curriculum empty, variant plain), got"),
+    ({'baseline': 'pbrs_demo', 'curriculum': '', 'variant': 'plain'}, 'parameter demonstration_dir: baseline'),
+    ({'baseline': 'data_efficient', 'curriculum': '', 'variant': 'plain', 'demonstration_dir': 'd',
+      'demo_task_start_share': 1.5}, 'parameter demo_task_start_share = 1.5: must be in [0, 1]'),
+    ({'baseline': 'pbrs_demo', 'curriculum': '', 'variant': 'plain', 'demonstration_dir': 'd', 'pbrs_sigma': 0.0},
+     'parameter pbrs_sigma = 0.0: must be > 0'),
+    ({'baseline': 'pbrs_demo', 'curriculum': '', 'variant': 'plain', 'demonstration_dir': 'd', 'pbrs_scale': -1.0},
+     'parameter pbrs_scale = -1.0: must be >= 0'),
 ])
 def test_policy_config_refusals(fields, needle):
-    with pytest.raises(ValueError, match=needle.replace('{', r'\{').replace('}', r'\}')):
+    with pytest.raises(ValueError, match=re.escape(needle)):
         PolicyNodeConfig(**fields).validate()
     assert PolicyNodeConfig().validate().endpoints().tendency == '/trl/tendency_node'
     assert PolicyNodeConfig(variant='rcg').validate().endpoints().tendency == ''  # rcg gets no hints

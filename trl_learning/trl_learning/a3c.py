@@ -326,7 +326,8 @@ class Worker:
             return task
         encoded = torch.cat(r.next_inputs).numpy() if self._kernel_shares_encoding() else None
         # one hint batch per rollout
-        terms = self.shaper.shape(np.stack(r.next_observations), task, encoded, hints=hints)
+        terms = self.shaper.shape(np.stack(r.next_observations), task, encoded, hints=hints,
+                                  terminated=r.terminated)
         if self.shaper.hint_fn is not None:
             self.episode_hinted += int((~terms.revisited).sum())
         return terms.total

@@ -62,10 +62,13 @@ class HybridReward:
         elif first_observation is not None:
             self.detector.observe(self._kernel_input(first_observation))
 
-    def shape(self, next_observations, task_rewards, kernel_inputs=None, hints=None) -> RewardTerms:
+    def shape(self, next_observations, task_rewards, kernel_inputs=None, hints=None,
+              terminated: bool = False) -> RewardTerms:
         """Terms for a rollout segment: next_observations[t] is the state reached by step t; `kernel_inputs`,
         if given, the same frames already encoded with this shaper's encoding; `hints`, if given, hint_fn's
-        answer for next_observations, fetched by the caller (with other lanes' in one call)."""
+        answer for next_observations, fetched by the caller (with other lanes' in one call). `terminated` (the
+        segment ends in a terminal state) changes nothing here: Eq. 3's tendency term is of the state reached,
+        terminal or not (the shapers' common signature: PBRS's potential is 0 there)."""
         task = np.asarray(task_rewards, dtype=np.float64)
         obs = np.asarray(next_observations)
         if len(obs) != len(task) or (kernel_inputs is not None and len(kernel_inputs) != len(task)):

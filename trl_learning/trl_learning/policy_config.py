@@ -68,6 +68,24 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     """The progress extra's value at the goal (mario: 197.5625 tiles, 1-1's flagpole)."""
     stats_window: int = 50
     """Episodes in the success-rate window of ~/stats."""
+    baseline: str = ''
+    """'' (the variant's learner), or a learning-from-demonstration baseline of the paper's Fig. 6, with no
+    curriculum (curriculum empty, variant plain; trl_learning.demonstrations): 'data_efficient' (each episode
+    starts at a demonstration state drawn uniformly, or at the task start with probability
+    demo_task_start_share; Popov et al. 2017) or 'pbrs_demo' (every episode from the task start, reward r_f +
+    gamma Phi(s') - Phi(s) from the demonstration; Brys et al. 2015). Both need demonstration_dir."""
+    demonstration_dir: str = ''
+    """Folder of the demonstration: <k>.yaml (trl_common.state_files), trajectory k, its states in order (`trl
+    train` writes it into the run folder). Each state is placed on lane 0's driver at the start; one it refuses
+    stops the node (exit 2, naming the file and the state)."""
+    demo_task_start_share: float = 0.1
+    """data_efficient: the share of episodes that start at the task start, not on the demonstration (our
+    choice; Popov et al. give none for their uniform variant)."""
+    pbrs_scale: float = 1.0
+    """pbrs_demo: Phi's largest value, at the demonstration's last state (the task reward r_f is 1): our choice."""
+    pbrs_sigma: float = 1.0
+    """pbrs_demo: width of Phi's Gaussian on the observation as the network sees it (one maze cell that differs
+    adds 2 to ||x - x_d||^2); 1 is Brys et al.'s Sigma = I."""
     tendency_scale: float = 1e-3
     revisit_threshold: float = 0.9
     revisit_window_fraction: float = 0.2
@@ -103,7 +121,30 @@ class PolicyNodeConfig(DriverTimeoutParameters):
         if self.mode == 'eval' and not self.run_dir:
             raise ValueError('parameter run_dir: mode eval needs the run folder holding policy.pt')
         self.trl_config()  # the reward constants, checked by TRLConfig
+        self._check_baseline()
         return self
+
+    def _check_baseline(self) -> None:
+        from trl_learning.demonstrations import BASELINES
+        if self.baseline not in ('',) + BASELINES:
+            raise ValueError(f"parameter baseline = {self.baseline!r}: '' or one of {list(BASELINES)}")
+        if not self.baseline:
+            if self.demonstration_dir:
+                raise ValueError(f'parameter demonstration_dir = {self.demonstration_dir!r}: only the baselines '
+                                 f'{list(BASELINES)} use a demonstration (parameter baseline)')
+            return
+        if self.mode == 'train' and (self.curriculum or self.variant != 'plain'):
+            raise ValueError(f'parameter baseline = {self.baseline!r}: no curriculum (curriculum empty, variant '
+                             f'plain), got curriculum {self.curriculum!r}, variant {self.variant!r}')
+        if self.mode == 'train' and not self.demonstration_dir:
+            raise ValueError(f'parameter demonstration_dir: baseline {self.baseline!r} needs a demonstration (a '
+                             f'folder of state files, one trajectory each)')
+        if not 0.0 <= self.demo_task_start_share <= 1.0:
+            raise ValueError(f'parameter demo_task_start_share = {self.demo_task_start_share}: must be in [0, 1]')
+        if not self.pbrs_sigma > 0:
+            raise ValueError(f'parameter pbrs_sigma = {self.pbrs_sigma}: must be > 0')
+        if not self.pbrs_scale >= 0:
+            raise ValueError(f'parameter pbrs_scale = {self.pbrs_scale}: must be >= 0')
 
     def trl_config(self) -> TRLConfig:
         try:

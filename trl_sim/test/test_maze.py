@@ -221,3 +221,40 @@ def test_path_keyframes_refuse_a_count_the_path_cannot_hold():
         path_keyframes(Maze(7), 0)
     with pytest.raises(ValueError, match='too short for 40 keyframes'):
         path_keyframes(Maze(7), 40)
+
+
+def _walk_cells(named):
+    return [tuple(int(v) for v in s.extra_values[:2]) for _, s in named]
+
+
+@pytest.mark.parametrize('n,seed', [(11, 1), (40, None)])
+def test_demonstrations_walk_from_the_start_to_the_exit_one_move_at_a_time(n, seed):
+    """The demonstrations experiment's trajectories (trl_sim.maze.demonstration): the reasonable one is the
+    solver's path; the unreasonable one also passes every detour cell, and neither passes the exit before its
+    end (a demonstrator at the exit is done)."""
+    from trl_sim.maze import demonstration, misleading_keyframes
+    maze = Maze(n, layout_seed=seed)
+    detours = _walk_cells(misleading_keyframes(maze, 2, before_exit=True))
+    for named, trips in ((demonstration(maze), []), (demonstration(maze, detours), detours)):
+        walk = _walk_cells(named)
+        assert walk[0] == maze.start and walk[-1] == maze.exit and maze.exit not in walk[:-1]
+        for a, b in zip(walk[:-1], walk[1:]):
+            assert abs(a[0] - b[0]) + abs(a[1] - b[1]) == 1 and maze.grid[b] == FREE
+        assert all(cell in walk for cell in trips)
+        assert all(s.extra_values[2] == 0 for _, s in named)
+    assert len(demonstration(maze)) == len(solve(maze)) + 1
+    # each side trip goes there and back: the unreasonable walk is longer by twice each trip's length
+    assert len(demonstration(maze, detours)) > len(demonstration(maze))
+
+
+def test_a_detour_the_walk_cannot_reach_before_the_exit_is_refused():
+    from trl_sim.maze import demonstration, misleading_keyframes
+    maze = Maze(11, layout_seed=1)  # maze11: its farthest dead ends lie beyond the exit
+    beyond = _walk_cells(misleading_keyframes(maze, 1))[0]
+    with pytest.raises(ValueError, match=rf'detour cell \[{beyond[0]}, {beyond[1]}\] is not a free cell a walk'):
+        demonstration(maze, [beyond])
+    wall = next((r, c) for r in range(11) for c in range(11) if maze.grid[r, c] == WALL)
+    with pytest.raises(ValueError, match='is not a free cell'):
+        demonstration(maze, [wall])
+    before = _walk_cells(misleading_keyframes(maze, 2, before_exit=True))
+    assert beyond not in before and all(cell in _walk_cells(demonstration(maze, before)) for cell in before)

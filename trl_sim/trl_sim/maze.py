@@ -282,23 +282,21 @@ def path_keyframes(maze: Maze, count: int) -> list:
     return out
 
 
-def misleading_keyframes(maze: Maze, count: int, min_apart: Optional[int] = None) -> list:
+def misleading_keyframes(maze: Maze, count: int, min_apart: Optional[int] = None, before_exit: bool = False) -> list:
     """`count` misleading keyframes for the keyframes experiment (paper Fig. 6, 10): states on a detour, the free
     cells farthest (in steps through the maze) from the shortest path between the start and the exit, so
     deep in dead ends. Picked greedily, farthest first, each at least `min_apart` cells (Manhattan; default
-    n / 4) from those already picked. Returns [(name, TaskState)] as load_keyframes does; ValueError when the
-    maze has too few such cells."""
-    from collections import deque
+    n / 4) from those already picked. `before_exit`: only cells a walk can reach without passing the exit (a
+    demonstrator's detour, `demonstration`); by default any (maze11's farthest lie beyond its exit). Returns
+    [(name, TaskState)] as load_keyframes does; ValueError when the maze has too few such cells."""
     path = _solution_path(maze)
-    distance = {c: 0 for c in path}
-    queue = deque(path)
-    while queue:  # breadth-first from the whole path at once: each cell's steps to its nearest path cell
-        cell = queue.popleft()
-        for dr, dc in MOVES:
-            nxt = (cell[0] + dr, cell[1] + dc)
-            if 0 <= nxt[0] < maze.n and 0 <= nxt[1] < maze.n and maze.grid[nxt] == FREE and nxt not in distance:
-                distance[nxt] = distance[cell] + 1
-                queue.append(nxt)
+    came = _routes_from_path(maze, path[:-1] if before_exit else path, blocked=maze.exit if before_exit else None)
+    distance = {}
+    for cell in came:  # each cell's steps to its nearest path cell
+        d, c = 0, cell
+        while came[c] is not None:
+            d, c = d + 1, came[c]
+        distance[cell] = d
     apart = max(1, maze.n // 4) if min_apart is None else min_apart
     picked = []
     for cell in sorted((c for c, d in distance.items() if d > 0), key=lambda c: (-distance[c], c)):
@@ -310,3 +308,51 @@ def misleading_keyframes(maze: Maze, count: int, min_apart: Optional[int] = None
         raise ValueError(f'{maze.name}: only {len(picked)} detour cells {apart} apart, {count} asked for')
     return [(f'misleading{i}_row{r}_col{c}_{distance[(r, c)]}_steps_off_path', maze.cell_state(r, c))
             for i, (r, c) in enumerate(picked)]
+
+
+def _routes_from_path(maze: Maze, path: list, blocked=None) -> dict:
+    """Breadth-first from every cell of `path` at once: each free cell -> the cell before it on a shortest
+    route from its nearest path cell (path cells -> None); a route never enters the cell `blocked`."""
+    from collections import deque
+    came = {c: None for c in path}
+    queue = deque(path)
+    while queue:
+        cell = queue.popleft()
+        for dr, dc in MOVES:
+            nxt = (cell[0] + dr, cell[1] + dc)
+            if 0 <= nxt[0] < maze.n and 0 <= nxt[1] < maze.n and maze.grid[nxt] == FREE and nxt not in came \
+                    and nxt != blocked:
+                came[nxt] = cell
+                queue.append(nxt)
+    return came
+
+
+def demonstration(maze: Maze, detours=()) -> list:
+    """A demonstrator's trajectory as task states, one per cell it passes (paper Fig. 6's demonstrations): the
+    shortest path from the start to the exit, or, with `detours` (cells off that path, such as
+    misleading_keyframes' dead ends), the same path with a side trip to each: from the path cell nearest the
+    detour cell, by a shortest route there and back the same way, in the order the path passes those cells (an
+    *unreasonable* demonstration: it visits the detour cells, and its misleading keyframes are states of it).
+    Every state has steps 0 (a start there gets a whole episode). Returns [(name, TaskState)] as
+    load_keyframes does; ValueError for a detour cell that is a wall, outside or unreachable."""
+    path = _solution_path(maze)
+    came = _routes_from_path(maze, path[:-1], blocked=maze.exit)  # a demonstrator at the exit is done
+    trips = {}
+    for cell in (tuple(int(v) for v in d) for d in detours):  # [row, col] each
+        if cell not in came:
+            raise ValueError(f'{maze.name}: detour cell {list(cell)} is not a free cell a walk from the start '
+                             f'reaches before the exit')
+        route = [cell]
+        while came[route[-1]] is not None:
+            route.append(came[route[-1]])
+        branch = route[-1]            # the path cell the side trip leaves from and comes back to
+        out = route[::-1][1:]         # branch -> ... -> cell, without the branch itself
+        trips.setdefault(branch, []).append(out + out[::-1][1:] + [branch])
+    walk = []
+    for cell in path:
+        walk.append(cell)
+        for trip in trips.get(cell, []):
+            walk.extend(trip)
+    kind = f'with {sum(map(len, trips.values()))} detour(s)' if trips else 'shortest path'
+    return [(f'{kind}: step {t} of {len(walk) - 1}, row {r} col {c}', maze.cell_state(r, c))
+            for t, (r, c) in enumerate(walk)]

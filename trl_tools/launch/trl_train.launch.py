@@ -8,7 +8,9 @@ file; namespaces are those of trl_tools.launch_plan. envs:=E: each worker acts f
 node's a3c.envs_per_worker) and its sim node hosts them (-p envs:=E, /trl/worker<w>/sim_node/env<k>).
 drivers:=external starts no sim node: the drivers (robots) are already running where the params file's policy
 node sim_node_format and curriculum node driver say (`trl train CONFIG --drivers external --dry-run` makes such a
-params file, with the goal recorded on the driver). variant:=plain_a3c starts no curriculum or tendency node.
+params file, with the goal recorded on the driver). variant:=plain_a3c, data_efficient or pbrs_demo starts no
+curriculum or tendency node (the two baselines read demonstration_dir from the params file: `trl train --variant
+data_efficient --demonstrations FILE --dry-run` writes it).
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -22,7 +24,8 @@ def _nodes(context):
     variant = LaunchConfiguration('variant').perform(context)
     envs = int(LaunchConfiguration('envs').perform(context))
     external = LaunchConfiguration('drivers').perform(context) == 'external'
-    curriculum = variant != 'plain_a3c'
+    # as trl_tools.launch_plan.NO_CURRICULUM: plain A3C and the learning-from-demonstration baselines
+    curriculum = variant not in ('plain_a3c', 'data_efficient', 'pbrs_demo')
     # one /clock and one TF tree per graph: worker 0's sim node's (as trl_tools.launch_plan does)
     quiet = {'clock': False, 'tf': False}
     nodes = [] if external else [Node(package='trl_sim', executable='sim_node', namespace=f'/trl/worker{w}',
@@ -37,10 +40,11 @@ def _nodes(context):
     if curriculum:
         nodes.append(Node(package='trl_learning', executable='curriculum_node', namespace='/trl',
                           parameters=[params, {'variant': variant}], output='log'))
-    policy = {'variant': 'plain' if variant == 'plain_a3c' else variant, 'a3c.workers': workers,
-              'a3c.envs_per_worker': envs}
+    policy = {'variant': variant if curriculum else 'plain', 'a3c.workers': workers, 'a3c.envs_per_worker': envs}
     if not curriculum:
         policy['curriculum'] = ''
+    if variant in ('data_efficient', 'pbrs_demo'):  # its demonstration_dir from the params file (trl train --dry-run)
+        policy['baseline'] = variant
     nodes.append(Node(package='trl_learning', executable='policy_node', namespace='/trl',
                       parameters=[params, policy], output='screen'))
     return nodes
@@ -51,7 +55,8 @@ def generate_launch_description():
         DeclareLaunchArgument('params_file',
                               description='a resolved params file (<run>/params.session.yaml: absolute paths)'),
         DeclareLaunchArgument('workers', default_value='2', description='A3C workers, one sim node each'),
-        DeclareLaunchArgument('variant', default_value='trl', description='trl, rcg, plain or plain_a3c'),
+        DeclareLaunchArgument('variant', default_value='trl',
+                              description='trl, rcg, plain, plain_a3c, data_efficient or pbrs_demo'),
         DeclareLaunchArgument('drivers', default_value='sim', description='sim (start sim nodes) or external '
                               '(drivers already running)'),
         DeclareLaunchArgument('envs', default_value='1', description='environments per worker (its sim node hosts '

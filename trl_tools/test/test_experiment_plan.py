@@ -78,3 +78,30 @@ def test_the_keyframes_experiments_sets_are_written_to_the_results(tmp_path):
     grasp = experiment.make_plan('keyframes', seeds=1, tasks=['grasp'], budget_steps=200_000)
     with pytest.raises(ValueError, match="task grasp: the keyframes experiment's sets are made for mazes only"):
         experiment.run_config(grasp, 'grasp', exp.variant('keyframes'), 0, tmp_path)
+
+
+def test_the_demonstrations_experiment_feeds_trl_and_the_baselines_the_same_states(tmp_path):
+    """Fig. 6's fairness: TRL's reasonable keyframes are states of the reasonable demonstration (the shortest
+    path), its unreasonable keyframes states of the unreasonable one (the path with side trips to the detour
+    cells, which are the extra keyframes); every variant's config names its file in the results."""
+    exp = experiment.EXPERIMENTS['demonstrations']
+    plan = experiment.make_plan('demonstrations', seeds=1, tasks=['maze11'], budget_steps=200_000)
+    assert plan.variants == ['trl', 'trl_unreasonable', 'data_efficient', 'data_efficient_unreasonable', 'pbrs',
+                             'pbrs_unreasonable']
+    launchers = {v: experiment.run_config(plan, 'maze11', exp.variant(v), 0, tmp_path)['trl_train']
+                 for v in plan.variants}
+    assert launchers['trl']['keyframes'] == str(tmp_path / 'keyframes-maze11.yaml')
+    assert launchers['trl_unreasonable']['keyframes'] == str(tmp_path / 'keyframes-maze11-detour.yaml')
+    for v, file in (('data_efficient', 'demonstration-maze11.yaml'), ('pbrs', 'demonstration-maze11.yaml'),
+                    ('data_efficient_unreasonable', 'demonstration-maze11-detour.yaml'),
+                    ('pbrs_unreasonable', 'demonstration-maze11-detour.yaml')):
+        assert launchers[v]['demonstrations'] == [str(tmp_path / file)]
+        assert launchers[v]['variant'] == ('pbrs_demo' if v.startswith('pbrs') else 'data_efficient')
+    cells = {f: [(r, c) for _, r, c in _cells(tmp_path / f)] for f in
+             ('keyframes-maze11.yaml', 'keyframes-maze11-detour.yaml', 'demonstration-maze11.yaml',
+              'demonstration-maze11-detour.yaml')}
+    assert set(cells['keyframes-maze11.yaml']) <= set(cells['demonstration-maze11.yaml'])
+    detour_keys = cells['keyframes-maze11-detour.yaml']
+    assert detour_keys[:2] == cells['keyframes-maze11.yaml'] and len(detour_keys) == 4
+    assert set(detour_keys) <= set(cells['demonstration-maze11-detour.yaml'])
+    assert not set(detour_keys[2:]) & set(cells['demonstration-maze11.yaml'])  # the detours are off the path

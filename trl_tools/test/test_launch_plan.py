@@ -281,7 +281,9 @@ def test_the_launch_file_for_full_installs_is_installed_and_starts_the_same_node
         assert namespace in source
     # the same options as trl train: --drivers external (no sim node), --variant plain_a3c (no curriculum)
     assert "DeclareLaunchArgument('drivers'" in source and "== 'external'" in source
-    assert "variant != 'plain_a3c'" in source and "policy['curriculum'] = ''" in source
+    assert "curriculum = variant not in ('plain_a3c', 'data_efficient', 'pbrs_demo')" in source
+    assert tuple(launch_plan.NO_CURRICULUM) == ('plain_a3c', 'data_efficient', 'pbrs_demo')
+    assert "policy['curriculum'] = ''" in source and "policy['baseline'] = variant" in source
     assert "quiet = {'clock': False, 'tf': False}" in source  # one /clock and TF tree, as the plan
 
 
@@ -311,7 +313,7 @@ def test_plain_a3c_starts_no_curriculum_and_a_budget_and_until_reach_the_policy_
     assert 'curriculum' not in trl.params('policy_node')  # the default: the curriculum node
     assert launch_plan.until(launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'r3')) == 'curriculum'
     for kw, message in (({'max_env_steps': -1}, '--budget-steps -1'), ({'until_': 'never'}, '--until never'),
-                        ({'variant': 'a3c'}, '--variant a3c: one of trl, rcg, plain, plain_a3c')):
+                        ({'variant': 'a3c'}, '--variant a3c: one of trl, rcg, plain, plain_a3c, data_efficient')):
         with pytest.raises(ValueError, match=message):
             launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'bad', **kw)
 
@@ -340,3 +342,43 @@ def test_record_storage_reaches_the_recorder_and_bad_storage_is_refused(tmp_path
         launch_plan.resolve(own, tmp_path / 'd', record=True)
     assert train.train('maze7', runs_root=str(tmp_path / 'runs'), dry_run=True, record=True, storage='mcap') == 0
     assert '-p storage:=mcap' in capsys.readouterr().out
+
+
+def _demonstration(tmp_path):
+    from trl_common.state_files import save_states
+    from trl_sim.maze import demonstration
+    from trl_tools.train import _make_task
+    return save_states(tmp_path / 'demo.yaml', demonstration(_make_task(launch_plan.task_config('maze7'))))
+
+
+@pytest.mark.parametrize('variant', ['data_efficient', 'pbrs_demo'])
+def test_the_demonstration_baselines_start_no_curriculum_and_get_their_demonstration(tmp_path, variant):
+    """The spy of the launcher: a baseline of Fig. 6 starts the sim nodes and the policy node only (no
+    curriculum, no tendency node: no hints, no phases), its policy node gets variant plain, no curriculum, the
+    baseline and the run folder's demonstration; a resume keeps it. A baseline without a demonstration, or a
+    demonstration for a variant that uses none, is refused naming the flag."""
+    demo = _demonstration(tmp_path)
+    assert train.train('maze7', runs_root=str(tmp_path / 'runs'), dry_run=True, variant=variant,
+                       demonstrations=[str(demo)], budget_steps=3000) == 0
+    [run] = (tmp_path / 'runs').iterdir()
+    cfg = launch_plan.read_run_config(run)
+    assert [n.name for n in launch_plan.plan(cfg)] == ['sim_worker0', 'sim_worker1', 'policy_node']
+    policy = cfg.params('policy_node')
+    assert policy['variant'] == 'plain' and policy['curriculum'] == '' and policy['baseline'] == variant
+    assert policy['demonstration_dir'] == 'demonstrations' and launch_plan.until(cfg) == 'task_start'
+    from trl_learning.policy_config import PolicyNodeConfig
+    config = PolicyNodeConfig(**{k: v for k, v in policy.items() if k != 'a3c'}).validate()
+    assert config.endpoints().tendency == '' and config.endpoints().curriculum == ''
+    session = launch_plan.session_config(cfg, run).params('policy_node')
+    assert session['demonstration_dir'] == str((run / 'demonstrations').resolve())
+    assert (run / 'demonstrations' / '0.yaml').read_text().count('- name:') == demo.read_text().count('- name:')
+    with pytest.raises(ValueError, match=f'--variant {variant}: needs a demonstration'):
+        launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'bad', variant=variant)
+    with pytest.raises(ValueError, match='trl_train.demonstrations: --variant trl uses none'):
+        launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'bad', demonstrations=[str(demo)])
+    with pytest.raises(ValueError, match='--demonstrations'):
+        train.prepare(None, demonstrations=['other.yaml'], resume=str(run))
+    (tmp_path / 'broken.yaml').write_text('- name: x\n  extras: {height: 3}\n')
+    with pytest.raises(ValueError, match="broken.yaml: demonstration state 0: unknown extra"):
+        train.prepare('maze7', variant=variant, demonstrations=[str(tmp_path / 'broken.yaml')],
+                      run_dir=str(tmp_path / 'r2'))

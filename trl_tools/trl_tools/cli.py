@@ -69,7 +69,8 @@ def _train(args) -> int:
     task = args.task or (None if args.resume else DEFAULT_TASK)
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
                        args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker,
-                       args.budget_steps, args.until, drivers=args.drivers, storage=args.storage)
+                       args.budget_steps, args.until, drivers=args.drivers, storage=args.storage,
+                       demonstrations=args.demonstrations)
 
 
 def _experiment(args) -> int:
@@ -123,9 +124,13 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--envs-per-worker', type=int, metavar='E',
                    help='environments each worker acts for (the policy node\'s a3c.envs_per_worker; each worker\'s '
                    'sim node then hosts E, -p envs:=E; default: the config\'s, else 1)')
-    t.add_argument('--variant', choices=['trl', 'rcg', 'plain', 'plain_a3c'],
+    t.add_argument('--variant', choices=['trl', 'rcg', 'plain', 'plain_a3c', 'data_efficient', 'pbrs_demo'],
                    help='curriculum variant (default: the config): trl (tendency, no history), rcg (history, no '
-                   'tendency), plain (neither), plain_a3c (no curriculum: every episode from the task start)')
+                   'tendency), plain (neither), plain_a3c (no curriculum: every episode from the task start); '
+                   'the baselines of Fig. 6, with no curriculum: data_efficient (episodes start on the '
+                   'demonstration, Popov et al.), pbrs_demo (potential-based shaping from it, Brys et al.)')
+    t.add_argument('--demonstrations', nargs='+', metavar='FILE', help='state files, one trajectory each, in '
+                   'order (trl_train.demonstrations): what data_efficient and pbrs_demo learn from')
     t.add_argument('--budget-steps', type=int, metavar='S', help='stop after S env steps in all (default: the '
                    "config's max_env_steps, else none); the final evaluation then judges the run")
     t.add_argument('--until', choices=['curriculum', 'task_start'], help='end when the curriculum is done (the '
@@ -146,7 +151,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.set_defaults(func=_train)
     x = sub.add_parser('experiment', help='run one of the paper\'s experiments (several trainings through the node '
                        'suite) and write results/<name>/: runs.csv, summary.md, figures')
-    x.add_argument('name', nargs='?', help='ablation, phase-admin, keyframes or grasp (trl_tools.experiment)')
+    x.add_argument('name', nargs='?', help='ablation, phase-admin, keyframes, demonstrations or grasp '
+                   '(trl_tools.experiment)')
     x.add_argument('--seeds', type=int, metavar='N', help='seeds per variant (default: the experiment\'s)')
     x.add_argument('--tasks', nargs='+', metavar='TASK', help='task configs to run it on (default: the '
                    'experiment\'s; a name or a config file)')

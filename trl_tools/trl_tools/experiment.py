@@ -93,6 +93,25 @@ EXPERIMENTS = {e.name: e for e in [
                 about='that set with misleading keyframes mixed in, half as many and at least 2 (4 with maze100\'s '
                 '8): dead ends off the solution path (trl_sim.maze.misleading_keyframes)'),
     ], budget_steps=3_000_000, about='robustness to misleading keyframes'),
+    Experiment('demonstrations', 'Fig. 6', ['maze100'], [
+        Variant('trl', {'variant': 'trl', 'keyframes': 'experiment'},
+                about='TRL with reasonable keyframes: the keyframes experiment\'s set, states of the reasonable '
+                'demonstration'),
+        Variant('trl_unreasonable', {'variant': 'trl', 'keyframes': 'detour'},
+                about='TRL with unreasonable keyframes: that set plus the detour cells of the unreasonable '
+                'demonstration (trl_sim.maze.misleading_keyframes, before_exit)'),
+        Variant('data_efficient', {'variant': 'data_efficient', 'demonstrations': 'experiment'},
+                about='data-efficient RL (Popov et al. 2017): episodes start on the reasonable demonstration, '
+                'the shortest path (trl_sim.maze.demonstration)'),
+        Variant('data_efficient_unreasonable', {'variant': 'data_efficient', 'demonstrations': 'detour'},
+                about='the same on the unreasonable demonstration: the shortest path with a side trip to each '
+                'detour cell'),
+        Variant('pbrs', {'variant': 'pbrs_demo', 'demonstrations': 'experiment'},
+                about='PBRS from demonstration (Brys et al. 2015) on the reasonable demonstration'),
+        Variant('pbrs_unreasonable', {'variant': 'pbrs_demo', 'demonstrations': 'detour'},
+                about='PBRS from the unreasonable demonstration'),
+    ], budget_steps=3_000_000, about='TRL with keyframes against two learning-from-demonstration baselines, each '
+       'with reasonable and unreasonable keyframes / demonstrations'),
     Experiment('grasp', 'Sec. 5.4', ['grasp'], [
         Variant('trl', {'variant': 'trl', 'keyframes': 'shipped'}, about='TRL with the 5 shipped keyframes'),
     ], seeds=1, budget_steps=2_000_000, about='the grasp task trained to 80 % task-start success'),
@@ -171,6 +190,11 @@ def run_config(plan: Plan, task: str, variant: Variant, seed: int, results: path
         launcher['keyframes'] = str(keyframe_set_file(task, results).resolve())
     elif launcher.get('keyframes') == 'misleading':
         launcher['keyframes'] = str(misleading_keyframes_file(task, results).resolve())
+    elif launcher.get('keyframes') == 'detour':
+        launcher['keyframes'] = str(detour_keyframes_file(task, results).resolve())
+    if launcher.get('demonstrations') in ('experiment', 'detour'):
+        detour = launcher['demonstrations'] == 'detour'
+        launcher['demonstrations'] = [str(demonstration_file(task, results, detour).resolve())]
     launcher.update(until='task_start', max_env_steps=plan.budget_steps)
     if plan.max_minutes is not None:
         launcher['max_minutes'] = plan.max_minutes
@@ -224,6 +248,54 @@ def misleading_keyframes_file(task: str, results: pathlib.Path) -> pathlib.Path:
     """results/<name>/keyframes-<task>-misleading.yaml: that set with half as many misleading keyframes (at least
     2) mixed in (trl_sim.maze.misleading_keyframes; mazes only)."""
     return _keyframes_file(task, results, misleading=True)
+
+
+def _maze_of(task: str, what: str):
+    from trl_sim.maze import Maze
+    from trl_tools.train import _make_task
+    maze = _make_task(launch_plan.task_config(task))
+    if not isinstance(maze, Maze):
+        raise ValueError(f"task {task}: the {what} are made for mazes only")
+    return maze
+
+
+def _detour_cells(maze, keyframes: list) -> list:
+    """The unreasonable demonstration's detour cells: as many as the misleading keyframes experiment mixes in
+    (half the set, at least 2), dead ends a walk reaches before the exit."""
+    from trl_sim.maze import misleading_keyframes
+    return misleading_keyframes(maze, max(2, (len(keyframes) + 1) // 2), before_exit=True)
+
+
+def demonstration_file(task: str, results: pathlib.Path, detour: bool) -> pathlib.Path:
+    """results/<name>/demonstration-<task>[-detour].yaml, written once: the reasonable demonstration (the
+    shortest path, every cell) or the unreasonable one (with a side trip to each of _detour_cells)."""
+    from trl_common.state_files import save_states
+    from trl_sim.maze import demonstration
+    from trl_tools.experiment_report import task_name
+    path = results / f'demonstration-{task_name(task)}{"-detour" if detour else ""}.yaml'
+    if not path.exists():
+        maze = _maze_of(task, 'demonstrations')
+        cells = [[int(v) for v in s.extra_values[:2]] for _, s in _detour_cells(maze, _experiment_keyframes(maze))]
+        named = demonstration(maze, cells if detour else ())
+        what = f'with side trips to {cells}' if detour else 'the shortest path'
+        save_states(path, named, comment=f'a demonstration of {maze.name}: {what}, {len(named)} states in order')
+    return path
+
+
+def detour_keyframes_file(task: str, results: pathlib.Path) -> pathlib.Path:
+    """results/<name>/keyframes-<task>-detour.yaml: the keyframes experiment's set plus the unreasonable
+    demonstration's detour cells (so TRL's unreasonable keyframes are states of the baselines' unreasonable
+    demonstration)."""
+    from trl_common.state_files import save_states
+    from trl_tools.experiment_report import task_name
+    path = results / f'keyframes-{task_name(task)}-detour.yaml'
+    if not path.exists():
+        maze = _maze_of(task, 'keyframes')
+        named = _experiment_keyframes(maze)
+        extra = _detour_cells(maze, named)
+        save_states(path, named + extra, comment=f'keyframes of {maze.name}: ' + ', '.join(n for n, _ in named)
+                    + f', then {len(extra)} detour cells of the unreasonable demonstration')
+    return path
 
 
 def _write_json(path: pathlib.Path, data) -> None:

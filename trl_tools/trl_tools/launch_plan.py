@@ -21,22 +21,28 @@ from typing import Dict, List, Optional
 import yaml
 
 LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 'record_storage', 'max_minutes',
-                 'eval_episodes', 'max_env_steps', 'until', 'drivers', 'goal'}
+                 'eval_episodes', 'max_env_steps', 'until', 'drivers', 'goal', 'demonstrations'}
 RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES)
 # who serves the drivers: 'sim' (the launcher starts a sim_node per worker and one for the curriculum) or
 # 'external' (robot drivers, or simulators of your own, already running at the drivers' namespaces; the goal and
 # keyframes come from files recorded on them: trl_train.goal, trl_train.keyframes)
 DRIVERS = ('sim', 'external')
-# the curriculum's variants (TRLConfig.variant), and plain_a3c: no curriculum at all, every episode from the task
-# start (no curriculum or tendency node; the reference that shows why a curriculum is needed)
-RUN_VARIANTS = ('trl', 'rcg', 'plain', 'plain_a3c')
+# the curriculum's variants (TRLConfig.variant), and the variants with no curriculum at all (no curriculum or
+# tendency node): plain_a3c, every episode from the task start (the reference that shows why a curriculum is
+# needed), and the learning-from-demonstration baselines of the paper's Fig. 6 (trl_learning.demonstrations):
+# data_efficient (episodes start on the demonstration, Popov et al.) and pbrs_demo (potential-based shaping from
+# it, Brys et al.), both given trl_train.demonstrations (state files, one trajectory each)
+NO_CURRICULUM = ('plain_a3c', 'data_efficient', 'pbrs_demo')
+DEMONSTRATION_VARIANTS = ('data_efficient', 'pbrs_demo')
+RUN_VARIANTS = ('trl', 'rcg', 'plain') + NO_CURRICULUM
+DEMONSTRATION_DIR = 'demonstrations'  # in the run folder: <k>.yaml, trajectory k (trl train writes them)
 # when a run ends: 'curriculum' when the curriculum is done (then the final evaluation judges it), 'task_start'
 # when the task-start curve (task_start_eval.csv) reaches the mastery threshold (plain_a3c always)
 UNTIL = ('curriculum', 'task_start')
 NODE_SECTIONS = ('sim_node', 'tendency_node', 'curriculum_node', 'policy_node')
 # node parameters that name a place in the run folder: relative to it in params.yaml, absolute for the nodes
 RUN_PATHS = {'tendency_node': ('run_dir',), 'curriculum_node': ('run_dir', 'goal_file', 'keyframes_file'),
-             'policy_node': ('run_dir',)}
+             'policy_node': ('run_dir', 'demonstration_dir')}
 SESSION_PARAMS = 'params.session.yaml'
 # first and last line of params.yaml and launcher.yaml: a file without its last line was cut short
 _HEADER = '# written by trl train; run-folder paths are relative to this folder (see trl_tools.launch_plan)\n'
@@ -163,7 +169,25 @@ def driver_prefixes(cfg: TaskConfig) -> List[str]:
 
 
 def uses_curriculum(cfg: TaskConfig) -> bool:
-    return cfg.launcher.get('variant', 'trl') != 'plain_a3c'
+    return cfg.launcher.get('variant', 'trl') not in NO_CURRICULUM
+
+
+def demonstration_files(cfg: TaskConfig) -> List[str]:
+    """trl_train.demonstrations as a list of paths (a single path is a list of one); ValueError for anything
+    else, or none for a variant that needs them."""
+    given = cfg.launcher.get('demonstrations') or []
+    files = [given] if isinstance(given, str) else given
+    if not isinstance(files, list) or not all(isinstance(f, str) and f for f in files):
+        raise ValueError(f'trl_train.demonstrations = {given!r}: a state file, or a list of them (one trajectory each)')
+    variant = cfg.launcher.get('variant', 'trl')
+    if files and variant not in DEMONSTRATION_VARIANTS:
+        raise ValueError(f"trl_train.demonstrations: --variant {variant} uses none (only "
+                         f"{' and '.join(DEMONSTRATION_VARIANTS)} do)")
+    if variant in DEMONSTRATION_VARIANTS and not files:
+        raise ValueError(f'--variant {variant}: needs a demonstration: --demonstrations FILE [FILE ...] or '
+                         f'trl_train.demonstrations (state files, one trajectory each; trl_sim.maze.demonstration '
+                         f'makes a maze\'s)')
+    return list(files)
 
 
 def until(cfg: TaskConfig) -> str:
@@ -187,12 +211,14 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
             variant: Optional[str] = None, record: bool = False,
             envs: Optional[int] = None, max_env_steps: Optional[int] = None,
             until_: Optional[str] = None, drivers: Optional[str] = None,
-            storage: Optional[str] = None) -> TaskConfig:
+            storage: Optional[str] = None, demonstrations: Optional[List[str]] = None) -> TaskConfig:
     """A copy with the command-line overrides and the run folder's paths filled in, relative to the run folder
     (`run_dir` is where it will be; session_config makes them absolute for the nodes). `envs`: the policy node's
     a3c.envs_per_worker (--envs-per-worker); `max_env_steps`: the budget (--budget-steps, 0 = none); `until_`:
-    when the run ends (UNTIL)."""
+    when the run ends (UNTIL); `demonstrations`: trl_train.demonstrations (--demonstrations)."""
     out = copy.deepcopy(cfg)
+    if demonstrations is not None:
+        out.launcher['demonstrations'] = [str(pathlib.Path(f).resolve()) for f in demonstrations]
     if drivers is not None:
         out.launcher['drivers'] = drivers
     if out.launcher.get('drivers', 'sim') not in DRIVERS:
@@ -238,10 +264,12 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
     if out.launcher.get('keyframes'):
         curriculum['keyframes_file'] = 'keyframes.yaml'
     policy = out.params('policy_node')
-    policy.update(run_dir='.', variant='plain' if v == 'plain_a3c' else v, max_env_steps=budget)
-    if v == 'plain_a3c':
-        policy['curriculum'] = ''  # every episode from the task start
+    policy.update(run_dir='.', variant='plain' if v in NO_CURRICULUM else v, max_env_steps=budget)
+    if v in NO_CURRICULUM:
+        policy['curriculum'] = ''  # every episode from the task start (or the demonstration's states)
         curriculum['variant'] = 'plain'  # (not started; kept valid so the file still reads as a ROS param file)
+    if demonstration_files(out):
+        policy.update(baseline=v, demonstration_dir=DEMONSTRATION_DIR)
     policy.setdefault('a3c', {})['workers'] = w
     return out
 
@@ -360,7 +388,7 @@ def read_run_config(run_dir: pathlib.Path) -> TaskConfig:
     if missing is not None:
         raise ValueError(f'{params}: corrupt (parameter {missing} has no value)')
     needed = {'sim_node': (), 'curriculum_node': ('run_dir', 'goal_file'), 'policy_node': ('run_dir',)}
-    if variant == 'plain_a3c':
+    if variant in NO_CURRICULUM:
         del needed['curriculum_node']
     if trl_train.get('drivers', 'sim') == 'external':
         del needed['sim_node']  # no sim node: the drivers are the integrator's

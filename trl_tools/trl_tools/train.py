@@ -61,9 +61,27 @@ def _copy_state_file(source, target: pathlib.Path, what: str) -> None:
     atomic_text_save(pathlib.Path(source).read_text(), target)
 
 
+def write_demonstrations(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
+    """<run>/demonstrations/<k>.yaml: trajectory k of trl_train.demonstrations, read as state files (against the
+    task's state; an external driver's are copied after a format check). The policy node places every state
+    on its driver at its start and refuses one the driver refuses, naming it."""
+    files = launch_plan.demonstration_files(cfg)
+    folder = run_dir / launch_plan.DEMONSTRATION_DIR
+    from trl_common.state_files import load_states
+    task = None if launch_plan.external(cfg) or not files else _make_task(cfg)
+    for k, source in enumerate(files):
+        if task is None:
+            _copy_state_file(source, folder / f'{k}.yaml', 'demonstration state')
+            continue
+        named = load_states(source, task.get_state(), 'demonstration state')
+        _save_states(folder / f'{k}.yaml', named, comment=f'demonstration trajectory {k} ({source}), in order')
+
+
 def write_task_files(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
     """goal.yaml (and keyframes.yaml) from the task the sim nodes will run; with external drivers, copies of
-    the files recorded on them (trl_train.goal, trl_train.keyframes)."""
+    the files recorded on them (trl_train.goal, trl_train.keyframes); the demonstrations of the variants that
+    use them (write_demonstrations)."""
+    write_demonstrations(cfg, run_dir)
     if launch_plan.external(cfg):
         _copy_state_file(cfg.launcher['goal'], run_dir / 'goal.yaml', 'goal')
         if cfg.launcher.get('keyframes'):
@@ -159,7 +177,7 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
 
 def prepare(task: Optional[str], workers=None, variant=None, record=False, resume=None,
             runs_root='runs', envs=None, budget_steps=None, until=None,
-            run_dir=None, drivers=None, storage=None) -> (pathlib.Path, launch_plan.TaskConfig):
+            run_dir=None, drivers=None, storage=None, demonstrations=None) -> (pathlib.Path, launch_plan.TaskConfig):
     """The run folder and its config: a resumed one checked, or a new one made (`run_dir`: its place; default:
     a new folder under runs_root)."""
     if resume:
@@ -172,14 +190,16 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
                                    ('--envs-per-worker', envs, launch_plan.envs_per_worker(cfg)),
                                    ('--budget-steps', budget_steps, cfg.launcher.get('max_env_steps', 0)),
                                    ('--until', until, launch_plan.until(cfg)),
-                                   ('--drivers', drivers, cfg.launcher.get('drivers', 'sim'))):
+                                   ('--drivers', drivers, cfg.launcher.get('drivers', 'sim')),
+                                   ('--demonstrations', demonstrations, cfg.launcher.get('demonstrations'))):
             if value is not None and value != saved:
                 raise ValueError(f'{flag} {value}: the run was made with {saved}; a resume keeps its config')
         launch_plan.set_record(cfg, record, storage)
         return run_dir, cfg
     cfg = launch_plan.task_config(task)
     run_dir = pathlib.Path(run_dir) if run_dir else launch_plan.new_run_dir(runs_root, cfg.name)
-    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs, budget_steps, until, drivers, storage)
+    cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs, budget_steps, until, drivers, storage,
+                              demonstrations)
     try:
         run_dir.mkdir(parents=True)
     except OSError as exc:
@@ -273,10 +293,16 @@ class RecentRate:
         return (steps - s0) / (now - t0) if now > t0 else 0.0
 
 
+NO_CURRICULUM_STARTS = {'plain_a3c': 'no curriculum (every episode from the task start)',
+                        'pbrs_demo': 'no curriculum, PBRS from the demonstration (every episode from the task start)',
+                        'data_efficient': 'no curriculum, data-efficient RL (episodes start on the demonstration)'}
+
+
 def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curriculum: bool = True,
-                  recent: Optional[RecentRate] = None) -> str:
+                  recent: Optional[RecentRate] = None, variant: str = '') -> str:
     """`recent`: the rate over its window (else the average since the start). The ETA is shown only where it
-    can be estimated (the curriculum's progress towards the task start, or its final stage)."""
+    can be estimated (the curriculum's progress towards the task start, or its final stage). `variant`: the
+    run's (without a curriculum, the line says where its episodes start)."""
     from trl_learning.task_start_eval import CURVE_FILE, read_curve
     status = read_json(run_dir / 'status.json') or {}
     rows = tail_metrics(run_dir / 'metrics.csv')
@@ -291,7 +317,7 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curric
                 else 'task start not evaluated yet')
     head = (f'phase {status.get("phase_index", 0)} {state} (K {status.get("k", 0)}, x {status.get("step_size", 0)}): '
             f'start-set success {100 * status.get("success_rate", 0):.0f} %' if curriculum
-            else 'no curriculum (every episode from the task start)')
+            else NO_CURRICULUM_STARTS.get(variant, NO_CURRICULUM_STARTS['plain_a3c']))
     line = (f'[{elapsed:5.0f} s] {head} | env steps {steps:,} ({rate:.0f}/s) | last {len(rows)} episodes '
             f'{100 * success:.0f} % | {at_start} | hint rate {hint_rate:.2f}')
     progress = float(status.get('progress') or 0.0)
@@ -306,7 +332,8 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curric
 def train(task: Optional[str], workers=None, variant=None, record=False, resume=None, runs_root='runs',
           max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False,
           envs: Optional[int] = None, budget_steps: Optional[int] = None, until: Optional[str] = None,
-          run_dir: Optional[str] = None, drivers: Optional[str] = None, storage: Optional[str] = None) -> int:
+          run_dir: Optional[str] = None, drivers: Optional[str] = None, storage: Optional[str] = None,
+          demonstrations: Optional[list] = None) -> int:
     """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1).
     `budget_steps`: stop after this many env steps (0: no budget); `until`: 'curriculum' (end when the
     curriculum is done) or 'task_start' (end when the task-start curve reaches the mastery threshold; the
@@ -314,10 +341,11 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
     judges the run: exit 0 only when it reaches the mastery threshold. `run_dir`: the new run's folder (default:
     a new one under runs_root). `drivers`: 'sim' (start sim nodes) or 'external' (wait for drivers already
     running; the goal and keyframes from trl_train.goal / keyframes). `storage`: the bag's with --record (sqlite3,
-    mcap; default: the config's trl_train.record_storage, else sqlite3)."""
+    mcap; default: the config's trl_train.record_storage, else sqlite3). `demonstrations`: state files, one
+    trajectory each (trl_train.demonstrations), for the variants data_efficient and pbrs_demo."""
     try:
         return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-                      budget_steps, until, run_dir, drivers, storage)
+                      budget_steps, until, run_dir, drivers, storage, demonstrations)
     except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
         print(f'trl train: {exc}', file=sys.stderr)
         return 1
@@ -337,7 +365,7 @@ def curve_reached(run_dir: pathlib.Path, threshold: float):
 
 
 def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-           budget_steps, until, run_dir, drivers, storage) -> int:
+           budget_steps, until, run_dir, drivers, storage, demonstrations=None) -> int:
     if not dry_run:
         from trl_tools.ros.graph_check import refusal, running_suite
         found = running_suite()
@@ -346,7 +374,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             return 2
     try:
         run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs, budget_steps, until, run_dir,
-                               drivers, storage)
+                               drivers, storage, demonstrations)
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
@@ -398,7 +426,8 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             elapsed = time.monotonic() - start
             if time.monotonic() - last_progress >= PROGRESS_EVERY_S:
                 last_progress = time.monotonic()
-                _print(progress_line(run_dir, elapsed, budget_s, launch_plan.uses_curriculum(cfg), recent))
+                _print(progress_line(run_dir, elapsed, budget_s, launch_plan.uses_curriculum(cfg), recent,
+                                     cfg.launcher.get('variant', 'trl')))
             if status.get('state') == 'done':
                 if end_on == 'curriculum':
                     ended = 'the curriculum is done'

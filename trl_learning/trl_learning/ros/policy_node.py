@@ -93,6 +93,26 @@ class PolicyNode:
         self.run.on_outcome(outcome)
         self.publish()
 
+    def _baseline_parts(self, env: SimServiceEnv) -> dict:
+        """The demonstration (demonstration_dir), every state placed on lane 0's driver (one it refuses: a
+        ValueError naming it, exit 2), and what the baseline changes of the workers."""
+        from trl_common.ros.convert import state_from_msg
+        from trl_common.ros.driver_client import DriverRefused
+        from trl_learning.demonstrations import baseline_parts, load_demonstration
+        cfg = self.config
+        template = state_from_msg(env.driver.reset().state)
+
+        def place(state):
+            try:
+                return env.reset_to(state)
+            except DriverRefused as exc:
+                raise ValueError(f'refused by {env.prefix}: {exc}') from exc
+        states, observations = load_demonstration(cfg.demonstration_dir, template, place)
+        self.node.get_logger().info(f'baseline {cfg.baseline}: a demonstration of {len(states)} trajectories, '
+                                    f'{sum(map(len, states))} states, each placed on {env.prefix}')
+        return baseline_parts(cfg.baseline, states, observations, self.a3c_config.observation_encoding,
+                              self.a3c_config.gamma, cfg.demo_task_start_share, cfg.pbrs_sigma, cfg.pbrs_scale)
+
     # ------------------------------------------------------------------ train
     def train(self) -> int:
         cfg = self.config
@@ -103,6 +123,7 @@ class PolicyNode:
             batched = check_drivers(probe, probe.endpoints, self.a3c_config.workers)
             if probe.endpoints.progress:  # a progress_extra the driver's states lack: exit 2 now, naming it
                 SimServiceEnv(probe).progress()
+            baseline = self._baseline_parts(SimServiceEnv(probe)) if cfg.baseline else {}
         finally:
             probe.close()
         self.run = PolicyRun(a3c, self.run_dir, cfg.variant, cfg.stats_window, self.node.get_logger(),
@@ -112,11 +133,13 @@ class PolicyNode:
         how = f"lanes {list(batched)} step through their sim node's ~/step_batch" if batched else 'no batch'
         self.node.get_logger().info(f'training: {self.a3c_config.workers} workers x '
                                     f'{self.a3c_config.envs_per_worker} environments ({how}), variant '
-                                    f'{cfg.variant}, input {a3c.model.input_shape}')
+                                    f'{cfg.variant}{", baseline " + cfg.baseline if cfg.baseline else ""}, input '
+                                    f'{a3c.model.input_shape}')
 
         # the images the workers pass on are the drivers' as converted on arrival (bgr8 -> rgb8, 16UC1 -> 32FC1 ...)
         parts = worker_parts(endpoints, cfg.trl_config(), cfg.max_episode_steps, self.spec.learner_image,
                              self.a3c_config.observation_encoding)
+        parts.update(baseline)
 
         curve = TaskStartCurve(self.run_dir / CURVE_FILE if self.run_dir else None, cfg.eval_every_steps,
                                cfg.eval_episodes)

@@ -20,7 +20,7 @@ import numpy as np
 
 from trl_common.ros.driver_client import BatchStepper
 from trl_common.ros.service_link import ServiceError, ServiceLink, new_request_id  # noqa: F401 (re-exported)
-from trl_common.task_types import Step
+from trl_common.task_types import Step, TaskState
 from trl_learning.endpoints import Endpoints  # noqa: F401 (re-exported: the workers' endpoints)
 from trl_learning.a3c import EpisodeHook, EpisodeOutcome
 
@@ -84,11 +84,15 @@ class SimServiceEnv:
         return image_from_msg(observation.image)
 
     def reset_to(self, start) -> np.ndarray:
-        """`start`: None (task start) or a trl_msgs/TaskState from the curriculum. A reset / set_state the driver
+        """`start`: None (task start), a trl_msgs/TaskState from the curriculum, or a trl_common TaskState (a
+        demonstration's, trl_learning.demonstrations). A reset / set_state the driver
         does not answer (after the link's retries, within the service's deadline) is made again as a new call, up
         to Endpoints.driver_failures calls in all; then it is raised, naming the driver (it is taken for down). A
         refusal (DriverRefused) is raised at once: the same state would be refused again."""
         self._idle('reset_to')
+        if isinstance(start, TaskState):
+            from trl_common.ros.convert import state_to_msg
+            start = state_to_msg(start)
         limit = self.link.endpoints.driver_failures
         for call in range(1, limit + 1):
             try:
