@@ -26,6 +26,7 @@ from torch import nn
 
 from trl_common.task_types import Step
 from trl_learning.a3c_loss import lanes_loss
+from trl_learning.curiosity import icm_loss, intrinsic_rewards
 from trl_learning.networks import ActorCritic, build_network, encode_observation, encode_observations
 from trl_learning.task_start_eval import EpisodePolicy, TaskStartCurve, evaluate_policy
 
@@ -58,6 +59,15 @@ class A3CConfig:
     """Gradient-norm clip (ikostrikov/pytorch-a3c: 50)."""
     seed: int = 0
     """Worker w seeds torch and numpy with seed + w."""
+    curiosity: bool = False
+    """Add ICM's intrinsic reward to the task reward and train ICM with the policy (Pathak et al. 2017, the
+    paper's Table 2 baseline; trl_learning.curiosity, with its constants below)."""
+    icm_eta: float = 0.01
+    """Curiosity: the intrinsic reward's scale, eta / 2 times the forward model's squared error (ICM: 0.01)."""
+    icm_beta: float = 0.2
+    """Curiosity: the forward loss's weight against the inverse loss (ICM: 0.2)."""
+    icm_loss_scale: float = 10.0
+    """Curiosity: the ICM loss's weight against the policy's (ICM: 10, i.e. the paper's lambda = 0.1)."""
     device: str = 'auto'
     """Where each worker's network acts and computes its update: 'cpu', 'cuda' (or 'cuda:N'), or 'auto' (CUDA
     when torch sees a GPU, else the CPU). The shared model and its Adam stay in CPU shared memory (Hogwild across
@@ -74,6 +84,9 @@ class A3CConfig:
             (self.entropy_coef >= 0, 'entropy_coef', '>= 0'),
             (self.value_loss_coef >= 0, 'value_loss_coef', '>= 0'),
             (self.max_grad_norm > 0, 'max_grad_norm', '> 0'),
+            (self.icm_eta >= 0, 'icm_eta', '>= 0'),
+            (0 <= self.icm_beta <= 1, 'icm_beta', 'in [0, 1]'),
+            (self.icm_loss_scale >= 0, 'icm_loss_scale', '>= 0'),
         ]
         for ok, name, allowed in checks:
             value = getattr(self, name)
@@ -81,6 +94,10 @@ class A3CConfig:
                 raise ValueError(f'A3CConfig.{name} = {value!r}: must be {allowed}')
         resolve_device(self.device)
         return self
+
+    def curiosity_constants(self):
+        from trl_learning.curiosity import CuriosityConstants
+        return CuriosityConstants(self.icm_eta, self.icm_beta, self.icm_loss_scale)
 
 
 def resolve_device(name: str) -> torch.device:
@@ -136,6 +153,15 @@ class EpisodeOutcome:
     policy_loss: float = 0.0
     value_loss: float = 0.0
     entropy: float = 0.0
+
+
+def update_loss(model: ActorCritic, rollouts, rewards, config: A3CConfig, terms: Optional[dict] = None):
+    """The loss of an update: the A3C loss of the rollouts (trl_learning.a3c_loss), plus ICM's when the network
+    has it (trl_learning.curiosity)."""
+    loss = lanes_loss(model, rollouts, rewards, config, terms)
+    if getattr(model, 'icm', None) is not None:
+        loss = loss + icm_loss(model.icm, rollouts, config.curiosity_constants())
+    return loss
 
 
 def pull(local: nn.Module, shared: nn.Module) -> None:
@@ -226,7 +252,7 @@ class Worker:
         self.episode_observations: Optional[List[np.ndarray]] = None
         self.rng = np.random.default_rng(config.seed + worker_id)
         self.local = build_network(config.network, shared_model.input_shape,
-                                   shared_model.num_actions).to(resolve_device(config.device))
+                                   shared_model.num_actions, config.curiosity).to(resolve_device(config.device))
         self.lstm_state = None
         self.obs = None
         self.x = None  # self.obs encoded: each frame is encoded once, for the network and the revisit kernel
@@ -322,21 +348,24 @@ class Worker:
         """The rollout's rewards, shaped if this lane has a shaper; `hints`: the tendency hints of its
         next observations, if the caller fetched them (the batched worker, one call for all lanes)."""
         task = np.array(r.task_rewards)
+        curious = 0.0
+        if getattr(self.local, 'icm', None) is not None:  # ICM's intrinsic reward (trl_learning.curiosity)
+            curious = intrinsic_rewards(self.local.icm, [r], self.config.curiosity_constants())[0]
         if self.shaper is None:
-            return task
+            return task + curious
         encoded = torch.cat(r.next_inputs).numpy() if self._kernel_shares_encoding() else None
         # one hint batch per rollout
         terms = self.shaper.shape(np.stack(r.next_observations), task, encoded, hints=hints,
                                   terminated=r.terminated)
         if self.shaper.hint_fn is not None:
             self.episode_hinted += int((~terms.revisited).sum())
-        return terms.total
+        return terms.total + curious
 
     def loss(self, r: Rollout, rewards: np.ndarray, model: Optional[ActorCritic] = None) -> torch.Tensor:
         """A3C loss: policy gradient with the n-step (or GAE) advantage, critic MSE, entropy bonus
         (trl_learning.a3c_loss, here for one lane)."""
         terms = {}
-        loss = lanes_loss(model or self.local, [r], [rewards], self.config, terms)
+        loss = update_loss(model or self.local, [r], [rewards], self.config, terms)
         self.note_loss(terms)
         return loss
 
@@ -349,7 +378,10 @@ class Worker:
     def apply(self, loss: torch.Tensor) -> None:
         self.local.zero_grad()
         loss.backward()
-        nn.utils.clip_grad_norm_(self.local.parameters(), self.config.max_grad_norm)
+        policy = [p for name, p in self.local.named_parameters() if not name.startswith('icm.')]
+        nn.utils.clip_grad_norm_(policy, self.config.max_grad_norm)
+        if getattr(self.local, 'icm', None) is not None:  # ICM's gradients are clipped apart, as ICM does
+            nn.utils.clip_grad_norm_(self.local.icm.parameters(), self.config.max_grad_norm)
         for local_p, shared_p in zip(self.local.parameters(), self.shared.parameters()):
             # Hogwild: hand this worker's gradient to the shared model (in CPU shared memory)
             shared_p.grad = local_p.grad if local_p.grad.device == shared_p.device else local_p.grad.to(shared_p.device)
@@ -461,7 +493,7 @@ class BatchedWorker:
         hints = self.hints(rs)
         rewards = [lane.rewards(r, h) for lane, r, h in zip(self.lanes, rs, hints)]
         terms = {}
-        self.lanes[0].apply(lanes_loss(self.local, rs, rewards, self.config, terms))  # one replay for all E lanes
+        self.lanes[0].apply(update_loss(self.local, rs, rewards, self.config, terms))  # one replay for all E lanes
         for lane in self.lanes:  # each lane's episode logs the batch's terms (one update for all of them)
             lane.note_loss(terms)
         return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards)) if o]
@@ -527,7 +559,7 @@ class A3C:
     def __init__(self, config: A3CConfig, input_shape: Sequence[int], num_actions: int):
         self.config = config.validate()
         torch.manual_seed(config.seed)
-        self.model = build_network(config.network, input_shape, num_actions)
+        self.model = build_network(config.network, input_shape, num_actions, config.curiosity)
         self.model.share_memory()
         self.optimizer = SharedAdam(self.model.parameters(), lr=config.learning_rate)
         self.global_steps = 0

@@ -107,6 +107,7 @@ class ActorCritic(nn.Module):
         self.actor = nn.Linear(spec.fc, num_actions)
         self.critic = nn.Linear(spec.fc, 1)
         self.spec, self.num_actions = spec, num_actions
+        self.icm = None  # the curiosity module (trl_learning.curiosity), when the learner uses it
         # Small initial policy logits: a near-uniform first policy explores (as in common A3C implementations).
         nn.init.normal_(self.actor.weight, std=0.01)
         nn.init.zeros_(self.actor.bias)
@@ -158,7 +159,13 @@ class ActorCritic(nn.Module):
                 (h.squeeze(0), c.squeeze(0)))
 
 
-def build_network(preset: str, input_shape: Sequence[int], num_actions: int) -> ActorCritic:
+def build_network(preset: str, input_shape: Sequence[int], num_actions: int, curiosity: bool = False) -> ActorCritic:
+    """`curiosity`: with ICM (trl_learning.curiosity) as its `icm` submodule, so that sharing, the optimizer and
+    the checkpoint carry it along."""
     if preset not in PRESETS:
         raise ValueError(f'network preset {preset!r}: one of {sorted(PRESETS)}')
-    return ActorCritic(input_shape, num_actions, PRESETS[preset])
+    model = ActorCritic(input_shape, num_actions, PRESETS[preset])
+    if curiosity:
+        from trl_learning.curiosity import ICM
+        model.icm = ICM(input_shape, num_actions)
+    return model

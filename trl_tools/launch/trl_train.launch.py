@@ -8,9 +8,9 @@ file; namespaces are those of trl_tools.launch_plan. envs:=E: each worker acts f
 node's a3c.envs_per_worker) and its sim node hosts them (-p envs:=E, /trl/worker<w>/sim_node/env<k>).
 drivers:=external starts no sim node: the drivers (robots) are already running where the params file's policy
 node sim_node_format and curriculum node driver say (`trl train CONFIG --drivers external --dry-run` makes such a
-params file, with the goal recorded on the driver). variant:=plain_a3c, data_efficient or pbrs_demo starts no
-curriculum or tendency node (the two baselines read demonstration_dir from the params file: `trl train --variant
-data_efficient --demonstrations FILE --dry-run` writes it).
+params file, with the goal recorded on the driver). variant:=plain_a3c, data_efficient, pbrs_demo or curiosity
+starts no curriculum or tendency node (data_efficient and pbrs_demo read demonstration_dir from the params file:
+`trl train --variant data_efficient --demonstrations FILE --dry-run` writes it).
 """
 from launch import LaunchDescription
 from launch.actions import DeclareLaunchArgument, OpaqueFunction
@@ -25,7 +25,7 @@ def _nodes(context):
     envs = int(LaunchConfiguration('envs').perform(context))
     external = LaunchConfiguration('drivers').perform(context) == 'external'
     # as trl_tools.launch_plan.NO_CURRICULUM: plain A3C and the learning-from-demonstration baselines
-    curriculum = variant not in ('plain_a3c', 'data_efficient', 'pbrs_demo')
+    curriculum = variant not in ('plain_a3c', 'data_efficient', 'pbrs_demo', 'curiosity')
     # one /clock and one TF tree per graph: worker 0's sim node's (as trl_tools.launch_plan does)
     quiet = {'clock': False, 'tf': False}
     nodes = [] if external else [Node(package='trl_sim', executable='sim_node', namespace=f'/trl/worker{w}',
@@ -45,6 +45,8 @@ def _nodes(context):
         policy['curriculum'] = ''
     if variant in ('data_efficient', 'pbrs_demo'):  # its demonstration_dir from the params file (trl train --dry-run)
         policy['baseline'] = variant
+    if variant == 'curiosity':
+        policy['a3c.curiosity'] = True
     nodes.append(Node(package='trl_learning', executable='policy_node', namespace='/trl',
                       parameters=[params, policy], output='screen'))
     return nodes
@@ -56,7 +58,7 @@ def generate_launch_description():
                               description='a resolved params file (<run>/params.session.yaml: absolute paths)'),
         DeclareLaunchArgument('workers', default_value='2', description='A3C workers, one sim node each'),
         DeclareLaunchArgument('variant', default_value='trl',
-                              description='trl, rcg, plain, plain_a3c, data_efficient or pbrs_demo'),
+                              description='trl, rcg, plain, plain_a3c, data_efficient, pbrs_demo or curiosity'),
         DeclareLaunchArgument('drivers', default_value='sim', description='sim (start sim nodes) or external '
                               '(drivers already running)'),
         DeclareLaunchArgument('envs', default_value='1', description='environments per worker (its sim node hosts '

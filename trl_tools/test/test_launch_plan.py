@@ -281,8 +281,9 @@ def test_the_launch_file_for_full_installs_is_installed_and_starts_the_same_node
         assert namespace in source
     # the same options as trl train: --drivers external (no sim node), --variant plain_a3c (no curriculum)
     assert "DeclareLaunchArgument('drivers'" in source and "== 'external'" in source
-    assert "curriculum = variant not in ('plain_a3c', 'data_efficient', 'pbrs_demo')" in source
-    assert tuple(launch_plan.NO_CURRICULUM) == ('plain_a3c', 'data_efficient', 'pbrs_demo')
+    assert "curriculum = variant not in ('plain_a3c', 'data_efficient', 'pbrs_demo', 'curiosity')" in source
+    assert tuple(launch_plan.NO_CURRICULUM) == ('plain_a3c', 'data_efficient', 'pbrs_demo', 'curiosity')
+    assert "policy['a3c.curiosity'] = True" in source
     assert "policy['curriculum'] = ''" in source and "policy['baseline'] = variant" in source
     assert "quiet = {'clock': False, 'tf': False}" in source  # one /clock and TF tree, as the plan
 
@@ -382,3 +383,15 @@ def test_the_demonstration_baselines_start_no_curriculum_and_get_their_demonstra
     with pytest.raises(ValueError, match="broken.yaml: demonstration state 0: unknown extra"):
         train.prepare('maze7', variant=variant, demonstrations=[str(tmp_path / 'broken.yaml')],
                       run_dir=str(tmp_path / 'r2'))
+
+
+def test_curiosity_is_a3c_from_the_task_start_with_icm_and_no_curriculum(tmp_path):
+    """--variant curiosity (Table 2's baseline): sim nodes and the policy node only, every episode from the task
+    start, the policy node's a3c.curiosity on (trl_learning.curiosity); no demonstration is needed."""
+    cfg = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'r', variant='curiosity')
+    assert [n.name for n in launch_plan.plan(cfg)] == ['sim_worker0', 'sim_worker1', 'policy_node']
+    policy = cfg.params('policy_node')
+    assert policy['a3c']['curiosity'] is True and policy['curriculum'] == '' and policy['variant'] == 'plain'
+    assert 'baseline' not in policy and launch_plan.until(cfg) == 'task_start'
+    trl = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'r2')
+    assert 'curiosity' not in trl.params('policy_node').get('a3c', {})

@@ -113,6 +113,7 @@ def _eval(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from trl_tools.launch_plan import RUN_VARIANTS
     parser = argparse.ArgumentParser(prog='trl', description='trl-ros: Tendency RL as a ROS 2 Jazzy node suite.')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     p = sub.add_parser('health', help='print a health report of the stack (ROS, trl packages, MuJoCo, torch)')
@@ -124,11 +125,12 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--envs-per-worker', type=int, metavar='E',
                    help='environments each worker acts for (the policy node\'s a3c.envs_per_worker; each worker\'s '
                    'sim node then hosts E, -p envs:=E; default: the config\'s, else 1)')
-    t.add_argument('--variant', choices=['trl', 'rcg', 'plain', 'plain_a3c', 'data_efficient', 'pbrs_demo'],
+    t.add_argument('--variant', choices=list(RUN_VARIANTS),
                    help='curriculum variant (default: the config): trl (tendency, no history), rcg (history, no '
                    'tendency), plain (neither), plain_a3c (no curriculum: every episode from the task start); '
                    'the baselines of Fig. 6, with no curriculum: data_efficient (episodes start on the '
-                   'demonstration, Popov et al.), pbrs_demo (potential-based shaping from it, Brys et al.)')
+                   'demonstration, Popov et al.), pbrs_demo (potential-based shaping from it, Brys et al.); '
+                   'curiosity (A3C from the task start with ICM\'s intrinsic reward, Pathak et al.)')
     t.add_argument('--demonstrations', nargs='+', metavar='FILE', help='state files, one trajectory each, in '
                    'order (trl_train.demonstrations): what data_efficient and pbrs_demo learn from')
     t.add_argument('--budget-steps', type=int, metavar='S', help='stop after S env steps in all (default: the '

@@ -31,8 +31,9 @@ DRIVERS = ('sim', 'external')
 # tendency node): plain_a3c, every episode from the task start (the reference that shows why a curriculum is
 # needed), and the learning-from-demonstration baselines of the paper's Fig. 6 (trl_learning.demonstrations):
 # data_efficient (episodes start on the demonstration, Popov et al.) and pbrs_demo (potential-based shaping from
-# it, Brys et al.), both given trl_train.demonstrations (state files, one trajectory each)
-NO_CURRICULUM = ('plain_a3c', 'data_efficient', 'pbrs_demo')
+# it, Brys et al.), both given trl_train.demonstrations (state files, one trajectory each), and curiosity (A3C from
+# the task start with ICM's intrinsic reward, Pathak et al.: the Table 2 baseline; trl_learning.curiosity)
+NO_CURRICULUM = ('plain_a3c', 'data_efficient', 'pbrs_demo', 'curiosity')
 DEMONSTRATION_VARIANTS = ('data_efficient', 'pbrs_demo')
 RUN_VARIANTS = ('trl', 'rcg', 'plain') + NO_CURRICULUM
 DEMONSTRATION_DIR = 'demonstrations'  # in the run folder: <k>.yaml, trajectory k (trl train writes them)
@@ -268,6 +269,8 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
     if v in NO_CURRICULUM:
         policy['curriculum'] = ''  # every episode from the task start (or the demonstration's states)
         curriculum['variant'] = 'plain'  # (not started; kept valid so the file still reads as a ROS param file)
+    if v == 'curiosity':
+        policy.setdefault('a3c', {})['curiosity'] = True
     if demonstration_files(out):
         policy.update(baseline=v, demonstration_dir=DEMONSTRATION_DIR)
     policy.setdefault('a3c', {})['workers'] = w

@@ -295,7 +295,8 @@ class RecentRate:
 
 NO_CURRICULUM_STARTS = {'plain_a3c': 'no curriculum (every episode from the task start)',
                         'pbrs_demo': 'no curriculum, PBRS from the demonstration (every episode from the task start)',
-                        'data_efficient': 'no curriculum, data-efficient RL (episodes start on the demonstration)'}
+                        'data_efficient': 'no curriculum, data-efficient RL (episodes start on the demonstration)',
+                        'curiosity': 'no curriculum, curiosity (ICM; every episode from the task start)'}
 
 
 def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curriculum: bool = True,

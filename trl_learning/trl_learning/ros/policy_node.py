@@ -133,7 +133,8 @@ class PolicyNode:
         how = f"lanes {list(batched)} step through their sim node's ~/step_batch" if batched else 'no batch'
         self.node.get_logger().info(f'training: {self.a3c_config.workers} workers x '
                                     f'{self.a3c_config.envs_per_worker} environments ({how}), variant '
-                                    f'{cfg.variant}{", baseline " + cfg.baseline if cfg.baseline else ""}, input '
+                                    f'{cfg.variant}{", baseline " + cfg.baseline if cfg.baseline else ""}'
+                                    f'{", curiosity (ICM)" if self.a3c_config.curiosity else ""}, input '
                                     f'{a3c.model.input_shape}')
 
         # the images the workers pass on are the drivers' as converted on arrival (bgr8 -> rgb8, 16UC1 -> 32FC1 ...)
