@@ -102,3 +102,45 @@ def test_a_curious_worker_adds_the_intrinsic_reward_and_trains_icm_with_the_poli
 def test_bad_curiosity_constants_are_refused(field, value):
     with pytest.raises(ValueError, match=f'A3CConfig.{field}'):
         A3CConfig(**{field: value}).validate()
+
+
+def test_a_checkpoint_says_whether_it_carries_icm(tmp_path):
+    from trl_learning.checkpoint import load_checkpoint, save_checkpoint
+    curious = A3C(A3CConfig(workers=1, curiosity=True), (5, 9, 9), 4)
+    save_checkpoint(tmp_path / 'policy.pt', curious)
+    load_checkpoint(tmp_path / 'policy.pt', A3C(A3CConfig(workers=1, curiosity=True), (5, 9, 9), 4))
+    with pytest.raises(ValueError, match=r'checkpoint of network maze with ICM \(a3c.curiosity\) .* this learner is '
+                                         r'maze without ICM'):
+        load_checkpoint(tmp_path / 'policy.pt', A3C(A3CConfig(workers=1), (5, 9, 9), 4))
+
+
+def test_a_batched_worker_shapes_and_trains_each_lane_with_pbrs_and_icm():
+    """E = 2 lanes of one worker, each with its own PBRS shaper and episode, sharing ICM: updates run, each
+    lane's reward is r_f + F + r_i of its own rollout, and ICM's weights move."""
+    from trl_learning.a3c import BatchedWorker
+    from trl_learning.demonstrations import PotentialShaperFactory
+    from trl_sim.maze import demonstration
+    torch.manual_seed(3)
+    mazes = [Maze(7, max_steps=30, layout_seed=7) for _ in range(2)]
+    views = [encode_observation(mazes[0].set_state(s), 'maze_codes') for _, s in demonstration(mazes[0])]
+    factory = PotentialShaperFactory([views], 0.99, 'maze_codes')
+    config = A3CConfig(workers=1, envs_per_worker=2, curiosity=True, t_max=8, learning_rate=1e-3)
+    a3c = A3C(config, (5, 9, 9), 4)
+    lanes = [Worker(k, config, a3c.model, a3c.optimizer, mazes[k], factory()) for k in range(2)]
+    worker = BatchedWorker(lanes)
+    before = [p.detach().clone() for p in a3c.model.icm.parameters()]
+    for _ in range(6):  # past the 30-step episodes' ends: the shapers start new episodes
+        worker.run_update()
+    assert all(not torch.equal(p, q) for p, q in zip(before, a3c.model.icm.parameters()))
+    pull(worker.local, worker.shared)
+    rs = worker.rollouts()
+    for lane, r in zip(lanes, rs):
+        phi_before = lane.shaper.last_phi
+        got = lane.rewards(r)
+        frames = torch.cat(r.next_inputs).numpy()
+        phi = factory.potential(frames)
+        if r.terminated:
+            phi[-1] = 0.0
+        f = 0.99 * phi - np.concatenate([[phi_before], phi[:-1]])
+        r_i = intrinsic_rewards(worker.local.icm, [r], C)[0]
+        np.testing.assert_allclose(got, np.array(r.task_rewards) + f + r_i, atol=1e-9)

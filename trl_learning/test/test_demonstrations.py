@@ -56,10 +56,14 @@ def test_bad_start_distributions_are_refused(states, share, needle):
         DemonstrationStarts(states, share)
 
 
-def test_baseline_parts_pool_every_trajectory_for_data_efficient():
-    parts = baseline_parts('data_efficient', [['a', 'b'], ['c']], [[0, 0], [0]], 'maze_codes', GAMMA, 0.3)
+def test_baseline_parts_pool_every_trajectory_but_its_goal_for_data_efficient():
+    """Each trajectory's last state is the goal it reached: an episode from there would be won at once."""
+    parts = baseline_parts('data_efficient', [['a', 'b', 'g1'], ['c', 'g2'], ['g3']], [[0] * 3, [0] * 2, [0]],
+                           'maze_codes', GAMMA, 0.3)
     assert set(parts) == {'start_source'} and list(parts['start_source'].states) == ['a', 'b', 'c']
     assert parts['start_source'].task_start_share == 0.3
+    with pytest.raises(ValueError, match='every trajectory of the demonstration is a single state'):
+        baseline_parts('data_efficient', [['g']], [[0]], 'maze_codes', GAMMA)
     with pytest.raises(ValueError, match="baseline 'curiosity'"):
         baseline_parts('curiosity', [['a']], [[0]], 'maze_codes', GAMMA)
 
@@ -148,8 +152,17 @@ def test_potential_based_shaping_leaves_the_greedy_policy_unchanged_and_a_bonus_
 
     def task(cell, to):
         return 1.0 if to == maze.exit else 0.0
+    shaper, known = PotentialShaping(potential, GAMMA), {}
+
+    def shaping(cell, to):  # F of the transition, as the shaper gives it to the worker
+        if (cell, to) not in known:
+            shaper.start_episode(kernel_input=_view(maze, cell))
+            f = shaper.shape(None, [0.0], kernel_inputs=[_view(maze, to)], terminated=to == maze.exit).shaping[0]
+            assert f == pytest.approx(GAMMA * p(to) - p(cell), abs=1e-12)
+            known[cell, to] = f
+        return known[cell, to]
     plain = _greedy(maze, task)
-    shaped = _greedy(maze, lambda cell, to: task(cell, to) + GAMMA * p(to) - p(cell))
+    shaped = _greedy(maze, lambda cell, to: task(cell, to) + shaping(cell, to))
     assert shaped == plain
     # the test can tell: a shaping that is not potential-based (a bonus for arriving near the demonstration,
     # scaled so it competes with the goal) changes the greedy action of some cell

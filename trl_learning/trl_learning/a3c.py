@@ -84,9 +84,9 @@ class A3CConfig:
             (self.entropy_coef >= 0, 'entropy_coef', '>= 0'),
             (self.value_loss_coef >= 0, 'value_loss_coef', '>= 0'),
             (self.max_grad_norm > 0, 'max_grad_norm', '> 0'),
-            (self.icm_eta >= 0, 'icm_eta', '>= 0'),
+            (self.icm_eta >= 0, 'icm_eta', '>= 0 (and finite)'),
             (0 <= self.icm_beta <= 1, 'icm_beta', 'in [0, 1]'),
-            (self.icm_loss_scale >= 0, 'icm_loss_scale', '>= 0'),
+            (self.icm_loss_scale >= 0, 'icm_loss_scale', '>= 0 (and finite)'),
         ]
         for ok, name, allowed in checks:
             value = getattr(self, name)

@@ -70,13 +70,27 @@ def atomic_torch_save(payload, path) -> None:
     _atomic_write(path, lambda f: torch.save(payload, f))
 
 
+def _network_entry(a3c) -> dict:
+    """What a checkpoint says of its network; `curiosity` only when it carries ICM (so older checkpoints, which
+    never do, still match a learner without it)."""
+    model = a3c.model
+    entry = {'preset': a3c.config.network, 'input_shape': list(model.input_shape), 'num_actions': model.num_actions}
+    if getattr(model, 'icm', None) is not None:
+        entry['curiosity'] = True
+    return entry
+
+
+def _described(net: dict) -> str:
+    return (f'{net["preset"]}{" with ICM (a3c.curiosity)" if net.get("curiosity") else " without ICM"} with input '
+            f'shape {net["input_shape"]} and {net["num_actions"]} actions')
+
+
 def save_checkpoint(path, a3c, extra: dict = None) -> pathlib.Path:
     path = pathlib.Path(path)
     model = a3c.model
     payload = {
         'format': FORMAT,
-        'network': {'preset': a3c.config.network, 'input_shape': list(model.input_shape),
-                    'num_actions': model.num_actions},
+        'network': _network_entry(a3c),
         'model': model.state_dict(),
         'optimizer': a3c.optimizer.state_dict(),
         'counters': {'global_steps': int(a3c.global_steps), 'episodes': int(a3c.episodes)},
@@ -103,11 +117,9 @@ def load_checkpoint(path, a3c, restore_rng: bool = True) -> dict:
         raise ValueError(f'{path}: not a {FORMAT} file')
     net = payload['network']
     model = a3c.model
-    mine = {'preset': a3c.config.network, 'input_shape': list(model.input_shape), 'num_actions': model.num_actions}
+    mine = _network_entry(a3c)
     if net != mine:
-        raise ValueError(f'{path}: checkpoint of network {net["preset"]} with input shape {net["input_shape"]} and '
-                         f'{net["num_actions"]} actions; this learner is {mine["preset"]} with input shape '
-                         f'{mine["input_shape"]} and {mine["num_actions"]} actions')
+        raise ValueError(f'{path}: checkpoint of network {_described(net)}; this learner is {_described(mine)}')
     try:
         model.load_state_dict(payload['model'])
         a3c.optimizer.load_state_dict(payload['optimizer'])

@@ -16,10 +16,13 @@ what the agent cannot affect does not draw it. It is trained with the policy, fr
 Constants are ICM's (pathak22/noreward-rl constants.py): eta = 0.01 (PREDICTION_BETA), beta = 0.2
 (FORWARD_LOSS_WT), loss_scale = 10 (PREDICTION_LR_SCALE; the paper's lambda = 0.1 on the policy loss,
 put on the other side). Their losses are batch means multiplied by the batch of 20; ours are sums over the
-rollout's steps, as the A3C loss here is. The encoder is ICM's "universe head" (3 x 3 convolutions of 32
-filters, stride 2, ELU) with as many layers as bring the input down to at most 4 x 4 (4 for a 42 x 42 image,
-as ICM's; 2 for the maze's 9 x 9 view), then 256-unit hidden layers in g and f, as ICM's. The ICM's gradients
-are clipped apart from the policy's (as ICM does), with the same max_grad_norm.
+rollout's steps, as the A3C loss here is. Their forward loss is 0.5 * mean over features * 288, which is our
+0.5 * sum over features for their 288 features; with 512 (Mario's 4 x 4 x 32) ours weighs 512 / 288 of theirs.
+Their code can clip r_f + r_i to [-1, 1] (REWARD_CLIP); not here (r_f is 0 or 1 and r_i small). The encoder is
+ICM's "universe head" (3 x 3 convolutions of 32 filters, stride 2, ELU), as many as bring the input to 4 x 4
+or less and at most 4 (ICM's 4 on its 42 x 42 input; 2 for the maze's 9 x 9 view; an input over 64 pixels
+keeps a larger map), then 256-unit hidden layers in g and f, as ICM's. The ICM's gradients are clipped apart
+from the policy's (as ICM does), with the same max_grad_norm.
 
 The module lives inside the policy network (ActorCritic.icm), so the Hogwild sharing, the shared Adam, the
 workers' pulls and the checkpoint carry it with the policy; acting and evaluating never use it.
@@ -45,7 +48,7 @@ class ICM(nn.Module):
         super().__init__()
         channels, h, w = (int(s) for s in input_shape)
         layers = []
-        while not layers or (max(h, w) > 4 and len(layers) < 8):  # stride-2 3 x 3 convolutions down to <= 4 x 4
+        while not layers or (max(h, w) > 4 and len(layers) < 2 * 4):  # <= 4 stride-2 convolutions (+ ELU each)
             layers += [nn.Conv2d(channels, filters, 3, stride=2, padding=1), nn.ELU()]
             channels, h, w = filters, (h + 1) // 2, (w + 1) // 2
         self.encoder = nn.Sequential(*layers, nn.Flatten())

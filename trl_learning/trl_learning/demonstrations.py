@@ -5,8 +5,10 @@ through them (a state file per trajectory: trl_common.state_files; a scripted so
 from a driver while a person teleoperated it).
 
 - **data-efficient RL** (Popov et al. 2017, "Data-efficient deep RL for dexterous manipulation"): each episode
-  starts at a state drawn uniformly from all the demonstration's states, or, with probability
-  `task_start_share`, at the task start; the reward is the task's alone (`DemonstrationStarts`).
+  starts at a state drawn uniformly from the demonstration's states, or, with probability `task_start_share`,
+  at the task start; the reward is the task's alone (`DemonstrationStarts`). A trajectory's last state is not a
+  start (our choice): it is where the demonstrator finished, the goal, and an episode from there is won at its
+  first step (a maze's exit: any move, even into a wall, ends it with r_f = 1).
 - **PBRS from demonstration** (Brys et al. 2015, "Reinforcement learning from demonstration through shaping"):
   every episode starts at the task start and the reward is r' = r_f + gamma Phi(s') - Phi(s) with
 
@@ -79,6 +81,7 @@ class DemonstrationPotential:
         if not np.isfinite(scale) or scale < 0:
             raise ValueError(f'pbrs_scale = {scale}: must be >= 0')
         self.vectors, self.weights, self.sigma, self.scale = vectors, weights, float(sigma), float(scale)
+        self._norms = (vectors ** 2).sum(axis=1)
 
     @classmethod
     def from_observations(cls, trajectories: Sequence[Sequence[np.ndarray]], sigma: float = 1.0,
@@ -94,7 +97,10 @@ class DemonstrationPotential:
         if xs.shape[1] != self.vectors.shape[1]:
             raise ValueError(f'demonstration potential: observations of {xs.shape[1]} values, the '
                              f'demonstration\'s of {self.vectors.shape[1]}')
-        sq = ((xs[:, None, :] - self.vectors[None, :, :]) ** 2).sum(axis=2)
+        # ||x - y||^2 = ||x||^2 + ||y||^2 - 2 x.y: no (frames x states x values) array (a 64 x 64 image and a
+        # demonstration of 500 states would make it a gigabyte per rollout)
+        sq = (xs ** 2).sum(axis=1)[:, None] + self._norms[None, :] - 2.0 * xs @ self.vectors.T
+        sq = np.maximum(sq, 0.0)  # rounding: an identical frame gives 0, not -1e-13
         return self.scale * (self.weights[None, :] * np.exp(-sq / (2.0 * self.sigma ** 2))).max(axis=1)
 
 
@@ -210,11 +216,15 @@ def load_demonstration(folder, template, place: Callable[[object], np.ndarray]):
 
 def baseline_parts(baseline: str, states, observations, encoding: str, gamma: float, task_start_share: float = 0.1,
                    sigma: float = 1.0, scale: float = 1.0) -> dict:
-    """What a baseline changes of A3C.train's keyword arguments: data_efficient its start source (all the
-    trajectories' states pooled), pbrs_demo its shaper factory (the observations encoded with `encoding`, the
-    network's)."""
-    if baseline == 'data_efficient':
-        return dict(start_source=DemonstrationStarts([s for t in states for s in t], task_start_share))
+    """What a baseline changes of A3C.train's keyword arguments: data_efficient its start source (the
+    trajectories' states pooled, each one's last left out), pbrs_demo its shaper factory (the observations
+    encoded with `encoding`, the network's)."""
+    if baseline == 'data_efficient':  # every state but each trajectory's last (the goal it reached)
+        starts = [s for t in states for s in t[:-1]]
+        if not starts:
+            raise ValueError('data-efficient RL: every trajectory of the demonstration is a single state (its '
+                             'goal); a start needs the states before it')
+        return dict(start_source=DemonstrationStarts(starts, task_start_share))
     if baseline == 'pbrs_demo':
         from trl_learning.networks import encode_observation
         encoded = [[encode_observation(o, encoding) for o in t] for t in observations]

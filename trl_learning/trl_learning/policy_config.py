@@ -1,5 +1,6 @@
 """policy_node's typed configuration (its ROS parameters, with their descriptions), checked without ROS."""
 import dataclasses
+import math
 
 from trl_common.driver_timeouts import DriverTimeoutParameters
 from trl_learning.endpoints import Endpoints, check_sim_node_format
@@ -82,7 +83,8 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     """data_efficient: the share of episodes that start at the task start, not on the demonstration (our
     choice; Popov et al. give none for their uniform variant)."""
     pbrs_scale: float = 1.0
-    """pbrs_demo: Phi's largest value, at the demonstration's last state (the task reward r_f is 1): our choice."""
+    """pbrs_demo: Phi's largest value, w_d = 1 at a trajectory's last state (the task reward r_f is 1): our choice.
+    Where that state is terminal (a maze's exit), Phi is 0 there and (L - 1) / L of this just before it."""
     pbrs_sigma: float = 1.0
     """pbrs_demo: width of Phi's Gaussian on the observation as the network sees it (one maze cell that differs
     adds 2 to ||x - x_d||^2); 1 is Brys et al.'s Sigma = I."""
@@ -141,10 +143,10 @@ class PolicyNodeConfig(DriverTimeoutParameters):
                              f'folder of state files, one trajectory each)')
         if not 0.0 <= self.demo_task_start_share <= 1.0:
             raise ValueError(f'parameter demo_task_start_share = {self.demo_task_start_share}: must be in [0, 1]')
-        if not self.pbrs_sigma > 0:
-            raise ValueError(f'parameter pbrs_sigma = {self.pbrs_sigma}: must be > 0')
-        if not self.pbrs_scale >= 0:
-            raise ValueError(f'parameter pbrs_scale = {self.pbrs_scale}: must be >= 0')
+        if not (self.pbrs_sigma > 0 and math.isfinite(self.pbrs_sigma)):
+            raise ValueError(f'parameter pbrs_sigma = {self.pbrs_sigma}: must be > 0 (and finite)')
+        if not (self.pbrs_scale >= 0 and math.isfinite(self.pbrs_scale)):
+            raise ValueError(f'parameter pbrs_scale = {self.pbrs_scale}: must be >= 0 (and finite)')
 
     def trl_config(self) -> TRLConfig:
         try:

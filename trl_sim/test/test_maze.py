@@ -243,8 +243,10 @@ def test_demonstrations_walk_from_the_start_to_the_exit_one_move_at_a_time(n, se
         assert all(cell in walk for cell in trips)
         assert all(s.extra_values[2] == 0 for _, s in named)
     assert len(demonstration(maze)) == len(solve(maze)) + 1
-    # each side trip goes there and back: the unreasonable walk is longer by twice each trip's length
-    assert len(demonstration(maze, detours)) > len(demonstration(maze))
+    # each side trip goes there and back: the unreasonable walk is longer by twice each trip's length (the steps
+    # off the path that misleading_keyframes names)
+    trips = [int(name.split('_')[3]) for name, _ in misleading_keyframes(maze, 2, before_exit=True)]
+    assert len(demonstration(maze, detours)) == len(demonstration(maze)) + 2 * sum(trips)
 
 
 def test_a_detour_the_walk_cannot_reach_before_the_exit_is_refused():

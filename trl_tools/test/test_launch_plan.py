@@ -379,6 +379,8 @@ def test_the_demonstration_baselines_start_no_curriculum_and_get_their_demonstra
         launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'bad', demonstrations=[str(demo)])
     with pytest.raises(ValueError, match='--demonstrations'):
         train.prepare(None, demonstrations=['other.yaml'], resume=str(run))
+    import os  # the same file, named relative to here: the resume takes it
+    assert train.prepare(None, demonstrations=[os.path.relpath(demo)], resume=str(run))[0] == run
     (tmp_path / 'broken.yaml').write_text('- name: x\n  extras: {height: 3}\n')
     with pytest.raises(ValueError, match="broken.yaml: demonstration state 0: unknown extra"):
         train.prepare('maze7', variant=variant, demonstrations=[str(tmp_path / 'broken.yaml')],

@@ -275,8 +275,9 @@ def demonstration_file(task: str, results: pathlib.Path, detour: bool) -> pathli
     path = results / f'demonstration-{task_name(task)}{"-detour" if detour else ""}.yaml'
     if not path.exists():
         maze = _maze_of(task, 'demonstrations')
-        cells = [[int(v) for v in s.extra_values[:2]] for _, s in _detour_cells(maze, _experiment_keyframes(maze))]
-        named = demonstration(maze, cells if detour else ())
+        cells = [[int(v) for v in s.extra_values[:2]] for _, s in _detour_cells(maze, _experiment_keyframes(maze))] \
+            if detour else []
+        named = demonstration(maze, cells)
         what = f'with side trips to {cells}' if detour else 'the shortest path'
         save_states(path, named, comment=f'a demonstration of {maze.name}: {what}, {len(named)} states in order')
     return path
