@@ -173,6 +173,11 @@ def uses_curriculum(cfg: TaskConfig) -> bool:
     return cfg.launcher.get('variant', 'trl') not in NO_CURRICULUM
 
 
+def absolute_paths(files: List[str]) -> List[str]:
+    """--demonstrations as trl_train.demonstrations keeps them: absolute, so a resume compares like with like."""
+    return [str(pathlib.Path(f).resolve()) for f in files]
+
+
 def demonstration_files(cfg: TaskConfig) -> List[str]:
     """trl_train.demonstrations as a list of paths (a single path is a list of one); ValueError for anything
     else, or none for a variant that needs them."""
@@ -219,7 +224,7 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
     when the run ends (UNTIL); `demonstrations`: trl_train.demonstrations (--demonstrations)."""
     out = copy.deepcopy(cfg)
     if demonstrations is not None:
-        out.launcher['demonstrations'] = [str(pathlib.Path(f).resolve()) for f in demonstrations]
+        out.launcher['demonstrations'] = absolute_paths(demonstrations)
     if drivers is not None:
         out.launcher['drivers'] = drivers
     if out.launcher.get('drivers', 'sim') not in DRIVERS:

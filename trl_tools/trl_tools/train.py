@@ -191,8 +191,7 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
                                    ('--budget-steps', budget_steps, cfg.launcher.get('max_env_steps', 0)),
                                    ('--until', until, launch_plan.until(cfg)),
                                    ('--drivers', drivers, cfg.launcher.get('drivers', 'sim')),
-                                   ('--demonstrations', demonstrations and [str(pathlib.Path(f).resolve())
-                                                                            for f in demonstrations],
+                                   ('--demonstrations', demonstrations and launch_plan.absolute_paths(demonstrations),
                                     cfg.launcher.get('demonstrations'))):
             if value is not None and value != saved:
                 raise ValueError(f'{flag} {value}: the run was made with {saved}; a resume keeps its config')
