@@ -65,7 +65,11 @@ def test_an_experiment_writes_every_file_its_table_agrees_with_the_run_folders_a
         assert float(row['wall_s']) == mine['wall_s'] and int(row['exit_code']) == mine['exit_code']
         assert mine['exit_code'] == (0 if mine['final_success'] >= 0.8 else 1)  # the final evaluation judges
         assert row['experiment'] == 'ablation' and row['task'] == 'maze5'
-        assert int(json.loads((run / 'summary.json').read_text())['env_steps']) >= 400  # evaluated at least once
+        ran = json.loads((run / 'summary.json').read_text())
+        assert int(ran['env_steps']) >= 400  # evaluated at least once
+        # the policy's own count, not the last finished episode's: a run stopped by its budget trained all of it
+        assert ran['env_steps'] == json.loads((run / 'eval.json').read_text())['env_steps_trained']
+        assert not ran['ended'].startswith('the budget') or ran['env_steps'] >= 1200, ran
     summary = (results / 'summary.md').read_text()
     for variant in ('trl', 'plain_a3c'):
         mine = [_recomputed(results / f'maze5-{variant}-seed{s}') for s in (0, 1)]

@@ -478,6 +478,9 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
         return 1
     reached = curve_reached(run_dir, threshold)
     mastered = result['success_rate'] >= threshold
+    # the checkpoint's count: metrics.csv's last row is the last *finished* episode's, short by the steps of the
+    # episodes still running when the policy stopped
+    steps = max(steps, int(result.get('env_steps_trained', 0)))
     summary = {'task': cfg.name, 'variant': cfg.launcher.get('variant'), 'workers': cfg.launcher.get('workers'),
                'wall_s': round(wall, 1), 'env_steps': steps, 'ended': ended,
                'eval_success_rate': result['success_rate'], 'eval_episodes': result['episodes'],
