@@ -204,3 +204,35 @@ def test_a_failed_curriculum_hands_out_nothing():
     service.finish('failed', '5 extensions in a row failed')
     with pytest.raises(ValueError, match='failed .5 extensions'):
         service.sample()
+
+
+def test_a_resumed_curriculum_trains_on_its_last_phase_while_it_extends_it():
+    """After a stop, the loop goes on with P_i's extension: the workers get P_i's starts (uncounted) between the
+    candidates' rollouts, as before the stop, and the status says so (it said 'waiting' with nothing handed out)."""
+    service = CurriculumService(0.8)
+    service.resume_at(3, ['a', 'b'])
+    status = service.status()
+    assert (status.state, status.phase_index, status.k) == ('extending', 3, 2) and 'resumed' in status.message
+    tickets = [service.sample() for _ in range(4)]
+    assert [t.state for t in tickets] == ['a', 'b', 'a', 'b'] and {t.phase_index for t in tickets} == {4}
+    with pytest.raises(ValueError, match='not counted'):  # trained on, not counted (as between phases)
+        service.report(tickets[0].start_id, 4, True)
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rate', service.success_rate('cand', 2)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    for success in (True, False):
+        ticket = service.sample()
+        assert ticket.state == 'cand'
+        service.report(ticket.start_id, ticket.phase_index, success)
+    t.join(5)
+    assert out['rate'] == 0.5 and service.sample().state in ('a', 'b')  # back to P_i after the candidate
+    assert service.status().state == 'extending' and service.status().k == 2
+
+
+def test_a_finished_curriculum_resumes_with_nothing_to_extend():
+    service = CurriculumService(0.8)
+    service.resume_at(5)
+    assert service.status().state == 'waiting' and service.status().phase_index == 5
+    with pytest.raises(ValueError, match='no start state'):
+        service.sample()

@@ -202,10 +202,17 @@ class CurriculumService:
                 raise CurriculumClosed('the curriculum service was closed')
             self._cv.wait(timeout=0.5)
 
-    def resume_at(self, phases_done: int) -> None:
-        """A resumed curriculum: the next phase is phases_done + 1."""
+    def resume_at(self, phases_done: int, current: Sequence[State] = ()) -> None:
+        """A resumed curriculum: the next phase is phases_done + 1. `current` (P_i of the resume point, empty
+        for a finished curriculum): the loop goes on with P_i's extension, so the workers train on P_i between
+        the candidates' rollouts (uncounted), as they did before the stop, and the status says 'extending'."""
         with self._cv:
             self._phase_index = int(phases_done)
+            if len(current):
+                self._phase_set = self._new_set(list(current), 'idle', self._phase_index + 1)
+                self._active, self._counted = self._phase_set, None
+                self._state, self._message = 'extending', f'resumed after phase {self._phase_index}'
+        self._changed()
 
     def announce(self, step_size: int, keyframe_jumps: int, keyframes_left: int) -> None:
         """What the next train_phase is made of (run_curriculum's on_phase_start), for the status."""
