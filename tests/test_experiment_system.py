@@ -101,7 +101,7 @@ def test_an_experiment_writes_every_file_its_table_agrees_with_the_run_folders_a
 
 def test_bad_experiment_input_is_refused_with_the_choices(tmp_path):
     cases = [(('experiment', 'fig9'),
-              "unknown experiment 'fig9'; known: ablation, phase-admin, keyframes, demonstrations, grasp"),
+              "unknown experiment 'fig9'; known: ablation, phase-admin, keyframes, demonstrations, grasp, mario-table"),
              (('experiment', 'ablation', '--tasks', 'maze7x'), "unknown task 'maze7x'; known tasks: "),
              (('experiment', 'ablation', '--variants', 'ppo'), "unknown variant 'ppo'; known: trl, rcg, neither, "
               'plain_a3c'),

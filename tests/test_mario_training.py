@@ -40,3 +40,15 @@ def test_mario_trains_through_the_suite_and_its_curve_has_the_completion_degree(
     assert f'(mean completion {100 * final["mean_progress"]:.0f} %)' in out.stdout
     assert json.loads((run / 'summary.json').read_text())['eval_mean_progress'] == final['mean_progress']
     assert (run / 'learning_curve.png').stat().st_size > 1000
+    # Table 2's transfer: the policy on 1-3 (its own sim node, 1-3's completion span), eval.json untouched
+    before = (run / 'eval.json').read_text()
+    other = subprocess.run([TRL, 'eval', str(run), '--task', 'mario1-3', '--episodes', '2'],
+                           capture_output=True, text=True, timeout=300)
+    assert other.returncode == 0, other.stdout[-3000:] + other.stderr[-3000:]
+    transfer = json.loads((run / 'eval-mario1-3.json').read_text())
+    assert transfer['episodes'] == 2 and 0.0 <= transfer['mean_progress'] <= 1.0
+    assert 'trl eval: mario1-3 (a policy trained on mario): success rate' in other.stdout
+    assert (run / 'eval.json').read_text() == before
+    refused = subprocess.run([TRL, 'eval', str(run), '--task', 'mario1-4'], capture_output=True, text=True,
+                             timeout=120)
+    assert refused.returncode == 2 and 'level 1-4: its length is not measured' in refused.stderr, refused.stderr

@@ -50,6 +50,10 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     """Save run_dir/policy.pt every this many env steps (the workers are restarted from it)."""
     run_dir: str = ''
     """Folder of policy.pt, metrics.csv and eval.json; empty: nothing is saved (and eval is refused)."""
+    eval_file: str = 'eval.json'
+    """Mode eval: the file in run_dir that gets the result (a plain *.json name). `trl eval RUN --task T`, a
+    policy evaluated on another task (Mario 1-2 for one trained on 1-1), writes eval-<T>.json, so that the run's
+    own eval.json stays."""
     eval_every_steps: int = 10000
     """Mode train: evaluate the policy from the task start every this many env steps (worker 0, between its
     episodes, on its own driver; sampled actions, as in training) and append a row to run_dir/task_start_eval.csv:
@@ -120,6 +124,10 @@ class PolicyNodeConfig(DriverTimeoutParameters):
                              f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')
         self.driver_timeouts(self.service_retry_s)
         check_sim_node_format(self.sim_node_format)
+        if (not self.eval_file.endswith('.json') or len(self.eval_file) < 6 or '/' in self.eval_file
+                or self.eval_file.startswith('.')):
+            raise ValueError(f'parameter eval_file = {self.eval_file!r}: a file name in run_dir ending .json '
+                             f'(no folder)')
         if self.mode == 'eval' and not self.run_dir:
             raise ValueError('parameter run_dir: mode eval needs the run folder holding policy.pt')
         self.trl_config()  # the reward constants, checked by TRLConfig

@@ -176,7 +176,8 @@ def test_a_bad_level_is_refused(level, needle):
 
 def test_other_levels_boot_by_name():
     other = make_task('mario1-2')
-    assert other.name == 'mario1-2' and other.level == '1-2' and np.isnan(other.completion())
+    assert other.name == 'mario1-2' and other.level == '1-2' and other.completion() == 0.0
+    assert np.isnan(make_task('mario1-4').completion())  # a castle: its length is not measured
     assert (other.reset() == MARIO).sum() == 1
     with pytest.raises(ValueError, match='no shipped goal and keyframes'):
         shipped_goal(other)
@@ -238,3 +239,24 @@ def test_an_episodes_start_gets_the_levels_full_time_and_a_mid_episode_state_kee
     assert left < full
     task.set_state(mid)  # steps > 0: the snapshot's own time
     assert task._timer() == left and task.get_state() == mid
+
+
+def test_the_levels_ends_come_from_the_roms_area_data_as_1_1s_play_through_measured_it():
+    """The completion degree's span of Table 2's levels: read from the ROM's area data (trl_sim.mario_levels),
+    1-1's agreeing with the play-through's flagpole grab (FLAG_X); each level's start where Mario stands."""
+    from trl_sim.mario_levels import GRAB_OFFSET, area_objects, measured_end_x, RAM_AREA_DATA
+    assert measured_end_x(Mario('1-1')) == mario.FLAG_X['1-1']  # 3,168 px - 7: what the search measured
+    for level, end in mario.LEVEL_END_X.items():
+        task = Mario(level, boot=True)
+        assert measured_end_x(task) == end and task.start_x == mario.START_X[level], level
+        assert mario.progress_span(level) == (mario.START_X[level] / mario.TILE, end / mario.TILE)
+    underground = Mario('1-2', boot=True)
+    objects = area_objects(mario.rom_path().read_bytes(),
+                           underground.nes[RAM_AREA_DATA] | underground.nes[RAM_AREA_DATA + 1] << 8)
+    assert not [o for o in objects if o.kind == 'flagpole']  # 1-2 ends at its exit pipe
+    assert [o.x for o in objects if o.kind == 'exit_pipe'] == [mario.LEVEL_END_X['1-2']]
+    assert mario.FLAG_X['1-1'] + GRAB_OFFSET == 3168  # the flagpole object: page 12, column 6
+    with pytest.raises(ValueError, match=r'level 1-4: its length is not measured \(measured: 1-1, 1-2, 1-3'):
+        mario.progress_span('1-4')
+    with pytest.raises(ValueError, match='neither a flagpole nor an exit pipe'):
+        measured_end_x(Mario('1-4', boot=True))  # the castle ends at its axe

@@ -49,6 +49,12 @@ STATE_NAMES = ('x', 'y', 'steps')
 # Where Mario grabs the flagpole, in level pixels, measured with scripts/make_mario_states.py (the play-through
 # search): the level's length for the completion degree (paper Table 2, footnote 3).
 FLAG_X = {'1-1': 3161}
+# Where each level of Table 2 ends for the completion degree, in level px: where Mario grabs the flagpole (1-1,
+# 1-3), or 1-2's exit pipe (its flagpole stands in another area), read from the ROM's area data
+# (trl_sim.mario_levels, checked against 1-1's play-through; a test reads them again). And where Mario stands at
+# each level's start (Mario(level).start_x): the completion degree's zero.
+LEVEL_END_X = {'1-1': 3161, '1-2': 2656, '1-3': 2425}
+START_X = {'1-1': 40, '1-2': 40, '1-3': 40}
 
 # RAM addresses of the game (the Super Mario Bros. RAM map of the NES community, as gym-super-mario-bros reads it)
 RAM_PLAYER_STATE = 0x000E   # 0x06 dead, 0x0B dying, 0x08 normal
@@ -102,6 +108,17 @@ def parse_level(level: str) -> Tuple[int, int]:
     if not (1 <= world <= 8 and 1 <= stage <= 4):
         raise ValueError(f'mario: level {quote(level, 40)}: world 1..8 and stage 1..4')
     return world, stage
+
+
+def progress_span(level: str) -> Tuple[float, float]:
+    """The completion degree's span of a level, in tiles (the policy node's progress_from / progress_to over the
+    state extra x): its start and its flagpole. ValueError naming the measured levels for one not measured."""
+    world, stage = parse_level(level)
+    level = f'{world}-{stage}'
+    if level not in LEVEL_END_X or level not in START_X:
+        raise ValueError(f"mario: level {level}: its length is not measured (measured: "
+                         f"{', '.join(sorted(LEVEL_END_X))}; trl_sim.mario_levels reads a level's end from the ROM)")
+    return START_X[level] / TILE, LEVEL_END_X[level] / TILE
 
 
 class Mario(Task):
@@ -181,11 +198,14 @@ class Mario(Task):
         return self.nes[RAM_FLOAT_STATE] == 3 or self.nes[RAM_GAME_MODE] == 2
 
     def completion(self) -> float:
-        """How far Mario is through the level, 0 at its start and 1 at the flagpole (paper Table 2's completion
-        degree, footnote 3); NaN for a level whose length is not measured (FLAG_X)."""
-        if self.level not in FLAG_X:
+        """How far Mario is through the level, 0 at its start and 1 at its end (the flagpole; 1-2's exit pipe)
+        (paper Table 2's completion degree, footnote 3); NaN for a level whose length is not measured
+        (LEVEL_END_X). 1-2: x is the underground area's, so past the exit pipe (the flagpole's area) it starts
+        again from that area's left edge."""
+        if self.level not in LEVEL_END_X:
             return float('nan')
-        return float(np.clip((self.x_pixels() - self.start_x) / (FLAG_X[self.level] - self.start_x), 0.0, 1.0))
+        end = LEVEL_END_X[self.level]
+        return float(np.clip((self.x_pixels() - self.start_x) / (end - self.start_x), 0.0, 1.0))
 
     # ------------------------------------------------------------------------------------ episode
     def reset(self, seed: Optional[int] = None) -> np.ndarray:

@@ -1,6 +1,8 @@
 """The experiment runner's plans (no processes): what a new plan holds, what a resume may add, and the
 one-line refusals."""
+import csv
 import json
+import pathlib
 
 import pytest
 
@@ -105,3 +107,61 @@ def test_the_demonstrations_experiment_feeds_trl_and_the_baselines_the_same_stat
     assert detour_keys[:2] == cells['keyframes-maze11.yaml'] and len(detour_keys) == 4
     assert set(detour_keys) <= set(cells['demonstration-maze11-detour.yaml'])
     assert not set(detour_keys[2:]) & set(cells['demonstration-maze11.yaml'])  # the detours are off the path
+
+
+def _fake_mario_training(calls):
+    """Stands in for trl train: writes a finished run folder (config, curve, summary, eval.json, a checkpoint)."""
+    from trl_tools import launch_plan
+
+    def train(config, workers=None, envs=None, run_dir=None):
+        calls.append(('train', run_dir))
+        run = pathlib.Path(run_dir)
+        cfg = launch_plan.resolve(launch_plan.task_config(config), run)
+        launch_plan.write_params(cfg, run / 'params.yaml')
+        (run / 'task_start_eval.csv').write_text('wall_time,env_steps,episodes,successes,success_rate,mean_steps,'
+                                                 'mean_progress\n1.0,20000,10,0,0.0,168.0,0.176\n')
+        (run / 'summary.json').write_text(json.dumps({'env_steps': 20500, 'eval_success_rate': 0.0,
+                                                      'eval_mean_progress': 0.25, 'mastery_threshold': 0.8,
+                                                      'ended': 'the budget of 20,000 env steps is spent'}))
+        (run / 'eval.json').write_text(json.dumps({'episodes': 20, 'success_rate': 0.0, 'mean_progress': 0.25}))
+        (run / 'policy.pt').write_bytes(b'x')
+        return 1
+    return train
+
+
+def test_mario_table_evaluates_each_policy_on_the_other_levels_and_a_stop_there_keeps_the_training(tmp_path):
+    """Table 2: every run's policy also on 1-2 and 1-3 (eval-<task>.json); a Ctrl-C in those evaluations stops
+    the experiment, and its resume makes only the missing evaluations, not the hours of training again."""
+    calls = []
+    progress = {'mario1-2': 0.05, 'mario1-3': 0.125}
+
+    def evaluate(run, episodes, task):
+        calls.append(('eval', task))
+        if task == 'mario1-3' and sum(1 for c in calls if c == ('eval', 'mario1-3')) == 1:
+            raise KeyboardInterrupt
+        (pathlib.Path(run) / f'eval-{task}.json').write_text(json.dumps(
+            {'episodes': 20, 'success_rate': 0.0, 'mean_progress': progress[task]}))
+        return 0
+    plan = experiment.make_plan('mario-table', budget_steps=20000, variants=['trl'])
+    assert plan.tasks == ['mario'] and plan.seeds == [0]
+    results = tmp_path / 'mario-table'
+    assert experiment.run(plan, results, _fake_mario_training(calls), say=lambda line: None,
+                          eval_fn=evaluate) == 130
+    assert not (results / 'runs.csv').exists() and [c[0] for c in calls] == ['train', 'eval', 'eval']
+    assert experiment.run(plan, results, _fake_mario_training(calls), say=lambda line: None, eval_fn=evaluate) == 0
+    assert [c for c in calls[3:]] == [('eval', 'mario1-3')]  # trained once; only 1-3 made again
+    rows = list(csv.DictReader(open(results / 'transfer.csv')))
+    assert [(r['eval_task'], float(r['mean_progress'])) for r in rows] == [
+        ('mario', 0.25), ('mario1-2', 0.05), ('mario1-3', 0.125)]
+    table = (results / 'transfer.md').read_text()
+    assert '| trl | 1 | 25 +- 0 % (100 %) | 5 +- 0 % (22 %) | 12 +- 0 % (17 %) |' in table, table
+    for stem in ('success', 'completion'):  # the curve of Table 2's measure beside the success curve
+        assert (results / f'mario-task-start-{stem}.png').is_file()
+
+
+def test_an_experiment_without_transfer_tasks_writes_no_transfer_table(tmp_path):
+    plan = experiment.make_plan('grasp', budget_steps=20000)
+    assert experiment.EXPERIMENTS['grasp'].transfer == []
+    from trl_tools import experiment_report
+    (tmp_path / 'experiment.json').write_text(json.dumps({'experiment': 'grasp', 'budget_steps': plan.budget_steps}))
+    assert experiment_report.write_transfer(tmp_path, [{'task': 'grasp', 'variant': 'trl', 'seed': '0'}]) == []

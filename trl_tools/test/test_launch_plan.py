@@ -397,3 +397,23 @@ def test_curiosity_is_a3c_from_the_task_start_with_icm_and_no_curriculum(tmp_pat
     assert 'baseline' not in policy and launch_plan.until(cfg) == 'task_start'
     trl = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'r2')
     assert 'curiosity' not in trl.params('policy_node').get('a3c', {})
+
+
+def test_an_evaluation_on_another_task_runs_its_sim_node_and_measures_that_levels_completion():
+    from trl_sim.mario import LEVEL_END_X, TILE
+    from trl_tools.train import eval_file, other_task_overrides
+    sim, policy = other_task_overrides('mario1-3')
+    assert sim == ['-p', 'task:=mario1-3'] and eval_file('mario1-3') == 'eval-mario1-3.json'
+    assert policy == ['-p', 'progress_extra:=x', '-p', 'progress_from:=2.5', '-p',
+                      f'progress_to:={LEVEL_END_X["1-3"] / TILE!r}', '-p', 'eval_file:=eval-mario1-3.json']
+    assert other_task_overrides('maze11')[1][:2] == ['-p', "progress_extra:=''"]  # a maze measures no progress
+    with pytest.raises(ValueError, match='level 1-4: its length is not measured'):
+        other_task_overrides('mario1-4')
+    with pytest.raises(ValueError, match="unknown task 'maze'; known tasks: "):
+        other_task_overrides('maze')
+
+
+def test_the_shipped_mario_config_measures_1_1_over_its_span():
+    from trl_sim.mario import progress_span
+    policy = launch_plan.task_config('mario').params('policy_node')
+    assert (policy['progress_from'], policy['progress_to']) == progress_span('1-1')

@@ -109,7 +109,7 @@ def _driver_check(args) -> int:
 
 def _eval(args) -> int:
     from trl_tools import train
-    return train.evaluate(args.run, args.episodes)
+    return train.evaluate(args.run, args.episodes, args.task)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -153,8 +153,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.set_defaults(func=_train)
     x = sub.add_parser('experiment', help='run one of the paper\'s experiments (several trainings through the node '
                        'suite) and write results/<name>/: runs.csv, summary.md, figures')
-    x.add_argument('name', nargs='?', help='ablation, phase-admin, keyframes, demonstrations or grasp '
-                   '(trl_tools.experiment)')
+    x.add_argument('name', nargs='?', help='ablation, phase-admin, keyframes, demonstrations, grasp or '
+                   'mario-table (trl_tools.experiment)')
     x.add_argument('--seeds', type=int, metavar='N', help='seeds per variant (default: the experiment\'s)')
     x.add_argument('--tasks', nargs='+', metavar='TASK', help='task configs to run it on (default: the '
                    'experiment\'s; a name or a config file)')
@@ -171,6 +171,9 @@ def build_parser() -> argparse.ArgumentParser:
     e = sub.add_parser('eval', help='run a trained policy from the task start and print its success rate')
     e.add_argument('run', help='the run folder of trl train')
     e.add_argument('--episodes', type=int, help='episodes (default: the run config\'s eval_episodes)')
+    e.add_argument('--task', help='evaluate on this task instead of the run\'s (same observations and actions: '
+                   'mario1-2 or mario1-3 for a policy trained on mario, with that level\'s completion degree); '
+                   'the result goes to <run>/eval-<task>.json')
     e.set_defaults(func=_eval)
     drv = sub.add_parser('driver', help='robot driver tools').add_subparsers(dest='driver_command',
                                                                              metavar='DRIVER_COMMAND', required=True)

@@ -48,6 +48,11 @@ class Experiment:
     seeds: int = 3
     budget_steps: int = 700_000
     about: str = ''
+    # tasks each finished run's policy is also evaluated on (`trl eval RUN --task T`: eval-<T>.json in its folder;
+    # the report's transfer table): Table 2's levels 1-2 and 1-3 for policies trained on 1-1
+    transfer: List[str] = dataclasses.field(default_factory=list)
+    # the paper's numbers the report shows next to ours: variant -> task -> value (Table 2: completion degree)
+    paper_numbers: Dict[str, Dict[str, float]] = dataclasses.field(default_factory=dict)
 
     def variant(self, name: str) -> Variant:
         for v in self.variants:
@@ -61,6 +66,11 @@ class Experiment:
 # the shortest path, at k / 3 of the way. Our choice for the smaller mazes: maze100's 8 lie ~67 steps apart at a
 # max_walk_steps of 40 (1.7 x); maze11's 38-step path with 2 gives ~13 steps apart at its 10 (1.3 x).
 PATH_KEYFRAMES = 2
+
+
+# Table 2's budget here: 100,000 env steps per run, ~1.5 h at the 14-32 env steps/s the node suite gives Mario on 2
+# cores (docs/results.md); the paper trained ~21 h on 8 threads with a GPU. Our choice: what one session affords.
+MARIO_TABLE_BUDGET = 100_000
 
 
 def _fixed(x: int) -> Variant:
@@ -115,6 +125,15 @@ EXPERIMENTS = {e.name: e for e in [
     Experiment('grasp', 'Sec. 5.4', ['grasp'], [
         Variant('trl', {'variant': 'trl', 'keyframes': 'shipped'}, about='TRL with the 5 shipped keyframes'),
     ], seeds=1, budget_steps=2_000_000, about='the grasp task trained to 80 % task-start success'),
+    Experiment('mario-table', 'Table 2', ['mario'], [
+        Variant('trl', {'variant': 'trl'},
+                about='TRL with the 4 shipped keyframes of 1-1 (trl_tools/config/mario.yaml)'),
+        Variant('curiosity', {'variant': 'curiosity'}, about='A3C from the task start with ICM\'s intrinsic reward '
+                '(Pathak et al. 2017), no curriculum'),
+    ], seeds=1, budget_steps=MARIO_TABLE_BUDGET, transfer=['mario1-2', 'mario1-3'],
+        paper_numbers={'trl': {'mario': 1.00, 'mario1-2': 0.22, 'mario1-3': 0.17},
+                       'curiosity': {'mario': 0.28, 'mario1-2': 0.01, 'mario1-3': 0.12}},
+        about='completion degree on 1-1, 1-2 and 1-3 of policies trained on 1-1 (App. E.1)'),
 ]}
 
 RESULTS_ROOT = 'results'
@@ -326,12 +345,35 @@ def extend_plan(plan: Plan, seeds: Optional[int], variants: Optional[List[str]])
                                seeds=list(range(max(len(plan.seeds), seeds or 0))))
 
 
-def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, say=print) -> int:
+def transfer_evaluations(exp: Experiment, run_dir: pathlib.Path, eval_fn: Callable, say=print) -> int:
+    """The run's policy on each of the experiment's transfer tasks (eval-<task>.json), those it lacks. Returns
+    130 on Ctrl-C; a failed evaluation is said and left out (the report shows it missing)."""
+    from trl_tools.train import eval_file
+    for other in exp.transfer:
+        if (run_dir / eval_file(other)).is_file():
+            continue
+        if not (run_dir / 'policy.pt').is_file():
+            say(f'trl experiment: {run_dir.name}: no policy.pt, not evaluated on {other}')
+            continue
+        say(f'trl experiment: {run_dir.name}: evaluating its policy on {other}')
+        try:
+            code = eval_fn(str(run_dir), None, other)
+        except KeyboardInterrupt:
+            return 130
+        if code != 0:
+            say(f'trl experiment: {run_dir.name}: the evaluation on {other} failed (exit {code}); left out')
+    return 0
+
+
+def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, say=print,
+        eval_fn: Optional[Callable] = None) -> int:
     """Every run of the plan not yet in runs.csv, then the report. Returns 0 when all runs ran (mastered or not:
-    the table says), 2 for a run refused as bad input, 130 on Ctrl-C (resume later)."""
+    the table says), 2 for a run refused as bad input, 130 on Ctrl-C (resume later). An experiment with transfer
+    tasks evaluates each run's policy on them before the run counts as finished (`eval_fn`: train.evaluate)."""
     from trl_tools import experiment_report as report
     from trl_tools import train
     train_fn = train_fn or train.train
+    eval_fn = eval_fn or train.evaluate
     exp = EXPERIMENTS[plan.experiment]
     results.mkdir(parents=True, exist_ok=True)
     _write_json(results / 'experiment.json', dataclasses.asdict(plan))
@@ -342,22 +384,29 @@ def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, 
             say(f'trl experiment: {name}: finished already (runs.csv), kept')
             continue
         run_dir = results / name
-        if run_dir.exists():
+        trained = (run_dir / 'experiment_run.json').is_file()  # trained, stopped in its transfer evaluations
+        if run_dir.exists() and not trained:
             say(f'trl experiment: {name}: unfinished, started again')
             shutil.rmtree(run_dir)
-        config = results / 'configs' / f'{name}.yaml'
-        config.parent.mkdir(parents=True, exist_ok=True)
-        config.write_text(yaml.safe_dump(run_config(plan, task, exp.variant(variant), seed, results),
-                                         sort_keys=False, width=1 << 20))
-        say(f'trl experiment: run {i + 1} of {len(list(plan.runs()))}: {name}')
-        t0 = time.monotonic()
-        code = train_fn(str(config), workers=plan.workers, envs=plan.envs_per_worker, run_dir=str(run_dir))
-        if code in (2, 130):
-            say(f'trl experiment: {name}: trl train exited {code}; stopped (resume with --resume {results})')
+        if not trained:
+            config = results / 'configs' / f'{name}.yaml'
+            config.parent.mkdir(parents=True, exist_ok=True)
+            config.write_text(yaml.safe_dump(run_config(plan, task, exp.variant(variant), seed, results),
+                                             sort_keys=False, width=1 << 20))
+            say(f'trl experiment: run {i + 1} of {len(list(plan.runs()))}: {name}')
+            t0 = time.monotonic()
+            code = train_fn(str(config), workers=plan.workers, envs=plan.envs_per_worker, run_dir=str(run_dir))
+            if code in (2, 130):
+                say(f'trl experiment: {name}: trl train exited {code}; stopped (resume with --resume {results})')
+                return code
+            _write_json(run_dir / 'experiment_run.json', {'exit_code': code, 'wall_s': round(time.monotonic() - t0, 1),
+                                                          'experiment': plan.experiment, 'task': report.task_name(task),
+                                                          'variant': variant, 'seed': seed})
+        code = transfer_evaluations(exp, run_dir, eval_fn, say)
+        if code:
+            say(f'trl experiment: {name}: stopped in its evaluations (resume with --resume {results}: they are '
+                f'made again, the training is kept)')
             return code
-        _write_json(run_dir / 'experiment_run.json', {'exit_code': code, 'wall_s': round(time.monotonic() - t0, 1),
-                                                      'experiment': plan.experiment, 'task': report.task_name(task),
-                                                      'variant': variant, 'seed': seed})
         report.append_run(results, report.run_row(run_dir))
     for path in report.write_report(results):
         say(f'trl experiment: wrote {path}')

@@ -11,7 +11,10 @@ band, env steps on x. Each seed's curve is put on the grid of evaluation marks (
 belongs to the mark floor(s / eval_every_steps) * eval_every_steps; a mark without a point keeps the value
 before it), the grid running to the experiment's step budget; a run that stopped before it (mastered, or cut
 short by its time budget: runs.csv's `ended` says which) keeps its last value there, as its policy stopped
-changing then.
+changing then. A task whose curves measure progress (Mario's completion degree, mean_progress) gets the same
+figure of it, <task>-task-start-completion.
+transfer.csv and transfer.md (an experiment with transfer tasks: mario-table): each run's final evaluation on
+its own task and on every transfer task, and their mean +- std per variant next to the paper's numbers.
 """
 import csv
 import json
@@ -136,14 +139,15 @@ def write_summary(results: pathlib.Path, rows: List[Dict]) -> pathlib.Path:
     return path
 
 
-def grid_curve(points, every: int, end: int) -> np.ndarray:
-    """A seed's task-start success on the marks every, 2 every, ... <= end (see the module docstring)."""
+def grid_curve(points, every: int, end: int, measure: str = 'success_rate') -> np.ndarray:
+    """A seed's task-start success (or another CurvePoint field: mean_progress) on the marks every, 2 every, ...
+    <= end (see the module docstring)."""
     marks = np.arange(every, end + 1, every)
     values = np.full(len(marks), np.nan)
     for p in points:
         k = int(p.env_steps // every) - 1
         if 0 <= k < len(marks):
-            values[k] = p.success_rate  # the last point of a mark wins
+            values[k] = getattr(p, measure)  # the last point of a mark wins
     last = np.nan
     for k in range(len(values)):
         if math.isnan(values[k]):
@@ -152,7 +156,27 @@ def grid_curve(points, every: int, end: int) -> np.ndarray:
     return values
 
 
+MEASURES = {'success_rate': ('task-start success', 'success from the task start', 'task-start-success'),
+            'mean_progress': ('completion degree', 'completion degree from the task start',
+                              'task-start-completion')}
+
+
 def write_figures(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path]:
+    """Per task, the task-start success figure; for a task whose curves measure progress (Mario), the
+    completion-degree figure too."""
+    from trl_learning.task_start_eval import CURVE_FILE, read_curve
+    from trl_tools.experiment import run_name
+    written = []
+    for task in dict.fromkeys(r['task'] for r in rows):
+        written += _figure(results, rows, task, 'success_rate')
+        points = [p for r in rows if r['task'] == task
+                  for p in read_curve(results / run_name(task, r['variant'], int(r['seed'])) / CURVE_FILE)]
+        if any(not math.isnan(p.mean_progress) for p in points):
+            written += _figure(results, rows, task, 'mean_progress')
+    return written
+
+
+def _figure(results: pathlib.Path, rows: List[Dict], task: str, measure: str) -> List[pathlib.Path]:
     import matplotlib
     import matplotlib.ticker
     matplotlib.use('Agg')  # files only, no display
@@ -161,46 +185,109 @@ def write_figures(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path]
     from trl_learning.task_start_eval import CURVE_FILE, read_curve
     from trl_tools.experiment import run_name
     written = []
+    ylabel, title, stem = MEASURES[measure]
     budget = int((_json(results / 'experiment.json') or {}).get('budget_steps', 0))
-    for task in dict.fromkeys(r['task'] for r in rows):
-        fig, ax = plt.subplots(figsize=(7, 4.2))
-        threshold = 0.8
-        for variant in dict.fromkeys(r['variant'] for r in rows if r['task'] == task):
-            rs = [r for r in rows if r['task'] == task and r['variant'] == variant]
-            curves = []
-            every = end = 0
-            for r in rs:
-                run_dir = results / run_name(task, variant, int(r['seed']))
-                every = eval_every(run_dir)
-                end = max(end, budget, int(r['env_steps']), *(p.env_steps for p in read_curve(run_dir / CURVE_FILE)))
-                threshold = float(r['mastery_threshold'])
-            for r in rs:
-                points = read_curve(results / run_name(task, variant, int(r['seed'])) / CURVE_FILE)
-                curves.append(grid_curve(points, every, end))
-            if not curves or not len(curves[0]):
-                continue
-            stack = np.vstack(curves)
-            with np.errstate(all='ignore'):
-                mean, std = np.nanmean(stack, axis=0), np.nanstd(stack, axis=0)
-            x = np.arange(every, every * (len(mean) + 1), every)[:len(mean)]
-            ax.plot(x, mean, label=f'{variant} ({len(rs)} seed{"s" if len(rs) > 1 else ""})')
-            ax.fill_between(x, np.clip(mean - std, 0, 1), np.clip(mean + std, 0, 1), alpha=0.2)
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    threshold = 0.8
+    for variant in dict.fromkeys(r['variant'] for r in rows if r['task'] == task):
+        rs = [r for r in rows if r['task'] == task and r['variant'] == variant]
+        curves = []
+        every = end = 0
+        for r in rs:
+            run_dir = results / run_name(task, variant, int(r['seed']))
+            every = eval_every(run_dir)
+            end = max(end, budget, int(r['env_steps']), *(p.env_steps for p in read_curve(run_dir / CURVE_FILE)))
+            threshold = float(r['mastery_threshold'])
+        for r in rs:
+            points = read_curve(results / run_name(task, variant, int(r['seed'])) / CURVE_FILE)
+            curves.append(grid_curve(points, every, end, measure))
+        if not curves or not len(curves[0]):
+            continue
+        stack = np.vstack(curves)
+        with np.errstate(all='ignore'):
+            mean, std = np.nanmean(stack, axis=0), np.nanstd(stack, axis=0)
+        x = np.arange(every, every * (len(mean) + 1), every)[:len(mean)]
+        ax.plot(x, mean, label=f'{variant} ({len(rs)} seed{"s" if len(rs) > 1 else ""})')
+        ax.fill_between(x, np.clip(mean - std, 0, 1), np.clip(mean + std, 0, 1), alpha=0.2)
+    if measure == 'success_rate':
         ax.axhline(threshold, color='grey', linestyle=':', linewidth=1)
-        ax.set_xlabel('env steps')
-        ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f'{v:,.0f}'))
-        ax.set_ylabel('task-start success')
-        ax.set_ylim(-0.02, 1.02)
-        ax.set_title(f'{task}: success from the task start (mean +- 1 std over seeds)')
-        ax.legend(loc='best')
-        fig.tight_layout()
-        for ext in ('png', 'svg'):
-            path = results / f'{task}-task-start-success.{ext}'
-            fig.savefig(path, dpi=120)
-            written.append(path)
-        plt.close(fig)
+    ax.set_xlabel('env steps')
+    ax.xaxis.set_major_formatter(matplotlib.ticker.FuncFormatter(lambda v, _: f'{v:,.0f}'))
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(-0.02, 1.02)
+    ax.set_title(f'{task}: {title} (mean +- 1 std over seeds)')
+    ax.legend(loc='best')
+    fig.tight_layout()
+    for ext in ('png', 'svg'):
+        path = results / f'{task}-{stem}.{ext}'
+        fig.savefig(path, dpi=120)
+        written.append(path)
+    plt.close(fig)
     return written
+
+
+TRANSFER_FIELDS = ['task', 'variant', 'seed', 'eval_task', 'episodes', 'success_rate', 'mean_progress']
+
+
+def transfer_rows(results: pathlib.Path, rows: List[Dict]) -> List[Dict]:
+    """transfer.csv's rows, for an experiment with transfer tasks (experiment.Experiment.transfer): per finished
+    run, its final evaluation on its own task (eval.json) and on each transfer task (eval-<task>.json); a missing
+    evaluation gives empty values."""
+    from trl_tools.experiment import EXPERIMENTS, run_name
+    from trl_tools.train import eval_file
+    exp = EXPERIMENTS.get((_json(results / 'experiment.json') or {}).get('experiment'))
+    if exp is None or not exp.transfer:
+        return []
+    out = []
+    for r in rows:
+        run_dir = results / run_name(r['task'], r['variant'], int(r['seed']))
+        for other in [r['task'], *exp.transfer]:
+            got = _json(run_dir / eval_file(None if other == r['task'] else other)) or {}
+            progress = got.get('mean_progress')
+            out.append({'task': r['task'], 'variant': r['variant'], 'seed': int(r['seed']), 'eval_task': other,
+                        'episodes': got.get('episodes', ''),
+                        'success_rate': '' if 'success_rate' not in got else round(float(got['success_rate']), 4),
+                        'mean_progress': '' if progress is None else round(float(progress), 4)})
+    return out
+
+
+def write_transfer(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path]:
+    """transfer.csv and transfer.md (mean +- std over seeds per variant and evaluated task: the completion degree
+    where the task measures one, else the success rate; the paper's numbers beside them); nothing for an
+    experiment without transfer tasks."""
+    from trl_tools.experiment import EXPERIMENTS
+    table = transfer_rows(results, rows)
+    if not table:
+        return []
+    csv_path = results / 'transfer.csv'
+    with open(csv_path, 'w', newline='') as f:
+        writer = csv.DictWriter(f, TRANSFER_FIELDS)
+        writer.writeheader()
+        writer.writerows(table)
+    exp = EXPERIMENTS[(_json(results / 'experiment.json') or {})['experiment']]
+    tasks = list(dict.fromkeys(t['eval_task'] for t in table))
+    lines = [f'# Experiment {exp.name} ({exp.paper}): each policy evaluated on {", ".join(tasks)}', '',
+             'Completion degree (the fraction of the level from its start to its flagpole that Mario covered by '
+             'the episode\'s end, trl_sim.mario.progress_span; the success rate where a task measures no progress), '
+             'mean +- std over seeds; in brackets the paper\'s. Made from the run folders\' eval*.json by '
+             'trl_tools.experiment_report.', '',
+             '| variant | seeds | ' + ' | '.join(tasks) + ' |',
+             '| --- | --- | ' + ' | '.join('---' for _ in tasks) + ' |']
+    for variant in dict.fromkeys(t['variant'] for t in table):
+        cells = []
+        for task in tasks:
+            got = [t for t in table if t['variant'] == variant and t['eval_task'] == task]
+            values = _numbers(got, 'mean_progress') or _numbers(got, 'success_rate')
+            cell = f'{100 * np.mean(values):.0f} +- {100 * np.std(values):.0f} %' if values else '-'
+            paper = exp.paper_numbers.get(variant, {}).get(task)
+            cells.append(cell + (f' ({100 * paper:.0f} %)' if paper is not None else ''))
+        seeds = len({t['seed'] for t in table if t['variant'] == variant})
+        lines.append(f'| {variant} | {seeds} | ' + ' | '.join(cells) + ' |')
+    md_path = results / 'transfer.md'
+    md_path.write_text('\n'.join(lines) + '\n')
+    return [csv_path, md_path]
 
 
 def write_report(results: pathlib.Path) -> List[pathlib.Path]:
     rows = read_runs(results)
-    return [write_summary(results, rows), *write_figures(results, rows)]
+    return [write_summary(results, rows), *write_figures(results, rows), *write_transfer(results, rows)]

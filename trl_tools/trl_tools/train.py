@@ -12,12 +12,13 @@ launcher or from the node that hit it) and the launcher exits 1; checkpoints are
 previous ones stay whole.
 """
 import collections
+import dataclasses
 import json
 import os
 import pathlib
 import sys
 import time
-from typing import Optional
+from typing import List, Optional, Tuple
 
 from trl_learning.checkpoint import NoSpaceError, atomic_text_save, no_space_error
 from trl_tools import launch_plan
@@ -514,15 +515,45 @@ def wait_for_drivers(cfg: launch_plan.TaskConfig) -> bool:
     return True
 
 
-def run_eval(sup: Supervisor, run_dir: pathlib.Path, episodes: int, timeout_s: float = 600.0) -> Optional[dict]:
+def eval_file(task: Optional[str] = None) -> str:
+    """The file in the run folder that an evaluation writes: eval.json on the run's own task, eval-<task>.json on
+    another (`trl eval RUN --task T`)."""
+    return 'eval.json' if not task else f'eval-{task}.json'
+
+
+def other_task_overrides(task: str) -> Tuple[List[str], List[str]]:
+    """The --ros-args of an evaluation on another task than the run's: (the sim node's, the policy node's).
+    The sim node runs `task`; for a Mario level the policy node measures that level's completion degree
+    (trl_sim.mario.progress_span), for any other task no progress. ValueError (one line) for an unknown task, or
+    a Mario level whose length is not measured."""
+    from trl_sim.tasks import entry_for
+    entry, args = entry_for(task)  # an unknown task lists the known ones
+    sim = ['-p', f'task:={task}']
+    if entry.name == 'mario':
+        from trl_sim.mario import progress_span
+        start, flag = progress_span(args['level'])
+        policy = ['-p', 'progress_extra:=x', '-p', f'progress_from:={start!r}', '-p', f'progress_to:={flag!r}']
+    else:
+        policy = ['-p', "progress_extra:=''"]
+    return sim, policy + ['-p', f'eval_file:={eval_file(task)}']
+
+
+def run_eval(sup: Supervisor, run_dir: pathlib.Path, episodes: int, timeout_s: float = 600.0,
+             task: Optional[str] = None) -> Optional[dict]:
     """Start a policy_node in mode eval next to worker 0's sim node (started here if it is not running; an
-    external driver must be there)."""
+    external driver must be there). `task`: evaluate on that task instead of the run's (a sim node of its own,
+    even if worker 0's runs; the result in eval-<task>.json)."""
     cfg = launch_plan.read_run_config(run_dir)
-    if not launch_plan.external(cfg) and not any(r.spec.name == 'sim_worker0' for r in sup.running):
+    sim_args, policy_args = other_task_overrides(task) if task else ([], [])
+    if task:
+        sim = launch_plan.plan(cfg, eval_only=True)[0]
+        sup.start(dataclasses.replace(sim, name=f'sim_eval_{task}', extra=[*sim.extra, *sim_args]))
+    elif not launch_plan.external(cfg) and not any(r.spec.name == 'sim_worker0' for r in sup.running):
         sup.start(launch_plan.plan(cfg, eval_only=True)[0])
-    spec = launch_plan.NodeLaunch('policy_eval', 'trl_learning', 'policy_node', '/trl_eval',
-                                  ['-p', 'mode:=eval', '-p', f'eval_episodes:={episodes}'])
-    (run_dir / 'eval.json').unlink(missing_ok=True)
+    spec = launch_plan.NodeLaunch('policy_eval' + (f'_{task}' if task else ''), 'trl_learning', 'policy_node',
+                                  '/trl_eval', ['-p', 'mode:=eval', '-p', f'eval_episodes:={episodes}', *policy_args])
+    out = run_dir / eval_file(task)
+    out.unlink(missing_ok=True)
     running = sup.start(spec)
     code = sup.wait(running, timeout_s)
     if code is None:
@@ -535,13 +566,15 @@ def run_eval(sup: Supervisor, run_dir: pathlib.Path, episodes: int, timeout_s: f
         _print(f'trl eval: {full} (policy_node {exit_reason(code)})' if full else
                f'trl eval: policy_node {exit_reason(code)}: {last_line(running.log)}')
         return None
-    result = read_json(run_dir / 'eval.json')
+    result = read_json(out)
     if result is None:
-        _print(f'trl eval: {run_dir / "eval.json"} was not written')
+        _print(f'trl eval: {out} was not written')
     return result
 
 
-def evaluate(run: str, episodes: Optional[int] = None) -> int:
+def evaluate(run: str, episodes: Optional[int] = None, task: Optional[str] = None) -> int:
+    """`trl eval RUN [--task T]`: the run's policy from the task start of its own task, or of task T (its
+    observations and actions must be the run's: Mario 1-2 for a policy trained on 1-1)."""
     run_dir = pathlib.Path(run)
     try:
         if not run_dir.is_dir():
@@ -549,6 +582,11 @@ def evaluate(run: str, episodes: Optional[int] = None) -> int:
         cfg = launch_plan.read_run_config(run_dir)
         if not (run_dir / 'policy.pt').is_file():
             raise ValueError(f'{run_dir / "policy.pt"}: missing; the run has no trained policy yet')
+        if task:
+            if launch_plan.external(cfg):
+                raise ValueError(f'--task {task}: the run trained on external drivers; --task starts a sim node '
+                                 f'of that task, which needs the run\'s own sim nodes (drivers: sim)')
+            other_task_overrides(task)
     except ValueError as exc:
         print(f'trl eval: {exc}', file=sys.stderr)
         return 2
@@ -558,12 +596,13 @@ def evaluate(run: str, episodes: Optional[int] = None) -> int:
         print(f'trl eval: {exc}', file=sys.stderr)
         return 1
     try:
-        result = run_eval(sup, run_dir, int(episodes or cfg.launcher.get('eval_episodes', 50)))
+        result = run_eval(sup, run_dir, int(episodes or cfg.launcher.get('eval_episodes', 50)), task=task)
     finally:
         sup.stop_all()
     if result is None:
         return 1
-    _print(f'trl eval: {cfg.name}: success rate {100 * result["success_rate"]:.0f} % '
+    trained_on = f' (a policy trained on {cfg.name})' if task else ''
+    _print(f'trl eval: {task or cfg.name}{trained_on}: success rate {100 * result["success_rate"]:.0f} % '
            f'({result["successes"]}/{result["episodes"]} episodes from the task start'
            + (f', mean completion {100 * result["mean_progress"]:.0f} %' if 'mean_progress' in result else '')
            + f'), policy trained for {result["env_steps_trained"]:,} env steps')

@@ -12,7 +12,7 @@ publishes statistics and keeps the checkpoint.
 Topic: ~/stats (trl_msgs/TrainingStats), once a second.
 Files in run_dir: policy.pt (checkpoint every checkpoint_every_steps and at the end, atomic; a run with one
 resumes from it), metrics.csv (one row per episode), task_start_eval.csv (every eval_every_steps env steps,
-eval_episodes episodes from the task start: trl_learning.task_start_eval), eval.json (mode eval).
+eval_episodes episodes from the task start: trl_learning.task_start_eval), eval.json (mode eval; eval_file).
 mode eval: load run_dir/policy.pt, run eval_episodes episodes from the task start on worker 0's sim node
 without learning, print and save the success rate, exit.
 Ctrl-C or SIGTERM: the workers finish their update, the checkpoint is saved, exit 0.
@@ -163,7 +163,8 @@ class PolicyNode:
         worker_link = self._probe()
         try:
             env = SimServiceEnv(worker_link)
-            result = evaluate_checkpoint(self._make_a3c(env), env, self.run_dir, cfg.eval_episodes, self.should_stop)
+            result = evaluate_checkpoint(self._make_a3c(env), env, self.run_dir, cfg.eval_episodes, self.should_stop,
+                                         cfg.eval_file)
         finally:
             worker_link.close()
         progress = f', completion {100 * result["mean_progress"]:.0f} %' if 'mean_progress' in result else ''
