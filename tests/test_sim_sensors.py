@@ -162,6 +162,8 @@ def test_images_offer_sensor_data_qos_and_reliable_on_request(tmp_path):
                 drivers = [DriverClient(link, f'/{ns}/sim_node') for ns in ('qbe', 'qrel')]
                 for d in drivers:
                     d.reset()
+                # the drivers answer before this node's graph has discovered their publishers (seen under load)
+                assert _spin_until(executor, lambda: node.get_publishers_info_by_topic('/qbe/sim_node/image_raw'))
                 infos = {i.qos_profile.reliability
                          for i in node.get_publishers_info_by_topic('/qbe/sim_node/image_raw')}
                 assert infos == {ReliabilityPolicy.BEST_EFFORT}

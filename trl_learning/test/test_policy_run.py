@@ -55,6 +55,13 @@ def test_a_run_that_fails_still_saves_and_eval_writes_its_file(tmp_path):
     result = evaluate_checkpoint(_a3c(), Maze(7, max_steps=20, layout_seed=3), tmp_path, 3)
     assert result['episodes'] == 3 and result['env_steps_trained'] == a3c.global_steps
     assert json.loads((tmp_path / 'eval.json').read_text())['episodes'] == 3
+    # an evaluation cut short (a Ctrl-C) writes no file: one with fewer episodes would pass for a whole one
+    asked = iter([False, True])
+    cut = evaluate_checkpoint(_a3c(), Maze(7, max_steps=20, layout_seed=3), tmp_path, 3, lambda: next(asked),
+                              out_name='eval-other.json')
+    assert cut['episodes'] == 1 and cut['complete'] is False and not (tmp_path / 'eval-other.json').exists()
+    evaluate_checkpoint(_a3c(), Maze(7, max_steps=20, layout_seed=3), tmp_path, 2, out_name='eval-other.json')
+    assert json.loads((tmp_path / 'eval-other.json').read_text())['episodes'] == 2
     (tmp_path / 'policy.pt').write_bytes(b'garbage')
     with pytest.raises(ValueError, match='policy.pt'):
         PolicyRun(_a3c(), tmp_path, 'plain', 10, LOG)

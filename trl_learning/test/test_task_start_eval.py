@@ -64,9 +64,16 @@ def test_progress_is_asked_at_each_episodes_end_and_averaged():
     """The completion degree's path: progress() after every episode (here the corridor's position over its
     length: 1 at the end, 0.7 where a 10-step truncation leaves it), a None answer left out."""
     env = Corridor(length=4, limit=10)
-    answers = iter([None] + [1.0] * 14 + [0.7] * 5)
+    answers = iter([None] + [1.0, 1.0, 1.0, 0.7] * 4 + [1.0, 1.0, 1.0])  # episodes 4, 8, 12, 16 walk left
     r = evaluate_policy(env, EveryKthFails(4), 20, progress=lambda: next(answers))
-    assert r['mean_progress'] == pytest.approx((14 * 1.0 + 5 * 0.7) / 19)
+    assert r['mean_progress'] == pytest.approx((15 * 1.0 + 4 * 0.7) / 19)
+
+
+def test_a_successful_episode_counts_as_complete_wherever_the_progress_extra_ended():
+    """Mario 1-2: past its exit pipe x starts again in the flagpole's area, so the extra says ~0 at the flag."""
+    answers = iter([0.02, 0.4] * 5)  # the successes (odd episodes) answer 0.4, the failures 0.02
+    r = evaluate_policy(Corridor(), EveryKthFails(2), 10, progress=lambda: next(answers))
+    assert r['successes'] == 5 and r['mean_progress'] == pytest.approx((5 * 1.0 + 5 * 0.02) / 10)
 
 
 def test_a_truncated_episode_or_a_negative_return_is_no_success_and_a_stop_cuts_it_short():

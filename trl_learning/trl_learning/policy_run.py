@@ -76,12 +76,15 @@ class PolicyRun:
 def evaluate_checkpoint(a3c: A3C, env, run_dir: pathlib.Path, episodes: int,
                         should_stop: Optional[Callable[[], bool]] = None, out_name: str = 'eval.json') -> dict:
     """Load run_dir/policy.pt into `a3c` (its rng left alone), run `episodes` episodes from the task start
-    (A3C.evaluate), write run_dir/<out_name> and return what it holds."""
+    (A3C.evaluate), write run_dir/<out_name> and return what it holds. An evaluation that should_stop cut short
+    writes nothing (a file with fewer episodes would pass for the whole evaluation) and returns complete False."""
     checkpoint = run_dir / 'policy.pt'
     load_checkpoint(checkpoint, a3c, restore_rng=False)
     result = a3c.evaluate(env, episodes, should_stop)
     if result['mean_progress'] != result['mean_progress']:  # NaN: no progress measure; JSON has no NaN
         del result['mean_progress']
     result.update(checkpoint=str(checkpoint), env_steps_trained=a3c.global_steps)
+    if result['episodes'] < episodes:
+        return dict(result, complete=False)
     atomic_json_save(result, run_dir / out_name)
     return result

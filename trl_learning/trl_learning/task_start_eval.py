@@ -45,7 +45,8 @@ def evaluate_policy(env, policy: EpisodePolicy, episodes: int,
     terminated or truncated); nothing is learned. Success = terminated with a positive task return (the
     workers' rule). Returns episodes (run; fewer when should_stop() said so), successes, success_rate,
     mean_steps, and mean_progress: the mean of `progress()` asked at each episode's end (how far through the
-    task it got, in [0, 1]; NaN without it, or when it answers None)."""
+    task it got, in [0, 1]; NaN without it, or when it answers None). A successful episode counts 1: the task
+    is done, wherever the progress extra ended (Mario 1-2's x starts again in the flagpole's area)."""
     if episodes < 1:
         raise ValueError(f'evaluate_policy: episodes = {episodes}: must be >= 1')
     run = successes = steps = 0
@@ -67,7 +68,7 @@ def evaluate_policy(env, policy: EpisodePolicy, episodes: int,
         steps += n
         value = progress() if progress is not None else None
         if value is not None:
-            got.append(float(value))
+            got.append(1.0 if step.terminated and task_return > 0 else float(value))
     return {'episodes': run, 'successes': successes, 'success_rate': successes / max(1, run),
             'mean_steps': steps / max(1, run), 'mean_progress': float(np.mean(got)) if got else float('nan')}
 

@@ -47,7 +47,7 @@ ROWS, COLS, TILE = 13, 16, 16
 EMPTY, SOLID, ENEMY, MARIO = 0, 1, 2, 3
 STATE_NAMES = ('x', 'y', 'steps')
 # Where Mario grabs the flagpole, in level pixels, measured with scripts/make_mario_states.py (the play-through
-# search): the level's length for the completion degree (paper Table 2, footnote 3).
+# search; it places the goal before it). The completion degree's span is LEVEL_END_X's, below.
 FLAG_X = {'1-1': 3161}
 # Where each level of Table 2 ends for the completion degree, in level px: where Mario grabs the flagpole (1-1,
 # 1-3), or 1-2's exit pipe (its flagpole stands in another area), read from the ROM's area data
@@ -112,7 +112,8 @@ def parse_level(level: str) -> Tuple[int, int]:
 
 def progress_span(level: str) -> Tuple[float, float]:
     """The completion degree's span of a level, in tiles (the policy node's progress_from / progress_to over the
-    state extra x): its start and its flagpole. ValueError naming the measured levels for one not measured."""
+    state extra x): its start and its end (LEVEL_END_X: the flagpole, 1-2's exit pipe). ValueError naming the
+    measured levels for one not measured."""
     world, stage = parse_level(level)
     level = f'{world}-{stage}'
     if level not in LEVEL_END_X or level not in START_X:

@@ -28,7 +28,7 @@ trl_train:
     eval_episodes: 10
     progress_extra: x        # the completion degree (paper Table 2) on the task-start curve: Mario's x in tiles,
     progress_from: 2.5       # 1-1's start (40 px)
-    progress_to: 197.5625    # to its flagpole (3,161 px: trl_sim.mario.FLAG_X)
+    progress_to: 197.5625    # to its flagpole (3,161 px: trl_sim.mario.progress_span('1-1'), a test checks)
     a3c:
       network: mario         # App. D.2: 48@4x4, 48@3x3, 96@2x2, LSTM 960, FC 240
       learning_rate: 0.0001

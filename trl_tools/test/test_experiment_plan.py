@@ -148,8 +148,12 @@ def test_mario_table_evaluates_each_policy_on_the_other_levels_and_a_stop_there_
     assert experiment.run(plan, results, _fake_mario_training(calls), say=lambda line: None,
                           eval_fn=evaluate) == 130
     assert not (results / 'runs.csv').exists() and [c[0] for c in calls] == ['train', 'eval', 'eval']
+    failing = lambda run, episodes, task: calls.append(('failed', task)) or 1  # noqa: E731 (a node that died)
+    assert experiment.run(plan, results, _fake_mario_training(calls), say=lambda line: None, eval_fn=failing) == 0
+    assert calls[3:] == [('failed', 'mario1-3')]  # trained once; 1-3 tried again, failed, the run counted
     assert experiment.run(plan, results, _fake_mario_training(calls), say=lambda line: None, eval_fn=evaluate) == 0
-    assert [c for c in calls[3:]] == [('eval', 'mario1-3')]  # trained once; only 1-3 made again
+    assert calls[4:] == [('eval', 'mario1-3')]  # a finished run's missing evaluation is made on a resume
+    assert len(list(csv.DictReader(open(results / 'runs.csv')))) == 1
     rows = list(csv.DictReader(open(results / 'transfer.csv')))
     assert [(r['eval_task'], float(r['mean_progress'])) for r in rows] == [
         ('mario', 0.25), ('mario1-2', 0.05), ('mario1-3', 0.125)]
@@ -157,6 +161,11 @@ def test_mario_table_evaluates_each_policy_on_the_other_levels_and_a_stop_there_
     assert '| trl | 1 | 25 +- 0 % (100 %) | 5 +- 0 % (22 %) | 12 +- 0 % (17 %) |' in table, table
     for stem in ('success', 'completion'):  # the curve of Table 2's measure beside the success curve
         assert (results / f'mario-task-start-{stem}.png').is_file()
+
+
+def test_mario_table_trains_on_mario_only():
+    with pytest.raises(ValueError, match='experiment mario-table trains on mario only .* --tasks maze7'):
+        experiment.make_plan('mario-table', tasks=['maze7'])
 
 
 def test_an_experiment_without_transfer_tasks_writes_no_transfer_table(tmp_path):

@@ -163,6 +163,11 @@ def run_name(task: str, variant: str, seed: int) -> str:
     return f'{task_name(task)}-{variant}-seed{seed}'
 
 
+def report_task(task: str) -> str:
+    from trl_tools.experiment_report import task_name
+    return task_name(task)
+
+
 def minimum_budget(task: str) -> int:
     """The smallest step budget that evaluates from the task start at least once: the task's eval_every_steps."""
     cfg = launch_plan.task_config(task)
@@ -190,6 +195,9 @@ def make_plan(name: str, seeds: Optional[int] = None, tasks: Optional[List[str]]
     n = exp.seeds if seeds is None else seeds
     if n < 1:
         raise ValueError(f'--seeds {n}: must be >= 1')
+    if exp.transfer and any(report_task(t) not in exp.tasks for t in tasks):
+        raise ValueError(f'experiment {name} trains on {", ".join(exp.tasks)} only (its policies are evaluated '
+                         f'on {", ".join(exp.transfer)} too); --tasks {" ".join(tasks)}')
     budget = exp.budget_steps if budget_steps is None else budget_steps
     for task in tasks:
         least = minimum_budget(task)
@@ -369,7 +377,9 @@ def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, 
         eval_fn: Optional[Callable] = None) -> int:
     """Every run of the plan not yet in runs.csv, then the report. Returns 0 when all runs ran (mastered or not:
     the table says), 2 for a run refused as bad input, 130 on Ctrl-C (resume later). An experiment with transfer
-    tasks evaluates each run's policy on them before the run counts as finished (`eval_fn`: train.evaluate)."""
+    tasks evaluates each run's policy on them before the run counts as finished (`eval_fn`: train.evaluate), and
+    a resume makes those a finished run lacks (one that failed). A run folder with experiment_run.json (trained,
+    the exit code written) but no row yet is not trained again: its row is made from it."""
     from trl_tools import experiment_report as report
     from trl_tools import train
     train_fn = train_fn or train.train
@@ -380,10 +390,13 @@ def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, 
     done = {(r['task'], r['variant'], int(r['seed'])) for r in report.read_runs(results)}
     for i, (task, variant, seed) in enumerate(plan.runs()):
         name = run_name(task, variant, seed)
+        run_dir = results / name
         if (report.task_name(task), variant, seed) in done:
             say(f'trl experiment: {name}: finished already (runs.csv), kept')
+            if transfer_evaluations(exp, run_dir, eval_fn, say):  # one that failed before is tried again
+                say(f'trl experiment: stopped in {name}\'s evaluations (resume with --resume {results})')
+                return 130
             continue
-        run_dir = results / name
         trained = (run_dir / 'experiment_run.json').is_file()  # trained, stopped in its transfer evaluations
         if run_dir.exists() and not trained:
             say(f'trl experiment: {name}: unfinished, started again')

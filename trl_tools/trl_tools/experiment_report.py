@@ -267,8 +267,9 @@ def write_transfer(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path
     exp = EXPERIMENTS[(_json(results / 'experiment.json') or {})['experiment']]
     tasks = list(dict.fromkeys(t['eval_task'] for t in table))
     lines = [f'# Experiment {exp.name} ({exp.paper}): each policy evaluated on {", ".join(tasks)}', '',
-             'Completion degree (the fraction of the level from its start to its flagpole that Mario covered by '
-             'the episode\'s end, trl_sim.mario.progress_span; the success rate where a task measures no progress), '
+             'Completion degree (the fraction of the level from its start to its end, the flagpole or 1-2\'s exit '
+             'pipe, that Mario covered by the episode\'s end, 1 for an episode that reached the flag: '
+             'trl_sim.mario.progress_span; the success rate where a task measures no progress), '
              'mean +- std over seeds; in brackets the paper\'s. Made from the run folders\' eval*.json by '
              'trl_tools.experiment_report.', '',
              '| variant | seeds | ' + ' | '.join(tasks) + ' |',

@@ -531,8 +531,8 @@ def other_task_overrides(task: str) -> Tuple[List[str], List[str]]:
     sim = ['-p', f'task:={task}']
     if entry.name == 'mario':
         from trl_sim.mario import progress_span
-        start, flag = progress_span(args['level'])
-        policy = ['-p', 'progress_extra:=x', '-p', f'progress_from:={start!r}', '-p', f'progress_to:={flag!r}']
+        start, end = progress_span(args['level'])
+        policy = ['-p', 'progress_extra:=x', '-p', f'progress_from:={start!r}', '-p', f'progress_to:={end!r}']
     else:
         policy = ['-p', "progress_extra:=''"]
     return sim, policy + ['-p', f'eval_file:={eval_file(task)}']
