@@ -180,6 +180,7 @@ def test_success_rate_counts_the_first_m_outcomes_of_the_candidate():
             pass  # the fifth comes after the measurement ended: stale
     t.join(5)
     assert out['rate'] == 0.5
+    assert service.status().message == 'extending P_0: 1 candidate measured, the last SuccessRate 0.50'
 
 
 def test_close_wakes_a_waiting_loop():

@@ -106,6 +106,7 @@ class CurriculumService:
         self._phase_index, self._step_size, self._next_step_size, self._closed = 0, 0, 0, False
         self._keyframe_jumps = self._keyframes_left = 0
         self._reported = 0
+        self._candidates = 0  # candidates measured (success_rate) since the last phase ended
         self._phase_set: Optional[_StartSet] = None  # the last P_i published (status while extending)
 
     # ------------------------------------------------------------------ worker side (service callbacks)
@@ -243,7 +244,7 @@ class CurriculumService:
 
     def _to_idle(self, s: _StartSet) -> None:
         """Between phases: keep the workers busy on the last set (not counted), tickets of the next phase."""
-        self._state = 'extending'
+        self._state, self._candidates = 'extending', 0
         idle = self._new_set(s.states, 'idle', self._phase_index + 1)
         idle.next_slot = s.next_slot
         self._active, self._counted = idle, None
@@ -257,6 +258,11 @@ class CurriculumService:
             self._wait(lambda: len(s.outcomes) >= rollouts)
             rate = float(np.mean(s.outcomes[:rollouts]))
             self._active, self._counted = previous, None  # back to idle starts
+            # what an extension has done so far, for the status (an extension of a long task runs for minutes)
+            self._candidates += 1
+            self._message = (f'extending P_{self._phase_index}: {self._candidates} candidate'
+                             f'{"s" if self._candidates != 1 else ""} measured, the last SuccessRate {rate:.2f}')
+        self._changed()
         return rate
 
     def train_final(self, task_states: Sequence[State]) -> bool:

@@ -257,6 +257,11 @@ def test_progress_line_reads_status_and_metrics(tmp_path):
     assert '(12/s)' in line  # no window given: the average since the start, 120 steps in 10 s
     (tmp_path / 'status.json').write_text(json.dumps({'state': 'extending', 'progress': 0.01}))
     assert 'ETA' not in train.progress_line(tmp_path, 10.0, 60.0)  # it cannot be estimated yet: left out
+    message = 'extending P_3: 7 candidates measured, the last SuccessRate 1.00'
+    (tmp_path / 'status.json').write_text(json.dumps({'state': 'extending', 'message': message}))
+    assert f'| {message} |' in train.progress_line(tmp_path, 10.0, 60.0)  # how far Alg. 2 has got
+    (tmp_path / 'status.json').write_text(json.dumps({'state': 'training', 'message': message}))
+    assert message not in train.progress_line(tmp_path, 10.0, 60.0)
 
 
 def test_the_progress_rate_is_the_recent_one():

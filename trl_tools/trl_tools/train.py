@@ -324,6 +324,8 @@ def progress_line(run_dir: pathlib.Path, elapsed: float, budget_s: float, curric
     line = (f'[{elapsed:5.0f} s] {head} | env steps {steps:,} ({rate:.0f}/s) | last {len(rows)} episodes '
             f'{100 * success:.0f} % | {at_start} | hint rate {hint_rate:.2f}')
     progress = float(status.get('progress') or 0.0)
+    if curriculum and state == 'extending' and status.get('message'):
+        line += f' | {status["message"]}'  # how far Alg. 2 has got: candidates measured so far
     if curriculum and state in ('final', 'done'):
         line += ' | ETA: final stage (task-start episodes until the mastery threshold)'
     elif curriculum and progress >= 0.05:  # rough: the distance the phases have covered from goal to task start
