@@ -43,6 +43,28 @@ def test_the_resume_point_round_trips_and_a_corrupt_file_is_named(tmp_path):
         read_resume(tmp_path / 'short.json')
 
 
+def test_an_extension_under_way_round_trips_and_a_corrupt_one_is_refused(tmp_path):
+    from trl_learning.phase_administrator import ExtensionProgress
+    env, maze = _env()
+    progress = ExtensionProgress(4, 8, [maze.cell_state(5, 3)], [maze.cell_state(6, 3), maze.cell_state(6, 4)],
+                                 [1.0, 0.9], candidates=23, too_hard=2, too_easy=20, duplicates=3, run_hard=1,
+                                 run_easy=6)
+    RunLog(tmp_path).resume(ResumePoint(3, [maze.cell_state(5, 4)], 17.0, [4.0], [], extension=progress))
+    data = read_resume(tmp_path / 'curriculum.json')
+    back = resume_point(data, env.task_start_states()[0], env.fresh).extension
+    assert [s.extra_values[:2] for s in back.new_states] == [[5.0, 3.0]]
+    assert [s.extra_values[:2] for s in back.easy_states] == [[6.0, 3.0], [6.0, 4.0]]
+    assert (back.step_size, back.x, back.easy_rates, back.candidates, back.too_hard, back.too_easy, back.duplicates,
+            back.run_hard, back.run_easy) == (4, 8, [1.0, 0.9], 23, 2, 20, 3, 1, 6)
+    assert resume_point(dict(data, extension=None), env.task_start_states()[0], env.fresh).extension is None
+    short = dict(data, extension=dict(data['extension'], easy_rates=[1.0]))
+    with pytest.raises(ValueError, match='easy_rates and easy_states of different lengths'):
+        resume_point(short, env.task_start_states()[0], env.fresh)
+    broken = dict(data, extension={k: v for k, v in data['extension'].items() if k != 'x'})
+    with pytest.raises(ValueError, match="curriculum.json: its extension under way is corrupt \\('x'\\)"):
+        resume_point(broken, env.task_start_states()[0], env.fresh)
+
+
 def test_phase_rows_the_eta_gauge_and_nothing_without_a_folder(tmp_path):
     env, maze = _env()
     log = RunLog(tmp_path)

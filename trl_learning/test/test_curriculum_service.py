@@ -231,6 +231,20 @@ def test_a_resumed_curriculum_trains_on_its_last_phase_while_it_extends_it():
     assert service.status().state == 'extending' and service.status().k == 2
 
 
+def test_a_resumed_extension_counts_on_from_its_saved_candidates():
+    service = CurriculumService(0.8)
+    service.resume_at(2, ['a'], candidates=63)
+    assert service.status().message == 'resumed after phase 2, its extension at 63 candidates'
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rate', service.success_rate('cand', 1)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    ticket = service.sample()
+    service.report(ticket.start_id, ticket.phase_index, True)
+    t.join(5)
+    assert service.status().message == 'extending P_2: 64 candidates measured, the last SuccessRate 1.00'
+
+
 def test_a_finished_curriculum_resumes_with_nothing_to_extend():
     service = CurriculumService(0.8)
     service.resume_at(5)

@@ -1,5 +1,7 @@
 """Alg. 1 end to end on the toy chain, for every variant on the same code path."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
@@ -244,3 +246,55 @@ def test_a_resumed_run_names_the_phase_it_ended_with_counting_the_earlier_ones()
     resumed = run_curriculum(env, trainer, cfg, resume=point)
     assert resumed.status == 'done'
     assert resumed.message == f'P_{point.phases_done + len(resumed.phases)} meets P_task'
+
+
+def test_a_stop_during_an_extension_resumes_it_with_the_candidates_it_had_measured(monkeypatch):
+    """The resume point carries the extension under way (saved every EXTENSION_SAVE_S; 0 here: every candidate):
+    a stop after some candidates and a resume from the last point measure only the rest, and the counts and the
+    accepted starts carry on. A point made for another x_i (another N_i) begins the extension again."""
+    import trl_learning.trl_loop as loop
+    monkeypatch.setattr(loop, 'EXTENSION_SAVE_S', 0.0)
+    cfg = TRLConfig(variant='plain', phase_size=8, max_walk_steps=8, seed=0, max_phases=60)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+
+    class Stop(Exception):
+        pass
+
+    class StopsMidExtension(TabularQTrainer):
+        measured = 0
+        stop_after = None
+
+        def success_rate(self, state, rollouts):
+            if self.stop_after is not None and self.measured >= self.stop_after:
+                raise Stop
+            self.measured += 1
+            return super().success_rate(state, rollouts)
+    trainer = StopsMidExtension(env, cfg, seed=0, max_episodes_per_phase=500)
+    trainer.stop_after = 5
+    points = []
+    with pytest.raises(Stop):
+        run_curriculum(env, trainer, cfg, on_checkpoint=points.append)
+    saved = points[-1].extension
+    assert saved is not None and saved.candidates == 5 and points[-1].phases_done == 1
+    assert saved.too_hard + saved.too_easy + len(saved.new_states) == 5
+    before = list(saved.new_states)
+
+    def resume(point):
+        trainer.stop_after, trainer.measured = None, 0
+        records, calls = [], []
+
+        def on_phase(record):
+            records.append(record)
+            calls.append(trainer.measured)
+        result = run_curriculum(env, trainer, cfg, resume=point, on_phase=on_phase, record_states=True)
+        assert result.status == 'done'
+        return records[0], calls[0]
+    first, calls = resume(points[-1])
+    assert first.extension.candidates == 5 + calls  # the 5 before the stop count; only the rest were measured
+    if first.extension.status in ('full', 'partial'):
+        assert set(before) <= set(first.states)  # what it had accepted is in the phase it made
+    assert points[-1].extension.candidates == 5  # the resume point itself is left as it was
+    # a point with other earlier N: Eq. 4 gives another x_i, so the saved extension is not this one's: begin again
+    other = dataclasses.replace(points[-1], earlier_n=[points[-1].n_i + 1000])
+    first, calls = resume(other)
+    assert first.extension.candidates == calls

@@ -2,7 +2,8 @@
 
 - curriculum.json: the resume point after every phase (atomic: a restarted node continues there). Format
   `trl-curriculum-resume/1`: status, phases_done, current (P_i as state-file entries), n_i, earlier_n,
-  keyframes_used, failures.
+  keyframes_used, failures, and while P_i is extended `extension` (trl_loop.ResumePoint.extension: the
+  ExtensionProgress fields, its states as state-file entries; a file without it resumes with a new extension).
 - phases.csv: one row per trained phase; phase_states.csv: the start states of every phase (the phase scatter);
 - status.json: the latest status, written when the state or phase changes and at most once a second otherwise.
 `RunLog` writes them (a RunLog without a folder writes nothing); `read_resume` and `resume_point` read the resume
@@ -21,6 +22,7 @@ import numpy as np
 from trl_common.state_files import entry_from_state, state_from_entry
 from trl_common.task_types import TaskState
 from trl_learning.checkpoint import atomic_json_save
+from trl_learning.phase_administrator import ExtensionProgress
 from trl_learning.trl_loop import ResumePoint
 
 RESUME_FORMAT = 'trl-curriculum-resume/1'
@@ -29,10 +31,16 @@ PHASE_COLUMNS = ['wall_time', 'phase_index', 'source', 'size', 'step_size', 'ite
 
 
 def resume_to_dict(point: ResumePoint, status: str = 'training') -> dict:
-    return {'format': RESUME_FORMAT, 'status': status, 'phases_done': point.phases_done,
-            'current': [entry_from_state(str(i), s) for i, s in enumerate(point.current)],
-            'n_i': point.n_i, 'earlier_n': point.earlier_n, 'keyframes_used': point.keyframes_used,
-            'failures': point.failures}
+    out = {'format': RESUME_FORMAT, 'status': status, 'phases_done': point.phases_done,
+           'current': [entry_from_state(str(i), s) for i, s in enumerate(point.current)],
+           'n_i': point.n_i, 'earlier_n': point.earlier_n, 'keyframes_used': point.keyframes_used,
+           'failures': point.failures}
+    e = point.extension
+    if e is not None:
+        out['extension'] = dict(dataclasses.asdict(e), new_states=[entry_from_state(str(i), s)
+                                                                   for i, s in enumerate(e.new_states)],
+                                easy_states=[entry_from_state(str(i), s) for i, s in enumerate(e.easy_states)])
+    return out
 
 
 def read_resume(path: pathlib.Path) -> Optional[dict]:
@@ -53,10 +61,24 @@ def read_resume(path: pathlib.Path) -> Optional[dict]:
 def resume_point(data: dict, template: TaskState, fresh: Callable[[TaskState], TaskState]) -> ResumePoint:
     """A ResumePoint from `read_resume`'s dict: P_i's states completed from `template` (the driver's reset state)
     and made start states by `fresh` (episode counters zeroed)."""
-    return ResumePoint(int(data['phases_done']),
-                       [fresh(state_from_entry(e, template, 'curriculum.json')) for e in data['current']],
+    def states(entries):
+        return [fresh(state_from_entry(e, template, 'curriculum.json')) for e in entries]
+    extension = None
+    if data.get('extension') is not None:
+        e = data['extension']
+        try:
+            extension = ExtensionProgress(
+                int(e['step_size']), int(e['x']), states(e['new_states']), states(e['easy_states']),
+                [float(v) for v in e['easy_rates']],
+                *(int(e[k]) for k in ('candidates', 'too_hard', 'too_easy', 'duplicates', 'run_hard', 'run_easy')))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise ValueError(f'curriculum.json: its extension under way is corrupt ({exc})') from exc
+        if len(extension.easy_rates) != len(extension.easy_states):
+            raise ValueError('curriculum.json: its extension under way has easy_rates and easy_states of '
+                             'different lengths')
+    return ResumePoint(int(data['phases_done']), states(data['current']),
                        float(data['n_i']), [float(v) for v in data['earlier_n']],
-                       [int(v) for v in data['keyframes_used']], int(data.get('failures', 0)))
+                       [int(v) for v in data['keyframes_used']], int(data.get('failures', 0)), extension)
 
 
 def progress_towards_start(env, states) -> float:

@@ -31,8 +31,11 @@ def run_to_the_end(env, service: CurriculumService, trl: TRLConfig, run_log: Run
         resume = None
         if resume_data is not None:
             resume = resume_point(resume_data, template, env.fresh)
-            service.resume_at(resume.phases_done, resume.current if resume_data['status'] != 'done' else ())
-            logger.info(f'resuming after phase {resume.phases_done} ({resume_data["status"]})')
+            going_on = resume_data['status'] != 'done'
+            measured = resume.extension.candidates if resume.extension is not None and going_on else 0
+            service.resume_at(resume.phases_done, resume.current if going_on else (), measured)
+            logger.info(f'resuming after phase {resume.phases_done} ({resume_data["status"]})'
+                        + (f'; its extension goes on from {measured} candidates measured' if measured else ''))
         if resume_data is not None and resume_data['status'] == 'done':
             message = f'resumed a finished curriculum (phase {resume.phases_done})'
         else:

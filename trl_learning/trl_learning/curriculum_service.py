@@ -203,16 +203,19 @@ class CurriculumService:
                 raise CurriculumClosed('the curriculum service was closed')
             self._cv.wait(timeout=0.5)
 
-    def resume_at(self, phases_done: int, current: Sequence[State] = ()) -> None:
+    def resume_at(self, phases_done: int, current: Sequence[State] = (), candidates: int = 0) -> None:
         """A resumed curriculum: the next phase is phases_done + 1. `current` (P_i of the resume point, empty
         for a finished curriculum): the loop goes on with P_i's extension, so the workers train on P_i between
-        the candidates' rollouts (uncounted), as they did before the stop, and the status says 'extending'."""
+        the candidates' rollouts (uncounted), as they did before the stop, and the status says 'extending'.
+        `candidates`: those the saved extension had measured (the status counts on from them)."""
         with self._cv:
             self._phase_index = int(phases_done)
             if len(current):
                 self._phase_set = self._new_set(list(current), 'idle', self._phase_index + 1)
                 self._active, self._counted = self._phase_set, None
-                self._state, self._message = 'extending', f'resumed after phase {self._phase_index}'
+                self._state, self._candidates = 'extending', int(candidates)
+                self._message = f'resumed after phase {self._phase_index}' + (
+                    f', its extension at {self._candidates} candidates' if candidates else '')
         self._changed()
 
     def announce(self, step_size: int, keyframe_jumps: int, keyframes_left: int) -> None:

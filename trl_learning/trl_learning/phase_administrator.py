@@ -14,7 +14,7 @@ Choices where the paper is silent (documented in TRLConfig too):
 """
 import dataclasses
 import math
-from typing import Callable, List, Sequence
+from typing import Callable, List, Optional, Sequence
 
 import numpy as np
 
@@ -37,6 +37,30 @@ def step_size(x_max: int, n_i: float, earlier_n: Sequence[float], scaling: str =
         z /= max(1.0, n_bar)
     sigmoid = 1.0 / (1.0 + math.exp(z)) if z < 700 else 0.0  # exp(710) overflows a float
     return max(1, math.ceil(x_max * sigmoid))
+
+
+@dataclasses.dataclass
+class ExtensionProgress:
+    """An extension under way (Alg. 2's loop state): what the resume file keeps between candidates, so that a
+    stop does not throw away the candidates measured (an extension of Mario's phase 1 is ~80 candidates of 10
+    rollouts, ~25 minutes here)."""
+
+    step_size: int            # x_i from Eq. 4, which this extension began with
+    x: int                    # the walk length in use now (adapted)
+    new_states: List[State] = dataclasses.field(default_factory=list)   # accepted: alpha < SuccessRate < beta
+    easy_states: List[State] = dataclasses.field(default_factory=list)  # distinct too-easy candidates
+    easy_rates: List[float] = dataclasses.field(default_factory=list)
+    candidates: int = 0
+    too_hard: int = 0
+    too_easy: int = 0
+    duplicates: int = 0
+    run_hard: int = 0         # rejections since the last accepted state or adaptation
+    run_easy: int = 0
+
+    def copy(self) -> 'ExtensionProgress':
+        """A copy that the running extension does not change (what a resume point holds)."""
+        return dataclasses.replace(self, new_states=list(self.new_states), easy_states=list(self.easy_states),
+                                   easy_rates=list(self.easy_rates))
 
 
 @dataclasses.dataclass
@@ -63,61 +87,67 @@ class PhaseAdministrator:
         return step_size(self.config.max_walk_steps, n_i, earlier_n, self.config.eq4_scaling)
 
     def extend(self, phase: Sequence[State], n_i: float, earlier_n: Sequence[float], env: CurriculumEnv,
-               success_rate: Callable[[State, int], float], rng: np.random.Generator) -> Extension:
-        """Alg. 2 with the bounded retry policy of TRLConfig.candidate_budget."""
+               success_rate: Callable[[State, int], float], rng: np.random.Generator,
+               progress: Optional['ExtensionProgress'] = None,
+               on_candidate: Optional[Callable[['ExtensionProgress'], None]] = None) -> Extension:
+        """Alg. 2 with the bounded retry policy of TRLConfig.candidate_budget. `progress`: an extension of this
+        phase begun before a stop (ExtensionProgress, from the resume file), continued where it was;
+        `on_candidate(progress)` after every measured candidate (what the resume file saves)."""
         cfg = self.config
         if not len(phase):
             raise ValueError('phase administrator: the current phase is empty')
         k = cfg.phase_size
-        x = x_i = self.step_size_for(n_i, earlier_n)
+        x_i = self.step_size_for(n_i, earlier_n)
+        p = progress.copy() if progress is not None else ExtensionProgress(x_i, x_i)  # the caller's stays as it was
         longest = max(x_i, cfg.easy_walk_limit * cfg.max_walk_steps)
-        new_states, new_vectors = [], []
-        easy_states, easy_vectors, easy_rates = [], [], []  # distinct too-easy candidates (accept_easy_extension)
-        candidates = too_hard = too_easy = duplicates = 0
-        run_hard = run_easy = 0  # rejections since the last accepted state or adaptation
-        while len(new_states) < k and candidates + duplicates < cfg.candidate_budget * k:
+        new_vectors = [np.asarray(env.state_vector(v), dtype=np.float64) for v in p.new_states]
+        easy_vectors = [np.asarray(env.state_vector(v), dtype=np.float64) for v in p.easy_states]
+        while len(p.new_states) < k and p.candidates + p.duplicates < cfg.candidate_budget * k:
             s_old = phase[int(rng.integers(len(phase)))]
-            s_new = env.random_walk(s_old, x, rng)
+            s_new = env.random_walk(s_old, p.x, rng)
             vec = np.asarray(env.state_vector(s_new), dtype=np.float64)
             if any(np.array_equal(vec, v) for v in new_vectors):
-                duplicates += 1  # no rollouts spent, but it uses up budget: a walk that only ever finds
-                continue         # accepted states must not loop forever
-            candidates += 1
+                p.duplicates += 1  # no rollouts spent, but it uses up budget: a walk that only ever finds
+                continue           # accepted states must not loop forever
+            p.candidates += 1
             rate = success_rate(s_new, cfg.success_rollouts)
             if cfg.success_lower < rate < cfg.success_upper:
-                new_states.append(s_new)
+                p.new_states.append(s_new)
                 new_vectors.append(vec)
-                run_hard = run_easy = 0
-                continue
-            if rate <= cfg.success_lower:
-                too_hard, run_hard = too_hard + 1, run_hard + 1
+                p.run_hard = p.run_easy = 0
             else:
-                too_easy, run_easy = too_easy + 1, run_easy + 1
-                if not any(np.array_equal(vec, v) for v in easy_vectors):
-                    easy_states.append(s_new)
-                    easy_vectors.append(vec)
-                    easy_rates.append(rate)
-            if run_hard + run_easy >= k:  # K rejections in a row: adapt the walk length
-                if (cfg.accept_easy_extension and run_hard == 0 and x == longest
-                        and len(easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
-                    break  # K too easy in a row at the longest walk: none will find a harder start (see below)
-                # too easy: walk farther, past x_max up to easy_walk_limit x x_max (see TRLConfig.easy_walk_limit)
-                x = max(1, x // 2) if run_hard >= run_easy else min(longest, 2 * x)
-                run_hard = run_easy = 0
-        summary = (f'{len(new_states)}/{k} states from {candidates} candidates (x_i = {x_i}, ended at {x}; '
-                   f'{too_hard} too hard, {too_easy} too easy, {duplicates} duplicates)')
+                if rate <= cfg.success_lower:
+                    p.too_hard, p.run_hard = p.too_hard + 1, p.run_hard + 1
+                else:
+                    p.too_easy, p.run_easy = p.too_easy + 1, p.run_easy + 1
+                    if not any(np.array_equal(vec, v) for v in easy_vectors):
+                        p.easy_states.append(s_new)
+                        p.easy_rates.append(rate)
+                        easy_vectors.append(vec)
+                if p.run_hard + p.run_easy >= k:  # K rejections in a row: adapt the walk length
+                    if (cfg.accept_easy_extension and p.run_hard == 0 and p.x == longest
+                            and len(p.easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
+                        break  # K too easy in a row at the longest walk: none will find a harder start (see below)
+                    # too easy: walk farther, past x_max up to easy_walk_limit x x_max (see TRLConfig.easy_walk_limit)
+                    p.x = max(1, p.x // 2) if p.run_hard >= p.run_easy else min(longest, 2 * p.x)
+                    p.run_hard = p.run_easy = 0
+            if on_candidate is not None:
+                on_candidate(p)
+        x, new_states = p.x, list(p.new_states)
+        summary = (f'{len(new_states)}/{k} states from {p.candidates} candidates (x_i = {x_i}, ended at {x}; '
+                   f'{p.too_hard} too hard, {p.too_easy} too easy, {p.duplicates} duplicates)')
         least = max(1, math.ceil(cfg.min_phase_fraction * k))
         if len(new_states) == k:
             status = 'full'
         elif len(new_states) >= least:
             status = 'partial'
-        elif (cfg.accept_easy_extension and run_hard == 0 and x == longest
-              and len(easy_states) >= least):
-            status, new_states = 'easy', self.easy_frontier(phase, easy_states, easy_vectors, easy_rates, env)
+        elif (cfg.accept_easy_extension and p.run_hard == 0 and x == longest
+              and len(p.easy_states) >= least):
+            status, new_states = 'easy', self.easy_frontier(phase, p.easy_states, easy_vectors, p.easy_rates, env)
             summary += f'; all too easy at x = {x}: {len(new_states)} of them form the next phase'
         else:
             status = 'failed'
-        return Extension(new_states, x_i, x, candidates, too_hard, too_easy, duplicates, status, summary)
+        return Extension(new_states, x_i, x, p.candidates, p.too_hard, p.too_easy, p.duplicates, status, summary)
 
     def easy_frontier(self, phase: Sequence[State], easy_states: List[State], easy_vectors: List[np.ndarray],
                       easy_rates: List[float], env: CurriculumEnv) -> List[State]:

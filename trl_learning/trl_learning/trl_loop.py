@@ -21,9 +21,14 @@ max_phases phases, the loop stops 'failed' with the last extension's numbers in 
 Resuming (the node suite's `trl train --resume`): after every trained phase `on_checkpoint` gets a ResumePoint
 (the current P_i, N_i, the earlier N's, which keyframe sets were used); `run_curriculum(resume=point)` continues
 from there with the next extension, exactly as the loop would have. Only the last point is needed: TRL keeps no
-history (RCG's replay history is not restored; resuming an 'rcg' run restarts its history).
+history (RCG's replay history is not restored; resuming an 'rcg' run restarts its history). While an extension
+runs, the point also carries its progress (ExtensionProgress: the candidates accepted, the too-easy ones, the
+counts, the adapted walk length), saved every EXTENSION_SAVE_S, and a resume goes on with it: a stop costs the
+candidates of the last seconds, not the extension (its random walks are new draws: the generator's state is not
+saved).
 """
 import dataclasses
+import time
 from typing import Callable, List, Optional, Sequence
 
 import numpy as np
@@ -31,7 +36,7 @@ import numpy as np
 from trl_learning.curriculum_api import CurriculumEnv, State, Tendency, Trainer
 from trl_learning.kernel import kernel_matrix
 from trl_learning.keyframes import KeyframeScheme
-from trl_learning.phase_administrator import Extension, PhaseAdministrator
+from trl_learning.phase_administrator import Extension, ExtensionProgress, PhaseAdministrator
 from trl_learning.trl_config import TRLConfig
 
 
@@ -65,6 +70,11 @@ class PhaseStart:
     states: List[State] = dataclasses.field(default_factory=list, repr=False)  # the set itself, for logs/plots
 
 
+# How often an extension under way is saved into the resume point (curriculum.json): a few seconds of candidates
+# at most are measured again after a stop, and a maze's fast extensions do not write the file per candidate.
+EXTENSION_SAVE_S = 5.0
+
+
 @dataclasses.dataclass
 class ResumePoint:
     phases_done: int          # phases trained so far; the next one is phases_done + 1
@@ -73,6 +83,7 @@ class ResumePoint:
     earlier_n: List[float]    # N_1 .. N_{i-1} (Eq. 4's mean)
     keyframes_used: List[int]  # indices (in the given keyframe order) of the sets already jumped to
     failures: int = 0         # failed extensions in a row
+    extension: Optional[ExtensionProgress] = None  # P_i's extension under way (saved every EXTENSION_SAVE_S)
 
 
 @dataclasses.dataclass
@@ -128,6 +139,7 @@ class _CurriculumRun:
         self.current: Sequence[State] = []
         self.n_i = 0.0
         self.failures = 0
+        self.pending_extension: Optional[ExtensionProgress] = None  # a resumed run's extension under way
 
     def run(self) -> CurriculumResult:
         cfg = self.config
@@ -135,7 +147,7 @@ class _CurriculumRun:
             self.start_from_goal()
         else:                    # or go on from the last checkpoint, with the next extension
             self.restore(self.resume)
-        self.checkpoint()
+        self.checkpoint(self.pending_extension)
         while not self.meets_task():  # while P_i does not meet P^task (Eq. 1)
             if self.phases_done >= cfg.max_phases:
                 return self.result('failed', f'max_phases = {cfg.max_phases} reached before P_task')
@@ -182,6 +194,7 @@ class _CurriculumRun:
             raise ValueError('resume: the saved phase holds no start states')
         self.offset, self.current, self.n_i = resume.phases_done, list(resume.current), float(resume.n_i)
         self.earlier_n, self.failures = list(resume.earlier_n), resume.failures
+        self.pending_extension = resume.extension
 
     def drop_used_keyframes(self, used: Sequence[int]):
         """A resumed run's keyframe sets that its earlier run jumped to (ids in the given keyframe order)."""
@@ -213,9 +226,20 @@ class _CurriculumRun:
         return jump
 
     def extend(self) -> Extension:
-        """Alg. 2 (with TRLConfig.candidate_budget's bounded retries): K new starts walked x_i steps from P_i."""
+        """Alg. 2 (with TRLConfig.candidate_budget's bounded retries): K new starts walked x_i steps from P_i.
+        A resumed run goes on with the extension it saved (the same x_i: the same N_i and earlier N); while it
+        runs, the resume point carries its progress, saved at most every EXTENSION_SAVE_S."""
+        progress, self.pending_extension = self.pending_extension, None
+        if progress is not None and progress.step_size != self.administrator.step_size_for(self.n_i, self.earlier_n):
+            progress = None  # made for another x_i (another config): begin again
+        saved_at = [time.monotonic()]
+
+        def save(p: ExtensionProgress):
+            if time.monotonic() - saved_at[0] >= EXTENSION_SAVE_S:
+                saved_at[0] = time.monotonic()
+                self.checkpoint(extension=p.copy())
         return self.administrator.extend(self.current, self.n_i, self.earlier_n, self.env, self.trainer.success_rate,
-                                         self.rng)
+                                         self.rng, progress, save if self.on_checkpoint else None)
 
     def extension_or_task(self, ext: Extension):
         """The next phase's starts and source: the extension, or P^task itself when the extension was 'easy', the
@@ -275,12 +299,13 @@ class _CurriculumRun:
             self.on_phase(record)
         return record
 
-    def checkpoint(self):
-        """After every trained phase: the ResumePoint that run_curriculum(resume=...) goes on from."""
+    def checkpoint(self, extension: Optional[ExtensionProgress] = None):
+        """After every trained phase (and during an extension, with its progress): the ResumePoint that
+        run_curriculum(resume=...) goes on from."""
         if self.on_checkpoint:
             used = [j for j in range(len(self.keyframes or [])) if j not in self.keyframe_ids]
             self.on_checkpoint(ResumePoint(self.phases_done, list(self.current), self.n_i, list(self.earlier_n), used,
-                                           self.failures))
+                                           self.failures, extension))
 
 
 def run_curriculum(env: CurriculumEnv, trainer: Trainer, config: TRLConfig, tendency: Optional[Tendency] = None,
