@@ -71,8 +71,9 @@ def test_four_clients_on_one_sim_node_lose_no_episode(tmp_path):
           f'{[(r["calls"], r["retries"]) for r in results]}')
     assert code == 0, (tmp_path / 'sim.log').read_text()[-2000:]
     assert all(r['failed'] == 0 for r in results), [r['errors'] for r in results]
-    # each client steps a few hundred times a second when alone; four on two shared cores still make thousands
-    assert all(r['calls'] >= 500 for r in results), results
+    # a floor of work, not a speed goal (bench/ holds those): each client stepped enough for lost replies to show
+    # (alone one makes a few hundred calls a second; beside a training on 2 cores one made 395 in the 8 s)
+    assert all(r['calls'] >= 100 for r in results), results
 
 
 class LossyStepServer(ThreadNode):
