@@ -86,10 +86,12 @@ def test_an_experiment_writes_every_file_its_table_agrees_with_the_run_folders_a
     assert again.stdout.count('finished already (runs.csv), kept') == 4 and 'trl train:' not in again.stdout
     assert _rows(results / 'runs.csv') == rows
 
-    # interrupted during the last run: its row is missing, its folder half there
+    # interrupted during the last run's training: its row is missing, its folder half there (no summary.json, no
+    # experiment_run.json, which the runner writes once trl train has returned)
     lines = (results / 'runs.csv').read_text().splitlines(keepends=True)
     (results / 'runs.csv').write_text(''.join(lines[:-1]))
     (results / 'maze5-plain_a3c-seed1' / 'summary.json').unlink()
+    (results / 'maze5-plain_a3c-seed1' / 'experiment_run.json').unlink()
     third = _trl('experiment', '--resume', results)
     assert third.returncode == 0, third.stdout[-2000:] + third.stderr[-2000:]
     assert third.stdout.count('finished already') == 3 and 'maze5-plain_a3c-seed1: unfinished, started again' \
