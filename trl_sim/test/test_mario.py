@@ -244,15 +244,13 @@ def test_an_episodes_start_gets_the_levels_full_time_and_a_mid_episode_state_kee
 def test_the_levels_ends_come_from_the_roms_area_data_as_1_1s_play_through_measured_it():
     """The completion degree's span of Table 2's levels: read from the ROM's area data (trl_sim.mario_levels),
     1-1's agreeing with the play-through's flagpole grab (FLAG_X); each level's start where Mario stands."""
-    from trl_sim.mario_levels import GRAB_OFFSET, area_objects, measured_end_x, RAM_AREA_DATA
+    from trl_sim.mario_levels import GRAB_OFFSET, area_data_address, area_objects, measured_end_x
     assert measured_end_x(Mario('1-1')) == mario.FLAG_X['1-1']  # 3,168 px - 7: what the search measured
     for level, end in mario.LEVEL_END_X.items():
         task = Mario(level, boot=True)
         assert measured_end_x(task) == end and task.start_x == mario.START_X[level], level
         assert mario.progress_span(level) == (mario.START_X[level] / mario.TILE, end / mario.TILE)
-    underground = Mario('1-2', boot=True)
-    objects = area_objects(mario.rom_path().read_bytes(),
-                           underground.nes[RAM_AREA_DATA] | underground.nes[RAM_AREA_DATA + 1] << 8)
+    objects = area_objects(mario.rom_path().read_bytes(), area_data_address(Mario('1-2', boot=True)))
     assert not [o for o in objects if o.kind == 'flagpole']  # 1-2 ends at its exit pipe
     assert [o.x for o in objects if o.kind == 'exit_pipe'] == [mario.LEVEL_END_X['1-2']]
     assert mario.FLAG_X['1-1'] + GRAB_OFFSET == 3168  # the flagpole object: page 12, column 6

@@ -63,8 +63,12 @@ def level_end_x(objects: List[AreaObject]) -> int:
     raise ValueError('mario: the area has neither a flagpole nor an exit pipe')
 
 
+def area_data_address(task) -> int:
+    """Where the area data of a trl_sim.mario.Mario task as loaded (a boot or a snapshot) begins."""
+    return task.nes[RAM_AREA_DATA] | task.nes[RAM_AREA_DATA + 1] << 8
+
+
 def measured_end_x(task) -> int:
     """level_end_x of a trl_sim.mario.Mario task as loaded (a boot or the level's start state)."""
     from trl_sim.mario import rom_path
-    address = task.nes[RAM_AREA_DATA] | task.nes[RAM_AREA_DATA + 1] << 8
-    return level_end_x(area_objects(rom_path().read_bytes(), address))
+    return level_end_x(area_objects(rom_path().read_bytes(), area_data_address(task)))

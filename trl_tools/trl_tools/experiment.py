@@ -163,11 +163,6 @@ def run_name(task: str, variant: str, seed: int) -> str:
     return f'{task_name(task)}-{variant}-seed{seed}'
 
 
-def report_task(task: str) -> str:
-    from trl_tools.experiment_report import task_name
-    return task_name(task)
-
-
 def minimum_budget(task: str) -> int:
     """The smallest step budget that evaluates from the task start at least once: the task's eval_every_steps."""
     cfg = launch_plan.task_config(task)
@@ -195,7 +190,8 @@ def make_plan(name: str, seeds: Optional[int] = None, tasks: Optional[List[str]]
     n = exp.seeds if seeds is None else seeds
     if n < 1:
         raise ValueError(f'--seeds {n}: must be >= 1')
-    if exp.transfer and any(report_task(t) not in exp.tasks for t in tasks):
+    from trl_tools.experiment_report import task_name
+    if exp.transfer and any(task_name(t) not in exp.tasks for t in tasks):
         raise ValueError(f'experiment {name} trains on {", ".join(exp.tasks)} only (its policies are evaluated '
                          f'on {", ".join(exp.transfer)} too); --tasks {" ".join(tasks)}')
     budget = exp.budget_steps if budget_steps is None else budget_steps
