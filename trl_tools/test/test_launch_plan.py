@@ -422,3 +422,17 @@ def test_the_shipped_mario_config_measures_1_1_over_its_span():
     from trl_sim.mario import progress_span
     policy = launch_plan.task_config('mario').params('policy_node')
     assert (policy['progress_from'], policy['progress_to']) == progress_span('1-1')
+
+
+def test_an_evaluation_on_another_task_is_refused_for_a_run_on_external_drivers(tmp_path, capsys):
+    run = tmp_path / 'run'
+    cfg = launch_plan.resolve(launch_plan.task_config('maze7'), run)
+    cfg.launcher['drivers'] = 'external'
+    launch_plan.write_params(cfg, run / 'params.yaml')
+    (run / 'policy.pt').write_bytes(b'x')
+    assert train.evaluate(str(run), None, 'maze11') == 2
+    assert '--task maze11: the run trained on external drivers' in capsys.readouterr().err
+    cfg.launcher['drivers'] = 'sim'
+    launch_plan.write_params(cfg, run / 'params.yaml')
+    assert train.evaluate(str(run), None, 'mario1-4') == 2  # refused before any node starts
+    assert 'level 1-4: its length is not measured' in capsys.readouterr().err
