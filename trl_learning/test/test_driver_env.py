@@ -4,7 +4,7 @@ import pytest
 
 from trl_learning.driver_env import DriverCurriculumEnv, TaskDriver
 from trl_sim.goals import goal_state
-from trl_sim.maze import Maze
+from trl_sim.maze import FREE, Maze
 
 
 def _env(**kw):
@@ -74,3 +74,38 @@ def test_progress_towards_the_task_start():
     assert progress_towards_start(env, env.task_start_states()) == 1.0
     halfway = maze.cell_state(3, 3)
     assert progress_towards_start(env, [env.goal_state(), halfway]) == pytest.approx(0.5)
+
+
+class _EndingDriver(TaskDriver):
+    """TaskDriver that remembers whether the walk since the last set_state stepped into a terminal state."""
+
+    ended = False
+
+    def set_state(self, state) -> None:
+        self.ended = False
+        super().set_state(state)
+
+    def step(self, action: int) -> bool:
+        done = super().step(action)
+        self.ended |= done
+        return done
+
+
+def test_a_walk_that_steps_onto_the_exit_returns_the_cell_before_it():
+    maze = Maze(7, max_steps=100, layout_seed=3)
+    driver = _EndingDriver(maze)
+    env = DriverCurriculumEnv(driver, goal_state(maze))
+    exit_row, exit_col = (int(v) for v in env.goal_state().extra_values[:2])
+    beside = [(exit_row + dr, exit_col + dc) for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))]
+    beside = [(r, c) for r, c in beside if 0 <= r < 7 and 0 <= c < 7 and maze.grid[r, c] == FREE]
+    rng = np.random.default_rng(4)
+    ended = 0
+    for _ in range(200):
+        s = env.random_walk(maze.cell_state(*beside[0]), 6, rng)
+        cell = (int(s.extra_values[0]), int(s.extra_values[1]))
+        assert cell != (exit_row, exit_col)  # never the exit: a terminal state is no start state
+        assert s.extra_values[2] == 0        # a fresh start, also when the walk ended early
+        if driver.ended:                     # the state before the step onto the exit: a cell beside it
+            ended += 1
+            assert cell in beside
+    assert ended > 20  # many walks from beside the exit step onto it

@@ -103,10 +103,22 @@ class DriverCurriculumEnv:
         return list(self.task_starts)
 
     def random_walk(self, state: TaskState, steps: int, rng: np.random.Generator) -> TaskState:
+        """RandomWalk of Alg. 2: `steps` uniformly random actions from `state`, the state reached as a fresh start.
+
+        A walk that ends in a terminal state (the goal, a fall, a death) returns the state just before that
+        step (our choice; Alg. 2 is silent): a terminal state begins no episode, so it is no start state, and
+        from near the goal a walk that steps onto it would hand Alg. 2 a candidate every rollout of which
+        'succeeds' in 0 steps. So the walk reads the state before every step but the first (one get_state a
+        step; a replay of the actions would be cheaper but assumes a deterministic driver, which a robot is not).
+        A terminal first step returns `state` itself.
+        """
         self.driver.set_state(state)
-        for _ in range(steps):
+        before = state
+        for i in range(steps):
+            if i:
+                before = self.driver.get_state()
             if self.driver.step(int(rng.integers(self.driver.num_actions))):
-                break
+                return self.fresh(before)
         return self.fresh(self.driver.get_state())
 
     def sample_nearby(self, state: TaskState, count: int, rng: np.random.Generator) -> List[TaskState]:

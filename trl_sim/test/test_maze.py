@@ -145,6 +145,19 @@ def test_random_walk_helper_returns_a_reachable_state():
         assert (int(s.extra_values[0]), int(s.extra_values[1])) in free
 
 
+def test_random_walk_helper_never_returns_the_exit():
+    maze = Maze(7)
+    exit_cell = tuple(int(v) for v in maze.exit)
+    beside = next((exit_cell[0] + dr, exit_cell[1] + dc) for dr, dc in ((-1, 0), (1, 0), (0, -1), (0, 1))
+                  if 0 <= exit_cell[0] + dr < 7 and 0 <= exit_cell[1] + dc < 7
+                  and maze.grid[exit_cell[0] + dr, exit_cell[1] + dc] == FREE)
+    rng = np.random.default_rng(2)
+    cells = [tuple(int(v) for v in maze.random_walk(maze.cell_state(*beside), 6, rng).extra_values[:2])
+             for _ in range(100)]
+    assert exit_cell not in cells  # a walk that steps onto the exit returns the cell before it
+    assert beside in cells
+
+
 def test_maze100_ships_eight_keyframes_on_free_cells():
     from trl_sim.maze import load_keyframes
     maze = Maze(100)

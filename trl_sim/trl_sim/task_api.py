@@ -52,14 +52,19 @@ class Task(abc.ABC):
         return self.reset() if start is None else self.set_state(start)
 
     def random_walk(self, state: TaskState, steps: int, rng: np.random.Generator) -> TaskState:
-        """Reset to `state`, take `steps` uniformly random actions (stopping early at a terminal state), return
-        the state reached. The curriculum's RandomWalk (paper Alg. 2). A walk also stops at the step limit, so
-        that its state is one set_state takes back."""
+        """Reset to `state`, take `steps` uniformly random actions, return the state reached: the curriculum's
+        RandomWalk (paper Alg. 2), by the rule of trl_learning.driver_env.DriverCurriculumEnv.random_walk. A
+        walk that steps into a terminal state returns the state before that step (a terminal state is no start
+        state); one that reaches the step limit stops there, so that its state is one set_state takes back."""
         self.set_state(state)
+        before = self.get_state()
         for _ in range(steps):
             result = self.step(int(rng.integers(self.action_spec.num_actions)))
-            if result.terminated or result.truncated:
+            if result.terminated:
+                return before
+            if result.truncated:
                 break
+            before = self.get_state()
         return self.get_state()
 
     def sample_nearby(self, state: TaskState, count: int, rng: np.random.Generator,
