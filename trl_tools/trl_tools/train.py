@@ -468,7 +468,9 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             return 1
         rows = tail_metrics(run_dir / 'metrics.csv', 1)
         steps = int(rows[-1]['env_steps']) if rows else 0
-        _print(f'trl train: {ended}, after {wall:.0f} s and {steps:,} env steps; evaluating from the task start')
+        # metrics.csv counts finished episodes only; the checkpoint's own count comes with the evaluation
+        _print(f'trl train: {ended}, after {wall:.0f} s ({steps:,} env steps in finished episodes); evaluating '
+               f'from the task start')
         episodes = int(eval_episodes or cfg.launcher.get('eval_episodes', 50))
         result = run_eval(sup, run_dir, episodes)
     except KeyboardInterrupt:
