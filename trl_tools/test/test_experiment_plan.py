@@ -1,6 +1,7 @@
 """The experiment runner's plans (no processes): what a new plan holds, what a resume may add, and the
 one-line refusals."""
 import csv
+import dataclasses
 import json
 import pathlib
 
@@ -17,6 +18,10 @@ def test_a_plan_holds_the_experiments_defaults_and_a_resume_only_adds():
     more = experiment.extend_plan(small, 3, ['plain_a3c', 'trl'])
     assert more.variants == ['trl', 'plain_a3c'] and more.seeds == [0, 1, 2] and more.budget_steps == 4000
     assert experiment.extend_plan(small, None, None) == small
+    longer = experiment.extend_plan(small, None, None, max_minutes=45)  # a slower machine: a longer time cap
+    assert longer.max_minutes == 45.0 and dataclasses.replace(longer, max_minutes=None) == small
+    with pytest.raises(ValueError, match='--max-minutes 0: must be > 0'):
+        experiment.extend_plan(small, None, None, max_minutes=0)
     with pytest.raises(ValueError, match='--seeds 0: the experiment has 1 already'):
         experiment.extend_plan(small, 0, None)
     with pytest.raises(ValueError, match="unknown variant 'ppo'"):
@@ -42,7 +47,10 @@ def test_a_resume_refuses_another_budget_and_a_folder_that_is_no_experiment(tmp_
     import dataclasses
     (results / 'experiment.json').write_text(json.dumps(dataclasses.asdict(plan)))
     assert experiment.experiment(None, budget_steps=8000, resume=str(results)) == 2
-    assert 'keeps its tasks and budget' in capsys.readouterr().err
+    assert 'keeps its tasks, budget' in capsys.readouterr().err
+    for flags in ({'workers': 4}, {'envs': 8}):
+        assert experiment.experiment(None, resume=str(results), **flags) == 2
+        assert 'keeps its tasks, budget, workers and environments per worker' in capsys.readouterr().err
     assert experiment.experiment('phase-admin', resume=str(results)) == 2
     assert 'that is experiment ablation, not phase-admin' in capsys.readouterr().err
     (results / 'experiment.json').write_text('{"experiment": "ablation"')

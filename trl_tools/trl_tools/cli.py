@@ -163,7 +163,8 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument('--workers', type=int, help='A3C workers per run (default: the task config\'s)')
     x.add_argument('--envs-per-worker', type=int, metavar='E', help='environments per worker (default: the '
                    'task config\'s)')
-    x.add_argument('--max-minutes', type=float, help='time budget of each run (default: the task config\'s)')
+    x.add_argument('--max-minutes', type=float, help='time budget of each run (default: the task config\'s; '
+                   'with --resume: of the runs still to make)')
     x.add_argument('--resume', metavar='RESULTS', help='go on with the experiment in this folder; finished runs '
                    'are kept')
     x.add_argument('--results', default='results', help='folder for new experiments (default: results)')

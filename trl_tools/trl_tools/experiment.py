@@ -337,16 +337,22 @@ def read_plan(results: pathlib.Path) -> Plan:
         raise ValueError(f'{path}: corrupt ({exc})') from exc
 
 
-def extend_plan(plan: Plan, seeds: Optional[int], variants: Optional[List[str]]) -> Plan:
+def extend_plan(plan: Plan, seeds: Optional[int], variants: Optional[List[str]],
+                max_minutes: Optional[float] = None) -> Plan:
     """A resumed plan with more seeds (--seeds N: seeds 0 .. N-1, never fewer than it has) or more variants
-    (--variants: added after its own, in the order given); the runs it has are kept."""
+    (--variants: added after its own, in the order given); the runs it has are kept. `max_minutes` replaces the
+    time cap of the runs still to make: the step budget is what runs compare by, and a slower machine needs a
+    longer cap for it to stay the step budget that ends a run (each run's config keeps the cap it ran with)."""
     exp = EXPERIMENTS[plan.experiment]
     for v in variants or []:
         exp.variant(v)
     if seeds is not None and seeds < len(plan.seeds):
         raise ValueError(f'--seeds {seeds}: the experiment has {len(plan.seeds)} already; a resume only adds')
+    if max_minutes is not None and not max_minutes > 0:
+        raise ValueError(f'--max-minutes {max_minutes}: must be > 0')
     return dataclasses.replace(plan, variants=list(dict.fromkeys(plan.variants + list(variants or []))),
-                               seeds=list(range(max(len(plan.seeds), seeds or 0))))
+                               seeds=list(range(max(len(plan.seeds), seeds or 0))),
+                               max_minutes=plan.max_minutes if max_minutes is None else float(max_minutes))
 
 
 def transfer_evaluations(exp: Experiment, run_dir: pathlib.Path, eval_fn: Callable, say=print) -> int:
@@ -431,10 +437,11 @@ def experiment(name: Optional[str], seeds=None, tasks=None, budget_steps=None, v
             plan = read_plan(results)
             if name and name != plan.experiment:
                 raise ValueError(f'--resume {results}: that is experiment {plan.experiment}, not {name}')
-            if tasks is not None or budget_steps is not None:
-                raise ValueError(f'--resume {results}: a resumed experiment keeps its tasks and budget '
-                                 f'(experiment.json); runs with others would not be comparable')
-            plan = extend_plan(plan, seeds, variants)
+            if tasks is not None or budget_steps is not None or workers is not None or envs is not None:
+                raise ValueError(f'--resume {results}: a resumed experiment keeps its tasks, budget, workers and '
+                                 f'environments per worker (experiment.json); runs with others would not be '
+                                 f'comparable (--max-minutes may change: the time cap of the runs still to make)')
+            plan = extend_plan(plan, seeds, variants, max_minutes)
         else:
             if not name:
                 raise ValueError(f"which experiment? one of {', '.join(EXPERIMENTS)}")
