@@ -81,18 +81,23 @@ def test_a_child_whose_parent_is_already_gone_gets_the_signal_at_once():
     assert done.returncode == -signal.SIGKILL and 'still here' not in done.stdout
 
 
-def _stuck_after_stop(stop, parent_pid, grace_s):
+def _stuck_after_stop(stop, parent_pid, grace_s, watching=None):
     watch_worker(stop, parent_pid, grace_s=grace_s, what='test worker')
+    if watching is not None:
+        watching.set()
     time.sleep(60)  # a call that does not return
 
 
 @linux_only
 def test_a_worker_asked_to_stop_but_stuck_leaves_after_the_grace_time():
     ctx = multiprocessing.get_context('spawn')
-    stop = ctx.Event()
-    proc = ctx.Process(target=_stuck_after_stop, args=(stop, os.getpid(), 0.5), daemon=True)
+    stop, watching = ctx.Event(), ctx.Event()
+    proc = ctx.Process(target=_stuck_after_stop, args=(stop, os.getpid(), 0.5, watching), daemon=True)
     proc.start()
     try:
+        # its watcher must be up before the stop: a spawn under load can take longer than any fixed sleep, and
+        # a stop that comes before the watcher starts ends the worker at once (the test below)
+        assert watching.wait(60)
         time.sleep(1.0)  # the watcher must not end a worker that was not asked to stop
         assert proc.is_alive()
         stop.set()
