@@ -1,0 +1,21 @@
+# keyframes of maze11 (/work/exp/results/demonstrations/keyframes-maze11-detour.yaml)
+- name: 1/3 of the way
+  extras:
+    row: 6.0
+    col: 8.0
+    steps: 0.0
+- name: 2/3 of the way
+  extras:
+    row: 4.0
+    col: 2.0
+    steps: 0.0
+- name: misleading0_row0_col2_8_steps_off_path
+  extras:
+    row: 0.0
+    col: 2.0
+    steps: 0.0
+- name: misleading1_row0_col0_6_steps_off_path
+  extras:
+    row: 0.0
+    col: 0.0
+    steps: 0.0
