@@ -62,10 +62,10 @@ class Task(abc.ABC):
             result = self.step(int(rng.integers(self.action_spec.num_actions)))
             if result.terminated:
                 return before
+            before = self.get_state()
             if result.truncated:
                 break
-            before = self.get_state()
-        return self.get_state()
+        return before
 
     def sample_nearby(self, state: TaskState, count: int, rng: np.random.Generator,
                       steps: int = 2) -> List[TaskState]:

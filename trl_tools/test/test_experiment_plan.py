@@ -51,6 +51,8 @@ def test_a_resume_refuses_another_budget_and_a_folder_that_is_no_experiment(tmp_
     for flags in ({'workers': 4}, {'envs': 8}):
         assert experiment.experiment(None, resume=str(results), **flags) == 2
         assert 'keeps its tasks, budget, workers and environments per worker' in capsys.readouterr().err
+    assert experiment.experiment(None, resume=str(results), max_minutes=-1) == 2
+    assert '--max-minutes -1: must be > 0' in capsys.readouterr().err
     assert experiment.experiment('phase-admin', resume=str(results)) == 2
     assert 'that is experiment ablation, not phase-admin' in capsys.readouterr().err
     (results / 'experiment.json').write_text('{"experiment": "ablation"')
