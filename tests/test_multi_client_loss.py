@@ -145,3 +145,28 @@ def test_a_peer_that_never_answers_is_an_error_after_timeout_s_even_with_a_longe
     with pytest.raises(ServiceError, match='no answer to 1 attempts within 2.0 s'):
         lost_reply_run(calls=3, retry_after_s=1e6, timeout_s=2.0)  # the third call's reply is dropped
     assert time.monotonic() - started < 20
+
+
+def test_the_tests_call_service_sends_a_lost_call_again_with_its_id():
+    """helpers.ros_proc.call_service, which the tests' own calls use: a Step whose first reply is lost (the stub's
+    'lossy' step) is sent again with the same, fresh request_id and answered; a step that is never answered
+    raises TimeoutError by the deadline. Before the retry a lost first reply (CI: a sim node's reset under load)
+    failed the test that made it."""
+    from helpers.ros_proc import call_service, ros_client
+    from helpers.stub_driver import StubDriver
+    lossy, silent = StubDriver('/helper_lossy/driver', step='lossy'), StubDriver('/helper_silent/driver', step='silent')
+    try:
+        with ros_client('helper_retry_client') as (node, executor):
+            clients = {stub: node.create_client(Step, f'{stub.prefix}/step') for stub in (lossy, silent)}
+            assert all(client.wait_for_service(timeout_sec=10.0) for client in clients.values())
+            request = Step.Request(action=Action(discrete=0))
+            assert call_service(node, executor, clients[lossy], request, retry_s=0.2).success
+            assert request.request_id != 0 and lossy.steps == 2  # the first and its retry, one id
+            began = time.monotonic()
+            with pytest.raises(TimeoutError, match='no answer from /helper_silent/driver/step within 1.0 s'):
+                call_service(node, executor, clients[silent], Step.Request(action=Action(discrete=0)), timeout=1.0,
+                             retry_s=0.2)
+            assert silent.steps >= 3 and time.monotonic() - began < 5.0
+    finally:
+        lossy.close()
+        silent.close()

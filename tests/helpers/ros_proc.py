@@ -29,13 +29,30 @@ def stop_process(proc, timeout=10.0):
     return proc.returncode
 
 
-def call_service(node, executor, client, request, timeout=10.0):
-    """call_async + spin_once: the fast pattern (spin_until_future_complete is ~20x slower)."""
+def call_service(node, executor, client, request, timeout=10.0, retry_s=2.0):
+    """call_async + spin_once: the fast pattern (spin_until_future_complete is ~20x slower).
+
+    Like the project's own clients (trl_common.ros.service_link), a request that carries a request_id is sent
+    again every `retry_s` with the same id until it is answered: under load Fast DDS can drop the reply to a
+    client's first call (the server waits 100 ms for the client's reply reader, then gives up: ros2/rmw_fastrtps
+    #390, #467), and the server answers a repeat from its reply cache, not applying it twice. A request_id of 0
+    (none) is replaced by a fresh one so that it can be retried. GetState only reads, so it is retried as is; any
+    other request is sent once."""
+    from trl_common.ros.service_link import new_request_id
+    retried = hasattr(request, 'request_id') or type(request).__name__ == 'GetState_Request'
+    if hasattr(request, 'request_id') and request.request_id == 0:
+        request.request_id = new_request_id()
     future = client.call_async(request)
     deadline = time.monotonic() + timeout
+    resend = time.monotonic() + retry_s
     while not future.done():
-        if time.monotonic() > deadline:
+        now = time.monotonic()
+        if now > deadline:
             raise TimeoutError(f'no answer from {client.srv_name} within {timeout} s')
+        if retried and now > resend:
+            client.remove_pending_request(future)
+            future = client.call_async(request)
+            resend = now + retry_s
         executor.spin_once(timeout_sec=0.05)
     return future.result()
 
