@@ -144,3 +144,31 @@ def test_a_batched_worker_shapes_and_trains_each_lane_with_pbrs_and_icm():
         f = 0.99 * phi - np.concatenate([[phi_before], phi[:-1]])
         r_i = intrinsic_rewards(worker.local.icm, [r], C)[0]
         np.testing.assert_allclose(got, np.array(r.task_rewards) + f + r_i, atol=1e-9)
+
+
+def test_a_curious_workers_episode_reports_the_icm_losses_and_a_plain_one_none():
+    """EpisodeOutcome.icm_inverse_loss / icm_forward_loss: the means over the episode's updates of the per-step
+    terms icm_loss gives (TensorBoard's loss/icm_*); None for a learner without ICM."""
+    for curious in (True, False):
+        torch.manual_seed(4)
+        maze = Maze(7, max_steps=20, layout_seed=7)
+        config = A3CConfig(workers=1, curiosity=curious, t_max=10, learning_rate=1e-3)
+        a3c = A3C(config, (5, 9, 9), 4)
+        worker = Worker(0, config, a3c.model, a3c.optimizer, maze)
+        seen, outcome = [], None
+        while outcome is None:  # 20 steps: two updates of 10
+            pull(worker.local, worker.shared)
+            r = worker.rollout()
+            terms = {}
+            if curious:
+                icm_loss(worker.local.icm, [r], C, terms)
+                seen.append(terms)
+            rewards = worker.rewards(r)
+            worker.apply(worker.loss(r, rewards))
+            outcome = worker.finish_rollout(r, rewards)
+        if curious:
+            assert len(seen) == 2
+            for name in ('icm_inverse_loss', 'icm_forward_loss'):
+                assert getattr(outcome, name) == pytest.approx(sum(t[name] for t in seen) / 2, rel=1e-5)
+        else:
+            assert outcome.icm_inverse_loss is None and outcome.icm_forward_loss is None

@@ -39,6 +39,23 @@ def test_episodes_and_task_start_evaluations_are_written_and_read_back(tmp_path)
     assert got['time/env_steps_per_s'][-1] == (400, pytest.approx(100.0))  # 300 steps in 3 s
 
 
+def test_a_curious_learners_episodes_add_the_icm_losses(tmp_path):
+    """loss/icm_inverse and loss/icm_forward: written for an episode that carries them (a3c.curiosity), not for
+    one without (None: a learner without ICM)."""
+    from trl_learning.a3c import A3C, A3CConfig
+    from trl_learning.policy_run import PolicyRun
+    run = PolicyRun(A3C(A3CConfig(workers=1), (5, 9, 9), 4), tmp_path, 'trl', 10, logging.getLogger('t'),
+                    tensorboard=True)
+    run.on_outcome(EpisodeOutcome(0, 0, False, 14, 0.0, 0.0, 100, wall_time=1000.0))
+    run.on_outcome(EpisodeOutcome(0, 1, False, 14, 0.0, 0.0, 200, wall_time=1001.0, icm_inverse_loss=1.2,
+                                  icm_forward_loss=0.05))
+    run.tensorboard.close()
+    got = _scalars(tmp_path / 'tensorboard')
+    assert got['loss/icm_inverse'] == [(200, pytest.approx(1.2))]
+    assert got['loss/icm_forward'] == [(200, pytest.approx(0.05))]
+    assert [s for s, _ in got['loss/policy']] == [100, 200]
+
+
 def test_without_the_package_the_error_names_the_parameter(tmp_path, monkeypatch):
     import builtins
     real = builtins.__import__

@@ -153,6 +153,9 @@ class EpisodeOutcome:
     policy_loss: float = 0.0
     value_loss: float = 0.0
     entropy: float = 0.0
+    # ICM's inverse and forward losses per step (trl_learning.curiosity), the same means; None without ICM
+    icm_inverse_loss: Optional[float] = None
+    icm_forward_loss: Optional[float] = None
 
 
 def update_loss(model: ActorCritic, rollouts, rewards, config: A3CConfig, terms: Optional[dict] = None):
@@ -160,7 +163,7 @@ def update_loss(model: ActorCritic, rollouts, rewards, config: A3CConfig, terms:
     has it (trl_learning.curiosity)."""
     loss = lanes_loss(model, rollouts, rewards, config, terms)
     if getattr(model, 'icm', None) is not None:
-        loss = loss + icm_loss(model.icm, rollouts, config.curiosity_constants())
+        loss = loss + icm_loss(model.icm, rollouts, config.curiosity_constants(), terms)
     return loss
 
 

@@ -6,7 +6,8 @@ The policy node's main process writes them from what it gets anyway: every finis
 its env-step count at the x axis) and every task-start evaluation (TaskStartCurve's points). Scalars:
   episode/task_return, episode/shaped_return (task reward plus the tendency term), episode/success,
   episode/length, episode/hint_rate (steps whose reward got a tendency hint / steps), curriculum/phase (the
-  start state's phase), loss/policy, loss/value, loss/entropy (per step, the mean of the episode's updates),
+  start state's phase), loss/policy, loss/value, loss/entropy (per step, the mean of the episode's updates;
+  with curiosity also loss/icm_inverse and loss/icm_forward),
   eval/task_start_success, eval/task_start_mean_steps, time/env_steps_per_s (over the last RATE_WINDOW_S of
   episodes). A resumed run appends to the same folder: its steps go on from the checkpoint's count.
 """
@@ -39,6 +40,9 @@ class TensorBoardLog:
         add('loss/policy', o.policy_loss, step)
         add('loss/value', o.value_loss, step)
         add('loss/entropy', o.entropy, step)
+        if o.icm_inverse_loss is not None:  # a curious learner (trl_learning.curiosity)
+            add('loss/icm_inverse', o.icm_inverse_loss, step)
+            add('loss/icm_forward', o.icm_forward_loss, step)
         self._recent.append((o.wall_time, step))
         while self._recent and self._recent[0][0] < o.wall_time - RATE_WINDOW_S:
             self._recent.popleft()
