@@ -162,3 +162,50 @@ def test_worker_0_evaluates_at_every_mark_while_it_trains(envs):
     assert marks == sorted(set(marks)) and marks[0] == 200 and len(marks) >= 4
     assert all(p.env_steps >= m for p, m in zip(curve.points, marks))
     assert all(p.episodes == 4 and p.success_rate == 1.0 and p.mean_steps == 2.0 for p in curve.points)
+
+
+class _LaneCorridor(_AnyActionSucceeds):
+    """A lane's environment for the drain test: training episodes (start 'train') last 7 steps, evaluation
+    episodes (start None) 2; a reset in the middle of an episode, which would cut a training episode short, is
+    an error. Evaluation resets are counted in a file per lane (the worker runs in a process of its own)."""
+
+    def __init__(self, path):
+        super().__init__()
+        self.path, self.in_episode = path, False
+
+    def reset_to(self, start):
+        assert not self.in_episode, 'reset in the middle of an episode'
+        self.length = 3 if start is None else 8
+        if start is None:
+            with open(self.path, 'a') as f:
+                f.write('e\n')
+        self.in_episode = True
+        return super().reset_to(None)
+
+    def step(self, action):
+        step = super().step(action)
+        self.in_episode = not (step.terminated or step.truncated)
+        return step
+
+
+class LaneCorridorFactory:
+    def __init__(self, folder):
+        self.folder = folder
+
+    def __call__(self, lane):
+        return _LaneCorridor(f'{self.folder}/lane{lane}.txt')
+
+
+def test_a_batched_worker_lets_its_lanes_end_their_episodes_then_evaluates_on_all_of_them(tmp_path):
+    """E = 3: at a mark, worker 0's lanes finish their training episodes (none is reset mid-episode: the env
+    raises), then the evaluation's episodes run on all three environments, not on lane 0 alone."""
+    from trl_learning.a3c import FixedStartSet
+    a3c = A3C(A3CConfig(workers=1, envs_per_worker=3, t_max=5, seed=0, network='maze',
+                        observation_encoding='depth'), (1, 9, 9), 2)
+    curve = TaskStartCurve(None, 100, 6)
+    a3c.train(LaneCorridorFactory(str(tmp_path)), 700, start_source=FixedStartSet(['train']), curve=curve,
+              timeout_s=300)
+    assert len(curve.points) >= 3
+    assert all(p.episodes == 6 and p.success_rate == 1.0 and p.mean_steps == 2.0 for p in curve.points)
+    evaluations = [len((tmp_path / f'lane{k}.txt').read_text().split()) for k in range(3)]
+    assert sum(evaluations) == 6 * len(curve.points) and min(evaluations) > 0, evaluations

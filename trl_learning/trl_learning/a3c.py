@@ -18,7 +18,7 @@ import math
 import multiprocessing
 import queue as queue_module
 import time
-from typing import Any, Callable, List, Optional, Sequence
+from typing import Any, Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 import torch
@@ -27,6 +27,7 @@ from torch import nn
 from trl_common.task_types import Step
 from trl_learning.a3c_loss import lanes_loss
 from trl_learning.curiosity import icm_loss, intrinsic_rewards
+from trl_learning.lane_eval import evaluate_lanes
 from trl_learning.networks import ActorCritic, build_network, encode_observation, encode_observations
 from trl_learning.task_start_eval import EpisodePolicy, TaskStartCurve, evaluate_policy
 
@@ -430,21 +431,32 @@ class BatchedWorker:
         for lane in lanes:
             lane.local = self.local  # one network acts for all of them
         self.shared, self.optimizer, self.config = lanes[0].shared, lanes[0].optimizer, lanes[0].config
+        # set before a task-start evaluation (worker 0): a lane whose episode ends begins no new one, so that
+        # the evaluation can take every lane once all have ended (no training episode is cut short)
+        self.draining = False
+
+    @property
+    def idle(self) -> bool:
+        """Every lane between episodes (what a draining worker waits for)."""
+        return all(lane.obs is None for lane in self.lanes)
 
     @property
     def total_steps(self) -> int:
         return sum(lane.total_steps for lane in self.lanes)
 
-    def rollouts(self) -> List[Rollout]:
+    def rollouts(self) -> List[Optional[Rollout]]:
         """Each lane's rollout of up to t_max steps, acting with one forward pass per step for all lanes still
-        in theirs (no graph kept, as Worker.rollout)."""
+        in theirs (no graph kept, as Worker.rollout); None for a lane that is draining (between episodes while
+        `draining`)."""
         lanes = self.lanes
         for lane in lanes:
-            if lane.obs is None:
+            if lane.obs is None and not self.draining:
                 lane.begin_episode()
-            lane.lstm_state = tuple(s.detach() for s in lane.lstm_state)
-        out = [Rollout([], [], lane.lstm_state, [], [], False, False, 0.0) for lane in lanes]
-        active = list(range(len(lanes)))
+        out = [None if lane.obs is None else Rollout([], [], tuple(s.detach() for s in lane.lstm_state), [], [],
+                                                     False, False, 0.0) for lane in lanes]
+        active = [i for i in range(len(lanes)) if out[i] is not None]
+        for i in active:
+            lanes[i].lstm_state = out[i].initial_state
         with torch.no_grad():
             for _ in range(self.config.t_max):
                 if not active:
@@ -466,7 +478,7 @@ class BatchedWorker:
                     if not lanes[i].record(out[i], xs[k], int(actions[k]), steps[k], nx[k:k + 1]):
                         still.append(i)
                 active = still
-            going = [i for i in range(len(lanes)) if not out[i].terminated]
+            going = [i for i in range(len(lanes)) if out[i] is not None and not out[i].terminated]
             if going:  # one batched pass for every bootstrap value V(s_T)
                 h = torch.cat([lanes[i].lstm_state[0] for i in going])
                 c = torch.cat([lanes[i].lstm_state[1] for i in going])
@@ -492,27 +504,48 @@ class BatchedWorker:
         """Sync from the shared model, the lanes' rollouts, one update from the sum of their losses. Returns the
         outcomes of the episodes that ended."""
         pull(self.local, self.shared)
-        rs = self.rollouts()
+        got = self.rollouts()
+        lanes = [lane for lane, r in zip(self.lanes, got) if r is not None]  # a draining lane sits this one out
+        rs = [r for r in got if r is not None]
+        if not rs:
+            return []
         hints = self.hints(rs)
-        rewards = [lane.rewards(r, h) for lane, r, h in zip(self.lanes, rs, hints)]
+        rewards = [lane.rewards(r, h) for lane, r, h in zip(lanes, rs, hints)]
         terms = {}
         self.lanes[0].apply(update_loss(self.local, rs, rewards, self.config, terms))  # one replay for all E lanes
-        for lane in self.lanes:  # each lane's episode logs the batch's terms (one update for all of them)
+        for lane in lanes:  # each lane's episode logs the batch's terms (one update for all of them)
             lane.note_loss(terms)
-        return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(self.lanes, rs, rewards)) if o]
+        return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(lanes, rs, rewards)) if o]
 
 
-def _evaluate_if_due(lane: Worker, plan, counter, stop, evals) -> None:
+def _evaluate_if_due(worker, plan, counter, stop, evals) -> None:
     """Worker 0's task-start evaluation (trl_learning.task_start_eval): when the shared count has passed the
-    mark and lane 0's episode has just ended, `episodes` episodes from the task start on lane 0's environment
-    with the weights just pulled; the result goes to the parent, and the mark moves past the count."""
+    mark, `episodes` episodes from the task start with the weights just pulled; the result goes to the parent,
+    and the mark moves past the count. A plain worker evaluates on its environment once its episode has just
+    ended. A worker with E lanes drains first (a lane whose episode ends waits; the others train on to their
+    episodes' ends), then runs the episodes on all E environments side by side (trl_learning.lane_eval) and
+    trains on: no training episode is cut short, and no driver serves two callers."""
     every, episodes, mark = plan
-    if counter.value < mark.value or lane.obs is not None:
+    if counter.value < mark.value:
+        return
+    batched = isinstance(worker, BatchedWorker)
+    if batched:
+        worker.draining = True
+        if not worker.idle:
+            return
+    elif worker.obs is not None:
         return
     at = counter.value
-    pull(lane.local, lane.shared)
-    result = evaluate_policy(lane.env, ModelPolicy(lane.local, lane.config.observation_encoding), episodes,
-                             should_stop=stop.is_set, progress=getattr(lane.env, 'progress', None))
+    lanes = worker.lanes if batched else [worker]
+    pull(worker.local, worker.shared)
+    if batched:
+        result = evaluate_lanes([lane.env for lane in lanes], worker.local, worker.config.observation_encoding,
+                                episodes, should_stop=stop.is_set,
+                                progress=[getattr(lane.env, 'progress', None) for lane in lanes])
+        worker.draining = False
+    else:
+        result = evaluate_policy(worker.env, ModelPolicy(worker.local, worker.config.observation_encoding), episodes,
+                                 should_stop=stop.is_set, progress=getattr(worker.env, 'progress', None))
     if result['episodes'] == episodes:  # an evaluation cut short by a stop is not a point of the curve
         evals.put((at, result))
     mark.value = (at // every + 1) * every
@@ -550,7 +583,7 @@ def _worker_main(worker_id, config, shared_model, optimizer, env_factory, shaper
                 outcome.global_steps, outcome.wall_time = total, time.time()
                 outcomes.put(outcome)
             if eval_plan is not None and worker_id == 0:
-                _evaluate_if_due(worker if e == 1 else worker.lanes[0], eval_plan, counter, stop, evals)
+                _evaluate_if_due(worker, eval_plan, counter, stop, evals)
     except BaseException as exc:  # noqa: B902 - reported to the parent, which raises it
         import traceback
         errors.put(f'worker {worker_id}: {type(exc).__name__}: {exc}\n{traceback.format_exc()}')
@@ -580,11 +613,18 @@ class A3C:
               start_source=None, outcome_sink: Optional[Callable[[EpisodeOutcome], None]] = None,
               timeout_s: float = 3600.0, hook_factory: Optional[Callable[[int], EpisodeHook]] = None,
               should_stop: Optional[Callable[[], bool]] = None,
-              curve: Optional[TaskStartCurve] = None) -> List[EpisodeOutcome]:
+              curve: Optional[TaskStartCurve] = None,
+              checkpoint: Optional[Tuple[int, Callable[[], None]]] = None) -> List[EpisodeOutcome]:
         """Run the workers until `steps` more env steps are done, or `should_stop()` (polled every 0.1 s) says
         so: the workers then finish their current update and exit. Factories and the start source must pickle
         (worker processes are spawned, not forked: safe with threads, rclpy and torch). `curve` (on): worker 0
-        evaluates from the task start at its marks, and each result is added to it here."""
+        evaluates from the task start at its marks, and each result is added to it here. `checkpoint`
+        (every_steps, save): save() is called here each time the count passes a multiple of every_steps, with
+        global_steps and episodes up to date, while the workers train on. Why not train in chunks with a save
+        between them: every chunk's end stops the workers, and an episode still running then is lost (its
+        outcome never reported); maze40 with 2 x 8 lanes and chunks of 20,000 steps ran 1,250 steps per lane
+        per chunk, fewer than one failing 1,600-step episode, and 80 % of its env steps were in episodes cut so.
+        The weights saved are the shared model's as the workers write it (Hogwild), the state any worker pulls."""
         ctx = multiprocessing.get_context('spawn')
         counter, lock, stop = ctx.Value('q', self.global_steps), ctx.Lock(), ctx.Event()
         outcomes, errors, evals = ctx.Queue(), ctx.Queue(), ctx.Queue()
@@ -592,6 +632,8 @@ class A3C:
         if curve is not None and curve.on:
             eval_plan = (curve.every_steps, curve.episodes, ctx.Value('q', curve.next_mark))
         stop_at = self.global_steps + steps
+        episodes_before = self.episodes
+        next_save = (self.global_steps // checkpoint[0] + 1) * checkpoint[0] if checkpoint else None
         procs = [ctx.Process(target=_worker_main, daemon=True,
                              args=(w, self.config, self.model, self.optimizer, env_factory, shaper_factory,
                                    start_source, hook_factory, counter, lock, stop_at, stop, outcomes, errors,
@@ -608,6 +650,10 @@ class A3C:
                 if not errors.empty():
                     stop.set()  # one worker failed: stop the others rather than train on without it
                 self._take_evals(evals, curve)
+                if next_save is not None and counter.value >= next_save:
+                    self.global_steps, self.episodes = counter.value, episodes_before + len(results)
+                    checkpoint[1]()
+                    next_save = (counter.value // checkpoint[0] + 1) * checkpoint[0]
                 try:
                     outcome = outcomes.get(timeout=0.1)
                 except queue_module.Empty:
@@ -628,7 +674,7 @@ class A3C:
                 if p.is_alive():
                     p.terminate()
             self.global_steps = counter.value  # also when interrupted: a checkpoint then counts what was done
-            self.episodes += len(results)
+            self.episodes = episodes_before + len(results)
             self._take_evals(evals, curve)
         if not errors.empty():
             raise RuntimeError(errors.get())

@@ -47,7 +47,8 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     max_env_steps: int = 0
     """Stop after this many env steps in all (a resumed run counts from its checkpoint); 0: until stopped."""
     checkpoint_every_steps: int = 20000
-    """Save run_dir/policy.pt every this many env steps (the workers are restarted from it)."""
+    """Save run_dir/policy.pt every this many env steps, while the workers train on (a restarted run resumes
+    from it)."""
     run_dir: str = ''
     """Folder of policy.pt, metrics.csv and eval.json; empty: nothing is saved (and eval is refused)."""
     eval_file: str = 'eval.json'

@@ -4,16 +4,19 @@ exit, apart from talking to the other nodes.
 - resume: policy.pt is loaded when there is one (a corrupt one is a ValueError naming it); when metrics.csv counts
   more env steps than the checkpoint (killed after its last save), the count goes on from metrics.csv, so it
   never runs backwards, and the weights come from policy.pt;
-- train in chunks of checkpoint_every_steps, policy.pt saved (atomically) after each and at the end, however the
-  run ends; every episode goes into metrics.csv and the statistics window;
+- train in one go, policy.pt saved (atomically) every checkpoint_every_steps while the workers train on (A3C.train's
+  checkpoint: chunks would stop the workers and lose their running episodes) and at the end, however the run
+  ends; every episode goes into metrics.csv and the statistics window;
 - evaluate: the checkpoint from the task start, eval.json written.
 """
 import pathlib
-from typing import Callable, Optional
+from typing import Callable, Optional, Tuple
 
 from trl_learning.a3c import A3C
 from trl_learning.checkpoint import atomic_json_save, load_checkpoint, save_checkpoint
 from trl_learning.training_stats import MetricsCsv, StatsWindow
+
+UNTIL_STOPPED = 10 ** 15  # the step count of a run with no step budget (max_env_steps 0): it ends when stopped
 
 
 class PolicyRun:
@@ -52,18 +55,16 @@ class PolicyRun:
         if self.checkpoint is not None and self.a3c.global_steps:
             save_checkpoint(self.checkpoint, self.a3c, extra={'variant': self.variant})
 
-    def train(self, train_chunk: Callable[[int], None], checkpoint_every_steps: int, max_env_steps: int = 0,
-              should_stop: Callable[[], bool] = lambda: False) -> None:
-        """`train_chunk(steps)` trains that many env steps (A3C.train with the run's factories); 0 max_env_steps:
-        until should_stop()."""
+    def train(self, train: Callable[[int, Tuple[int, Callable[[], None]]], None], checkpoint_every_steps: int,
+              max_env_steps: int = 0, should_stop: Callable[[], bool] = lambda: False) -> None:
+        """Train the run's env steps: the trainer, given (steps, checkpoint), runs A3C.train for that many with the
+        run's factories and checkpoint=checkpoint, (checkpoint_every_steps, self.save); 0 max_env_steps: until
+        should_stop()."""
         a3c = self.a3c
         try:
-            while not should_stop() and (not max_env_steps or a3c.global_steps < max_env_steps):
-                chunk = checkpoint_every_steps
-                if max_env_steps:
-                    chunk = min(chunk, max_env_steps - a3c.global_steps)
-                train_chunk(chunk)
-                self.save()
+            if not should_stop() and (not max_env_steps or a3c.global_steps < max_env_steps):
+                steps = max_env_steps - a3c.global_steps if max_env_steps else UNTIL_STOPPED
+                train(steps, (checkpoint_every_steps, self.save))
         finally:
             self.save()
             if self.metrics is not None:

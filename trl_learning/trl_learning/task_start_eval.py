@@ -5,10 +5,12 @@ the robot, so they mix easy starts near the goal with hard ones. This module mea
 start only: every `every_steps` env steps, `episodes` episodes with nothing learned, and appends a row to
 task_start_eval.csv.
 
-Who evaluates: worker 0 of A3C.train, in its own process, on its own environment (lane 0), with the weights it
-has just pulled: when the shared step count has passed the next mark and its episode has just ended (so no
-training episode is cut short, and a driver never serves two callers). The other workers train on meanwhile;
-the point's env_steps is the count when the evaluation began, its policy the one pulled then.
+Who evaluates: worker 0 of A3C.train, in its own process, on its own environment, with the weights it has just
+pulled: when the shared step count has passed the next mark and its episode has just ended (so no training
+episode is cut short, and a driver never serves two callers). A worker with E lanes (a3c.envs_per_worker) first
+lets each lane's episode end, then runs the episodes on its E environments side by side
+(trl_learning.lane_eval). The other workers train on meanwhile; the point's env_steps is the count when the
+evaluation began, its policy the one pulled then.
 
 Our choice (the paper does not say how its curves were measured): actions are sampled from the policy, as in
 training, not taken greedily; the curve is the success rate of the stochastic policy the workers train.

@@ -146,11 +146,11 @@ class PolicyNode:
                                cfg.eval_episodes)
         curve.on_point = self.run.on_task_start
 
-        def chunk(steps):
-            a3c.train(steps=steps, **parts, outcome_sink=self.on_outcome, timeout_s=7 * 24 * 3600.0,
-                      should_stop=self.should_stop, curve=curve)
+        def train(steps, checkpoint):
+            a3c.train(steps=steps, **parts, outcome_sink=self.on_outcome, timeout_s=10 ** 9,
+                      should_stop=self.should_stop, curve=curve, checkpoint=checkpoint)
         try:
-            self.run.train(chunk, cfg.checkpoint_every_steps, cfg.max_env_steps, self.should_stop)
+            self.run.train(train, cfg.checkpoint_every_steps, cfg.max_env_steps, self.should_stop)
         finally:
             self.publish(force=True)
         return 0
