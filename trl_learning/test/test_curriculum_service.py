@@ -4,6 +4,7 @@ The loop runs in a thread over the toy chain; "workers" are threads that sample 
 a tabular learner and report. No ROS: the node adds only message translation.
 """
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -251,3 +252,62 @@ def test_a_finished_curriculum_resumes_with_nothing_to_extend():
     assert service.status().state == 'waiting' and service.status().phase_index == 5
     with pytest.raises(ValueError, match='no start state'):
         service.sample()
+
+
+def _measure(service, rollouts):
+    """success_rate(cand, rollouts) in a thread; returns (thread, out) once the candidate is published."""
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rate', service.success_rate('cand', rollouts)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    return t, out
+
+
+def test_success_rate_is_the_mean_of_exactly_m_tickets_whatever_order_their_outcomes_arrive_in():
+    """Successes end in a few steps, failures run a whole episode: with the candidate open to every lane, the
+    first m outcomes to arrive were the quick successes (16 lanes on maze40: almost every candidate measured
+    1.0). The candidate gets m tickets; the other lanes train on P_i's idle starts meanwhile."""
+    service = CurriculumService(0.8)
+    service.resume_at(3, ['a', 'b'])  # extending P_3: idle starts 'a', 'b'
+    t, out = _measure(service, 4)
+    tickets = [service.sample() for _ in range(4)]
+    assert [x.state for x in tickets] == ['cand'] * 4
+    others = [service.sample() for _ in range(6)]  # lanes that finish first get idle starts, not the candidate
+    assert {x.state for x in others} == {'a', 'b'}
+    for other in others:  # their quick successes are not the candidate's
+        with pytest.raises(ValueError, match='not counted'):
+            service.report(other.start_id, other.phase_index, True)
+    for ticket, success in zip(tickets[1:], (True, True, True)):
+        service.report(ticket.start_id, ticket.phase_index, success)
+    time.sleep(0.6)
+    assert t.is_alive()  # the first ticket's episode (a failure, 1,600 steps) is still running
+    service.report(tickets[0].start_id, tickets[0].phase_index, False)
+    t.join(5)
+    assert out['rate'] == 0.75  # the old rule (first 4 outcomes to arrive, lanes free to take more) said 1.0
+    assert service.status().refused_outcomes == 0
+
+
+def test_a_candidate_ticket_never_reported_is_written_off_and_replaced():
+    now = [0.0]
+    service = CurriculumService(0.8, ticket_timeout_s=60.0, clock=lambda: now[0])
+    service.resume_at(1, ['a'])
+    t, out = _measure(service, 2)
+    lost, kept = service.sample(), service.sample()
+    assert service.sample().state == 'a'  # both tickets out
+    service.report(kept.start_id, kept.phase_index, True)
+    now[0] = 61.0  # the lost ticket's worker died
+    deadline = time.monotonic() + 5
+    while service._counted.cap < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    replacement = service.sample()
+    assert replacement.state == 'cand' and replacement.start_id != lost.start_id
+    with pytest.raises(ValueError, match='written off'):
+        service.report(lost.start_id, lost.phase_index, True)  # late: not counted, and no offence
+    service.report(replacement.start_id, replacement.phase_index, False)
+    t.join(5)
+    assert out['rate'] == 0.5 and service.status().refused_outcomes == 0
+
+
+def test_ticket_timeout_must_be_positive():
+    with pytest.raises(ValueError, match='ticket_timeout_s = 0'):
+        CurriculumService(0.8, ticket_timeout_s=0)

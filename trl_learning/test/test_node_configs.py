@@ -17,6 +17,8 @@ from trl_learning.tendency_config import TendencyNodeConfig
     ({'goal_file': 'GOAL', 'num_actions': -1}, "num_actions = -1: must be >= 1 (or 0: the driver's task_spec's)"),
     ({'goal_file': 'GOAL', 'final_window': 0}, 'parameter final_window = 0: must be >= 1'),
     ({'goal_file': 'GOAL', 'service_retry_s': 40.0}, 'need 0 < service_retry_s <= service_timeout_s'),
+    ({'goal_file': 'GOAL', 'candidate_ticket_timeout_s': 0.0},
+     'parameter candidate_ticket_timeout_s = 0.0: must be > 0'),
     ({'goal_file': 'GOAL', 'max_keyframes': -1}, 'parameter max_keyframes = -1: must be >= 0'),
     ({'goal_file': 'GOAL', 'set_state_timeout_s': 0.5},
      'parameter set_state_timeout_s = 0.5: must be >= service_retry_s (1.0)'),

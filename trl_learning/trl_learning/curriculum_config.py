@@ -35,6 +35,10 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     final_window: int = 20
     """After P_i met P_task: train from the task start until the last final_window episodes succeed >=
     mastery_threshold; then the state is 'done'."""
+    candidate_ticket_timeout_s: float = 600.0
+    """Alg. 2's SuccessRate(s) is measured on exactly success_rollouts episodes started from the candidate s. One of
+    them not reported after this long (its worker died) is written off and another is handed out. Far longer than
+    an episode (a failing 1,600-step maze40 episode takes ~40 s through the suite, Mario's 1,000 steps ~2 min)."""
     service_timeout_s: float = 30.0
     """A call to the tendency node without an answer to any attempt after this long fails the curriculum, naming
     it; the driver's services have their own deadlines (reset_timeout_s, set_state_timeout_s, step_timeout_s,
@@ -57,6 +61,8 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
         for name in ('task_start_samples', 'nearby_steps', 'phase_episode_budget', 'final_window'):
             if getattr(self, name) < 1:
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
+        if not self.candidate_ticket_timeout_s > 0:
+            raise ValueError(f'parameter candidate_ticket_timeout_s = {self.candidate_ticket_timeout_s}: must be > 0')
         if not 0 < self.service_retry_s <= self.service_timeout_s:
             raise ValueError(f'parameters service_retry_s = {self.service_retry_s} and service_timeout_s = '
                              f'{self.service_timeout_s}: need 0 < service_retry_s <= service_timeout_s')

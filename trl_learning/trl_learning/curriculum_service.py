@@ -6,10 +6,15 @@ curriculum_node only turns SampleStart / ReportOutcome requests into `sample()` 
 - `train_phase(P_i)` publishes P_i and blocks until the MasteryTracker says the workers' latest outcomes from
   >= mastery_threshold of P_i succeeded, or after `phase_episode_budget` counted episodes. N_i = episodes
   counted in the phase.
-- `success_rate(s, m)` (Alg. 2) hands the candidate s to the workers as their next start and blocks until m of
-  their episodes from it have been reported: SuccessRate comes from the policy's own rollouts. Our choice: those
-  are ordinary A3C episodes (the policy learns from them too); the paper does not say that measuring must not
-  train, and separate frozen rollouts would cost a second policy copy per worker.
+- `success_rate(s, m)` (Alg. 2) hands the candidate s to the workers as the start of exactly m episodes (m
+  tickets; meanwhile the other lanes get P_i's idle starts) and blocks until those m have been reported:
+  SuccessRate comes from the policy's own rollouts. Our choice: those are ordinary A3C episodes (the policy learns
+  from them too); the paper does not say that measuring must not train, and separate frozen rollouts would cost
+  a second policy copy per worker. Why exactly m tickets: with the candidate open to every lane, the first m
+  outcomes to *arrive* decided, and a success (tens of steps) arrives long before a failure (a whole episode,
+  1,600 steps on maze40), so with 16 lanes nearly every candidate measured 1.0 ("too easy") whatever its true
+  rate. A ticket not reported within `ticket_timeout_s` (a worker that died) is written off and one more is
+  handed out, so the extension cannot hang; its late report is stale, no offence.
 
 Start ids: (generation << 32) | serial, one per ticket: every published start set (a phase, a candidate, the
 idle set between phases) is a new generation, and every ticket of it a new serial. The service trusts only what
@@ -34,7 +39,7 @@ import dataclasses
 import threading
 import time
 import random
-from typing import Callable, Deque, Dict, List, Optional, Sequence
+from typing import Callable, Deque, Dict, List, Optional, Sequence, Set
 
 import numpy as np
 
@@ -82,15 +87,24 @@ class _StartSet:
     window: Optional[Deque[bool]] = None
     next_slot: int = 0
     issued: Dict[int, int] = dataclasses.field(default_factory=dict)  # serial -> slot of tickets not yet reported
+    # a candidate's: at most `cap` tickets (then `overflow`, the idle set, is handed out); when each was issued
+    cap: Optional[int] = None
+    overflow: Optional['_StartSet'] = None
+    issued_at: Dict[int, float] = dataclasses.field(default_factory=dict)
+    written_off: Set[int] = dataclasses.field(default_factory=set)
 
 
 class CurriculumService:
     def __init__(self, mastery_threshold: float, phase_episode_budget: int = 5000, final_window: int = 20,
-                 on_change: Optional[Callable[[Status], None]] = None, first_generation: Optional[int] = None):
+                 on_change: Optional[Callable[[Status], None]] = None, first_generation: Optional[int] = None,
+                 ticket_timeout_s: float = 600.0, clock: Callable[[], float] = time.monotonic):
         if phase_episode_budget < 1:
             raise ValueError(f'phase_episode_budget = {phase_episode_budget}: must be >= 1')
         if final_window < 1:
             raise ValueError(f'final_window = {final_window}: must be >= 1')
+        if not ticket_timeout_s > 0:
+            raise ValueError(f'ticket_timeout_s = {ticket_timeout_s}: must be > 0')
+        self.ticket_timeout_s, self._clock = float(ticket_timeout_s), clock
         self.mastery_threshold = mastery_threshold
         self.phase_episode_budget = phase_episode_budget
         self.final_window = final_window
@@ -117,6 +131,8 @@ class CurriculumService:
             s = self._active
             if s is None:
                 raise ValueError(f'no start state: the curriculum is {self._state} ({self._message})')
+            if s.cap is not None and self._handed[s.generation] >= s.cap:
+                s = s.overflow  # the candidate's m tickets are out: the other lanes train on P_i meanwhile
             slot = s.next_slot % len(s.states)
             s.next_slot += 1
             serial = self._handed[s.generation]
@@ -124,6 +140,8 @@ class CurriculumService:
                 raise ValueError(f'start set {s.generation}: {serial} tickets, no more ids')
             self._handed[s.generation] = serial + 1
             s.issued[serial] = slot
+            if s.cap is not None:
+                s.issued_at[serial] = self._clock()
             return Ticket((s.generation << SERIAL_BITS) | serial, s.phase_index, s.states[slot])
 
     def report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:
@@ -152,9 +170,14 @@ class CurriculumService:
             if phase_index != s.phase_index:
                 self._refuse(f'start_id {start_id}: phase_index {phase_index}, the start was handed out in phase '
                              f'{s.phase_index}')
+            if serial in s.written_off:
+                s.written_off.discard(serial)
+                raise ValueError(f'start_id {start_id}: reported after {self.ticket_timeout_s:g} s, written off '
+                                 f'and replaced; not counted')
             slot = s.issued.pop(serial, None)
             if slot is None:
                 self._refuse(f'start_id {start_id}: reported already; counted once')
+            s.issued_at.pop(serial, None)
             completed = self._count(s, slot, bool(success))
             self._cv.notify_all()
         return completed
@@ -258,7 +281,9 @@ class CurriculumService:
         with self._cv:
             previous = self._active
             s = self._publish([state], 'candidate', self._phase_index + 1)
-            self._wait(lambda: len(s.outcomes) >= rollouts)
+            if previous is not None:  # m tickets, then P_i's idle starts (with none, every lane measures)
+                s.cap, s.overflow = rollouts, previous
+            self._wait(lambda: self._write_off_lost(s) or len(s.outcomes) >= rollouts)
             rate = float(np.mean(s.outcomes[:rollouts]))
             self._active, self._counted = previous, None  # back to idle starts
             # what an extension has done so far, for the status (an extension of a long task runs for minutes)
@@ -267,6 +292,17 @@ class CurriculumService:
                              f'{"s" if self._candidates != 1 else ""} measured, the last SuccessRate {rate:.2f}')
         self._changed()
         return rate
+
+    def _write_off_lost(self, s: _StartSet) -> bool:
+        """Tickets of candidate `s` unreported after ticket_timeout_s are written off, one new ticket each (so a
+        worker that died cannot stop the extension). Always False: a predicate helper of _wait."""
+        if s.cap is not None:
+            now = self._clock()
+            for serial in [n for n, at in s.issued_at.items() if now - at > self.ticket_timeout_s]:
+                del s.issued_at[serial], s.issued[serial]
+                s.written_off.add(serial)
+                s.cap += 1
+        return False
 
     def train_final(self, task_states: Sequence[State]) -> bool:
         """After P_i met P_task: train from the task start until the last final_window outcomes succeed >=

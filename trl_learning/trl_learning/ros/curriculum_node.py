@@ -52,7 +52,8 @@ class CurriculumNode:
         self.status_pub = node.create_publisher(PhaseStatus, '~/phase_status', latched_qos())
         self._status_lock = threading.Lock()
         self.service = CurriculumService(self.trl.mastery_threshold, self.config.phase_episode_budget,
-                                         self.config.final_window, on_change=self._publish)
+                                         self.config.final_window, on_change=self._publish,
+                                         ticket_timeout_s=self.config.candidate_ticket_timeout_s)
         self.keyframes = KeyframeMailbox(self.config.max_keyframes)  # ~/set_keyframes -> the loop
         self._keyframe_link = None
         log = node.get_logger()
