@@ -109,3 +109,92 @@ def test_a_walk_that_steps_onto_the_exit_returns_the_cell_before_it():
             ended += 1
             assert cell in beside
     assert ended > 20  # many walks from beside the exit step onto it
+
+
+def _corridor_maze():
+    """A 7 x 7 maze whose only free cells are column 3: the task start (0, 3) above, the exit (6, 3) below."""
+    from trl_sim.maze import WALL
+    grid = np.full((7, 7), WALL, dtype=np.uint8)
+    grid[:, 3] = FREE
+    return Maze(7, max_steps=100, layout=grid)
+
+
+def test_a_self_avoiding_walk_goes_on_along_a_corridor_where_a_uniform_one_wanders():
+    # From (5, 3), beside the exit: the one action that reaches an unvisited cell is 'up' at every step (down is
+    # the exit, undone; left and right are walls, the same cell, visited), so 4 steps end at (1, 3), every time.
+    # The rule compares cells, not the 'steps' counter: a bump into a wall must not count as a new state.
+    maze = _corridor_maze()
+    walks = {}
+    for rule in ('uniform', 'self_avoiding'):
+        env = DriverCurriculumEnv(TaskDriver(maze), maze.cell_state(*maze.exit), walk_rule=rule)
+        rng = np.random.default_rng(0)
+        ends = [env.random_walk(maze.cell_state(5, 3), 4, rng) for _ in range(50)]
+        assert all(s.extra_values[2] == 0 for s in ends)  # fresh starts
+        walks[rule] = [(int(s.extra_values[0]), int(s.extra_values[1])) for s in ends]
+    assert set(walks['self_avoiding']) == {(1, 3)}
+    # a uniform walk climbs 4 cells in 4 steps only if every action is 'up' (1 in 256)
+    assert len(set(walks['uniform'])) > 1 and walks['uniform'].count((1, 3)) < 10
+
+
+def test_a_self_avoiding_walk_at_a_dead_end_steps_back_and_never_onto_the_exit():
+    maze = _corridor_maze()
+    driver = _EndingDriver(maze)
+    env = DriverCurriculumEnv(driver, maze.cell_state(*maze.exit), walk_rule='self_avoiding')
+    rng = np.random.default_rng(1)
+    for steps in (5, 6, 12, 30):  # from (5, 3) the dead end (0, 3) is 5 steps up: longer walks revisit
+        for _ in range(20):
+            s = env.random_walk(maze.cell_state(5, 3), steps, rng)
+            cell = (int(s.extra_values[0]), int(s.extra_values[1]))
+            assert cell != maze.exit and cell[1] == 3
+            if steps == 5:
+                assert cell == (0, 3)
+
+
+class _AlwaysEnding:
+    """A StateDriver whose every action ends the episode (a robot on the edge of a fall, say)."""
+
+    num_actions = 3
+
+    def __init__(self, maze):
+        self.maze, self.steps = maze, 0
+
+    def reset(self):
+        self.maze.reset()
+        return self.maze.get_state()
+
+    def set_state(self, state):
+        self.maze.set_state(state)
+
+    def step(self, action):
+        self.steps += 1
+        return True
+
+    def get_state(self):
+        return self.maze.get_state()
+
+
+def test_a_self_avoiding_walk_where_every_action_ends_the_episode_stays_where_it_began():
+    maze = _corridor_maze()
+    driver = _AlwaysEnding(maze)
+    env = DriverCurriculumEnv(driver, maze.cell_state(*maze.exit), walk_rule='self_avoiding')
+    s = env.random_walk(maze.cell_state(2, 3), 5, np.random.default_rng(0))
+    assert s.extra_values == [2.0, 3.0, 0.0]
+    assert driver.steps == 3  # each action tried once, then the walk stopped
+
+
+def test_an_unknown_walk_rule_is_refused_naming_the_rules():
+    maze = _corridor_maze()
+    with pytest.raises(ValueError, match="walk_rule = 'levy': one of uniform, self_avoiding"):
+        DriverCurriculumEnv(TaskDriver(maze), maze.cell_state(*maze.exit), walk_rule='levy')
+
+
+def test_the_curriculum_builds_its_environment_with_the_configured_walk_rule(tmp_path):
+    from trl_learning.curriculum_config import CurriculumNodeConfig
+    from trl_learning.curriculum_run import open_env
+    goal = tmp_path / 'goal.yaml'
+    goal.write_text('- name: exit\n  extras: {row: 6, col: 3}\n')
+    maze = _corridor_maze()
+    for rule in ('uniform', 'self_avoiding'):
+        config = CurriculumNodeConfig(goal_file=str(goal), walk_rule=rule).validate()
+        _, env, _ = open_env(TaskDriver(maze), config)
+        assert env.walk_rule == rule

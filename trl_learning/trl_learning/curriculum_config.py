@@ -4,6 +4,7 @@ import pathlib
 from typing import List
 
 from trl_common.driver_timeouts import DriverTimeoutParameters
+from trl_learning.driver_env import WALK_RULES
 
 # TRLConfig fields the curriculum does not use, and the node that does
 REWARD_PARAMETERS = {'tendency_scale': 'policy_node', 'revisit_threshold': 'policy_node',
@@ -30,6 +31,10 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     """Resets sampled as P_task (more for tasks with random starts)."""
     nearby_steps: int = 2
     """Random-walk length of SampleNearby (Alg. 1, 3)."""
+    walk_rule: str = 'uniform'
+    """How RandomWalk (Alg. 2) and SampleNearby draw actions: 'uniform' (the paper's "randomly take x_i steps")
+    or 'self_avoiding' (each action uniformly among those reaching a state the walk has not visited; a step
+    that would end the episode is undone and another tried; trl_learning.driver_env)."""
     phase_episode_budget: int = 5000
     """A phase that is not mastered after this many counted episodes ends unmastered (N_i = the budget)."""
     final_window: int = 20
@@ -61,6 +66,8 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
         for name in ('task_start_samples', 'nearby_steps', 'phase_episode_budget', 'final_window'):
             if getattr(self, name) < 1:
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
+        if self.walk_rule not in WALK_RULES:
+            raise ValueError(f'parameter walk_rule = {self.walk_rule!r}: one of {", ".join(WALK_RULES)}')
         if not self.candidate_ticket_timeout_s > 0:
             raise ValueError(f'parameter candidate_ticket_timeout_s = {self.candidate_ticket_timeout_s}: must be > 0')
         if not 0 < self.service_retry_s <= self.service_timeout_s:

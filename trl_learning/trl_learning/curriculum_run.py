@@ -15,7 +15,8 @@ def open_env(driver, config):
     environment with the goal from config.goal_file, and the keyframes of config.keyframes_file (None: none)."""
     template = driver.reset()
     [(_, goal)] = load_states(config.goal_file, template, 'goal')[:1]
-    env = DriverCurriculumEnv(driver, goal, config.episode_counters, config.task_start_samples, config.nearby_steps)
+    env = DriverCurriculumEnv(driver, goal, config.episode_counters, config.task_start_samples, config.nearby_steps,
+                              config.walk_rule)
     keyframes = None
     if config.keyframes_file:
         keyframes = [env.fresh(s) for _, s in load_states(config.keyframes_file, template, 'keyframe')]

@@ -53,9 +53,17 @@ class TaskDriver:
         return self.task.get_state()
 
 
+# How RandomWalk (Alg. 2) draws its actions. 'uniform' is the paper's "randomly take x_i steps"; 'self_avoiding'
+# (our option) draws each action uniformly among those that reach a state the walk has not visited yet.
+WALK_RULES = ('uniform', 'self_avoiding')
+
+
 class DriverCurriculumEnv:
     def __init__(self, driver: StateDriver, goal: TaskState, episode_counters: Sequence[str] = ('steps',),
-                 task_start_samples: int = 1, nearby_steps: int = 2):
+                 task_start_samples: int = 1, nearby_steps: int = 2, walk_rule: str = 'uniform'):
+        if walk_rule not in WALK_RULES:
+            raise ValueError(f'walk_rule = {walk_rule!r}: one of {", ".join(WALK_RULES)}')
+        self.walk_rule = walk_rule
         if task_start_samples < 1:
             raise ValueError(f'task_start_samples = {task_start_samples}: must be >= 1')
         if nearby_steps < 1:
@@ -112,6 +120,8 @@ class DriverCurriculumEnv:
         step; a replay of the actions would be cheaper but assumes a deterministic driver, which a robot is not).
         A terminal first step returns `state` itself.
         """
+        if self.walk_rule == 'self_avoiding':
+            return self._self_avoiding_walk(state, steps, rng)
         self.driver.set_state(state)
         before = state
         for i in range(steps):
@@ -120,6 +130,45 @@ class DriverCurriculumEnv:
             if self.driver.step(int(rng.integers(self.driver.num_actions))):
                 return self.fresh(before)
         return self.fresh(self.driver.get_state())
+
+    def _self_avoiding_walk(self, state: TaskState, steps: int, rng: np.random.Generator) -> TaskState:
+        """walk_rule 'self_avoiding': each step is a uniformly random action among those that reach a state this
+        walk has not visited (the actions are tried in a random order, each try that lands on a visited state or
+        ends the episode is undone with set_state). When every action revisits (a dead end), one uniformly random
+        action among those that do not end the episode is taken, and the walk goes on from there; when every
+        action ends the episode, the walk stops where it is.
+
+        Why: in a maze's corridors a uniform walk is as likely to end nearer the goal as farther; on maze40, walks
+        of 320 steps from 34 steps out end +1.1 steps farther from the exit on average, self-avoiding ones +67
+        (bench/bench_walk_reach.py). "Visited" is equality of state_vector (counters left out), so on continuous
+        states, which never repeat exactly, the rule only differs from 'uniform' in that a step that would end
+        the episode is undone and the walk goes on. It costs up to num_actions tries (step, get_state, and a
+        set_state to undo) per step."""
+        self.driver.set_state(state)
+        before, visited = state, {self._visit_key(state)}
+        for _ in range(steps):
+            revisits = []
+            for action in rng.permutation(self.driver.num_actions):
+                ended = self.driver.step(int(action))
+                now = None if ended else self.driver.get_state()
+                if now is not None and self._visit_key(now) not in visited:
+                    break
+                if now is not None:
+                    revisits.append(int(action))
+                self.driver.set_state(before)  # undo the try; the driver stands at `before` again
+            else:
+                if not revisits:
+                    return self.fresh(before)  # every action ends the episode: stop here
+                if self.driver.step(revisits[int(rng.integers(len(revisits)))]):
+                    self.driver.set_state(before)  # a driver that is not deterministic ended it this time
+                    return self.fresh(before)
+                now = self.driver.get_state()
+            before = now
+            visited.add(self._visit_key(now))
+        return self.fresh(before)
+
+    def _visit_key(self, state: TaskState) -> bytes:
+        return np.asarray(self.state_vector(state), dtype=np.float64).tobytes()
 
     def sample_nearby(self, state: TaskState, count: int, rng: np.random.Generator) -> List[TaskState]:
         return [self.random_walk(state, self.nearby_steps, rng) for _ in range(count)]
