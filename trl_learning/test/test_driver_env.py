@@ -137,17 +137,42 @@ def test_a_self_avoiding_walk_goes_on_along_a_corridor_where_a_uniform_one_wande
 
 
 def test_a_self_avoiding_walk_at_a_dead_end_steps_back_and_never_onto_the_exit():
+    # From (5, 3) the dead end (0, 3) is 5 steps up. There every action revisits: 'up', 'left', 'right' bump
+    # (stay), 'down' steps back to (1, 3); one of them is taken uniformly, so 6-step walks end at (0, 3) or
+    # (1, 3), and long walks wander back down the corridor, but never onto the exit.
     maze = _corridor_maze()
-    driver = _EndingDriver(maze)
-    env = DriverCurriculumEnv(driver, maze.cell_state(*maze.exit), walk_rule='self_avoiding')
+    env = DriverCurriculumEnv(TaskDriver(maze), maze.cell_state(*maze.exit), walk_rule='self_avoiding')
     rng = np.random.default_rng(1)
-    for steps in (5, 6, 12, 30):  # from (5, 3) the dead end (0, 3) is 5 steps up: longer walks revisit
-        for _ in range(20):
-            s = env.random_walk(maze.cell_state(5, 3), steps, rng)
-            cell = (int(s.extra_values[0]), int(s.extra_values[1]))
-            assert cell != maze.exit and cell[1] == 3
-            if steps == 5:
-                assert cell == (0, 3)
+    ends = {}
+    for steps in (5, 6, 30):
+        cells = [env.random_walk(maze.cell_state(5, 3), steps, rng) for _ in range(60)]
+        ends[steps] = [(int(s.extra_values[0]), int(s.extra_values[1])) for s in cells]
+        assert maze.exit not in ends[steps]
+    assert set(ends[5]) == {(0, 3)}
+    assert set(ends[6]) == {(0, 3), (1, 3)}  # stayed (3 in 4) or stepped back (1 in 4): both happen in 60
+    assert max(row for row, _ in ends[30]) >= 2  # back down the corridor
+
+
+def test_a_self_avoiding_walk_longer_than_the_step_limit_undoes_into_states_the_driver_takes():
+    # The walk's undo sets the state before the try with its counters at 0: the maze refuses steps > max_steps
+    from trl_sim.maze import WALL
+    grid = np.full((7, 7), WALL, dtype=np.uint8)
+    grid[:, 3] = FREE
+    maze = Maze(7, max_steps=3, layout=grid)
+    env = DriverCurriculumEnv(TaskDriver(maze), maze.cell_state(*maze.exit), walk_rule='self_avoiding')
+    s = env.random_walk(maze.cell_state(5, 3), 6, np.random.default_rng(0))
+    assert s.extra_values[2] == 0 and int(s.extra_values[0]) in (0, 1)
+
+
+def test_visited_is_compared_on_the_state_vector_rounded_and_without_the_sign_of_zero():
+    from trl_common.task_types import TaskState
+    env, _ = _env(walk_rule='self_avoiding')
+
+    def cell(row, col):
+        return TaskState(extra_names=['row', 'col', 'steps'], extra_values=[row, col, 7.0])
+    assert env._visit_key(cell(0.0, 3.0)) == env._visit_key(cell(-0.0, 3.0))
+    assert env._visit_key(cell(0.1 + 0.2, 3.0)) == env._visit_key(cell(0.3, 3.0))
+    assert env._visit_key(cell(1.0, 3.0)) != env._visit_key(cell(1.001, 3.0))
 
 
 class _AlwaysEnding:

@@ -118,7 +118,8 @@ class DriverCurriculumEnv:
         from near the goal a walk that steps onto it would hand Alg. 2 a candidate every rollout of which
         'succeeds' in 0 steps. So the walk reads the state before every step but the first (one get_state a
         step; a replay of the actions would be cheaper but assumes a deterministic driver, which a robot is not).
-        A terminal first step returns `state` itself.
+        A terminal first step returns `state` itself. That is walk_rule 'uniform'; under 'self_avoiding' the
+        actions are drawn as _self_avoiding_walk says, and a step that would end the episode is undone instead.
         """
         if self.walk_rule == 'self_avoiding':
             return self._self_avoiding_walk(state, steps, rng)
@@ -135,17 +136,23 @@ class DriverCurriculumEnv:
         """walk_rule 'self_avoiding': each step is a uniformly random action among those that reach a state this
         walk has not visited (the actions are tried in a random order, each try that lands on a visited state or
         ends the episode is undone with set_state). When every action revisits (a dead end), one uniformly random
-        action among those that do not end the episode is taken, and the walk goes on from there; when every
-        action ends the episode, the walk stops where it is.
+        action among those that do not end the episode is taken (at a corridor's dead end that may be a bump into
+        a wall, staying put), and the walk goes on from there; when every action ends the episode, the walk stops
+        where it is. Undoing sets the state before the try with its episode counters at 0, so a walk longer than
+        the task's step limit is still undone into a state the driver takes.
 
         Why: in a maze's corridors a uniform walk is as likely to end nearer the goal as farther; on maze40, walks
         of 320 steps from 34 steps out end +1.1 steps farther from the exit on average, self-avoiding ones +67
-        (bench/bench_walk_reach.py). "Visited" is equality of state_vector (counters left out), so on continuous
+        (bench/bench_walk_reach.py). "Visited" is equality of state_vector (counters left out), rounded to 9
+        decimals (a value read back from a driver, or -0.0, matches the one from a state file). On continuous
         states, which never repeat exactly, the rule only differs from 'uniform' in that a step that would end
-        the episode is undone and the walk goes on. It costs up to num_actions tries (step, get_state, and a
-        set_state to undo) per step."""
-        self.driver.set_state(state)
-        before, visited = state, {self._visit_key(state)}
+        the episode is undone and the walk goes on. A state's snapshot is not compared: for a task whose
+        snapshot carries what the named values do not (Mario's emulator), a step that leaves those values as
+        they were counts as a revisit. It costs up to num_actions tries (step, get_state, and a set_state to
+        undo) per step, and one more step and get_state at a dead end."""
+        before = self.fresh(state)
+        self.driver.set_state(before)
+        visited = {self._visit_key(before)}
         for _ in range(steps):
             revisits = []
             for action in rng.permutation(self.driver.num_actions):
@@ -163,12 +170,12 @@ class DriverCurriculumEnv:
                     self.driver.set_state(before)  # a driver that is not deterministic ended it this time
                     return self.fresh(before)
                 now = self.driver.get_state()
-            before = now
-            visited.add(self._visit_key(now))
+            before = self.fresh(now)
+            visited.add(self._visit_key(before))
         return self.fresh(before)
 
     def _visit_key(self, state: TaskState) -> bytes:
-        return np.asarray(self.state_vector(state), dtype=np.float64).tobytes()
+        return (np.round(np.asarray(self.state_vector(state), dtype=np.float64), 9) + 0.0).tobytes()
 
     def sample_nearby(self, state: TaskState, count: int, rng: np.random.Generator) -> List[TaskState]:
         return [self.random_walk(state, self.nearby_steps, rng) for _ in range(count)]
