@@ -127,6 +127,26 @@ def test_mastery_needs_the_latest_outcome_of_most_starts():
     assert out['r'].mastered and out['r'].iterations == 7
 
 
+def test_mastery_holds_the_outcome_of_the_episode_that_began_last_not_the_one_reported_last():
+    # With many lanes a failing episode (its whole step limit) reports long after a quick success from the same
+    # start that began later, on a newer policy: the late failure must not overwrite that success.
+    service = CurriculumService(0.8, phase_episode_budget=50)
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('r', service.train_phase(list(range(5)))))
+    t.start()
+    service.wait_until(lambda s: s.state == 'training', 5)
+    first = [service.sample().start_id for _ in range(5)]   # slots 0..4
+    later = [service.sample().start_id for _ in range(5)]   # slots 0..4 again, begun after
+    for i in later[:3]:
+        assert not service.report(i, 1, True)               # slots 0-2 succeed: 3/5
+    for i in first[:3]:
+        assert not service.report(i, 1, False)              # the earlier episodes of slots 0-2 fail, late
+    assert service.status().success_rate == pytest.approx(0.6)  # still 3/5 (the old rule: 0/5)
+    assert service.report(later[3], 1, True)                # 4/5: mastered
+    t.join(5)
+    assert out['r'].mastered and out['r'].iterations == 7
+
+
 def test_bad_and_stale_reports_are_refused_and_not_counted():
     published = []  # every status change is announced (the node publishes ~/phase_status), refusals too
     service = CurriculumService(0.8, phase_episode_budget=3, first_generation=1,

@@ -106,6 +106,17 @@ def test_mastery_counts_untried_starts_as_failures():
         tracker.report(5, True)
 
 
+def test_mastery_keeps_the_outcome_of_the_episode_that_began_last():
+    tracker = MasteryTracker(2, 0.5)
+    tracker.report(0, True, order=7)
+    tracker.report(0, False, order=3)  # began before the success, reported after it: kept out
+    assert tracker.latest[0] and tracker.mastered
+    tracker.report(0, False, order=9)  # began later: it is the latest
+    assert not tracker.latest[0] and not tracker.mastered
+    tracker.report(1, True, order=1)   # each start has its own order
+    assert tracker.latest[1]
+
+
 def test_trl_without_a_classifier_is_refused():
     env = ChainMDP(length=LENGTH)
     with pytest.raises(ValueError, match="needs a tendency classifier"):

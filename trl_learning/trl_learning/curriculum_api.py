@@ -67,6 +67,9 @@ class MasteryTracker:
     """Latest outcome per start state of a phase; mastered when >= threshold of *all* starts last succeeded.
 
     A start that was never tried counts as a failure, so a phase cannot be mastered from a few lucky starts.
+    "Latest" is by when the episode began (`order`: the curriculum service passes its ticket serial, handed out
+    in order), not by when its outcome came: with many lanes a failing 1,600-step episode reports long after
+    a later, quicker success from the same start, and the later episode ran the newer policy.
     """
 
     def __init__(self, num_starts: int, threshold: float):
@@ -74,13 +77,21 @@ class MasteryTracker:
             raise ValueError(f'MasteryTracker: a phase needs >= 1 start state, got {num_starts}')
         self.latest = np.zeros(num_starts, dtype=bool)
         self.tried = np.zeros(num_starts, dtype=bool)
+        self.began = np.full(num_starts, -1, dtype=np.int64)  # order of the episode whose outcome is held
         self.threshold = threshold
 
-    def report(self, start_index: int, success: bool) -> None:
+    def report(self, start_index: int, success: bool, order: Optional[int] = None) -> None:
+        """One outcome from start `start_index`. `order`: when its episode began (larger = later); an outcome
+        of an episode that began before the one held is kept out. None: the reports come in the order the
+        episodes began (one actor)."""
         if not 0 <= start_index < len(self.latest):
             raise ValueError(f'MasteryTracker: start index {start_index} not in [0, {len(self.latest)})')
-        self.latest[start_index] = success
         self.tried[start_index] = True
+        if order is not None:
+            if order < self.began[start_index]:
+                return
+            self.began[start_index] = order
+        self.latest[start_index] = success
 
     @property
     def success_rate(self) -> float:

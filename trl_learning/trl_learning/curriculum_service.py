@@ -4,8 +4,8 @@ curriculum_node only turns SampleStart / ReportOutcome requests into `sample()` 
 
 `CurriculumService` is the loop's Trainer (curriculum_api.Trainer):
 - `train_phase(P_i)` publishes P_i and blocks until the MasteryTracker says the workers' latest outcomes from
-  >= mastery_threshold of P_i succeeded, or after `phase_episode_budget` counted episodes. N_i = episodes
-  counted in the phase.
+  >= mastery_threshold of P_i succeeded ("latest" by ticket serial, that is by when the episode began), or
+  after `phase_episode_budget` counted episodes. N_i = episodes counted in the phase.
 - `success_rate(s, m)` (Alg. 2) hands the candidate s to the workers as the start of exactly m episodes (m
   tickets; meanwhile the other lanes get P_i's idle starts) and blocks until those m have been reported:
   SuccessRate comes from the policy's own rollouts. Our choice: those are ordinary A3C episodes (the policy learns
@@ -178,7 +178,7 @@ class CurriculumService:
             if slot is None:
                 self._refuse(f'start_id {start_id}: reported already; counted once')
             s.issued_at.pop(serial, None)
-            completed = self._count(s, slot, bool(success))
+            completed = self._count(s, slot, bool(success), serial)
             self._cv.notify_all()
         return completed
 
@@ -187,10 +187,10 @@ class CurriculumService:
         self._cv.notify_all()  # the status changed
         raise ValueError(message)
 
-    def _count(self, s: _StartSet, slot: int, success: bool) -> bool:
+    def _count(self, s: _StartSet, slot: int, success: bool, serial: int) -> bool:
         s.outcomes.append(success)
         if s.kind == 'phase':
-            s.tracker.report(slot, success)
+            s.tracker.report(slot, success, order=serial)  # serials are handed out in order: when it began
             return s.tracker.mastered or len(s.outcomes) >= self.phase_episode_budget
         if s.kind in ('final', 'task'):
             s.window.append(success)
