@@ -82,6 +82,11 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
     except refusals as exc:
         print(f'{name}: {exc}', file=sys.stderr)
         return 2
+    except Exception:
+        # Ctrl-C or SIGTERM while the node was being built: rclpy's signal handler has shut the context down, and
+        # the constructor's next call fails on it ("publisher's context is invalid"). That is a stop, not a crash.
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             if on_close is not None:
