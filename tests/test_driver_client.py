@@ -19,6 +19,9 @@ def link(tmp_path):
                          tmp_path / 'sim.log')
     client_link = ServiceLink('driver_client_test', timeout_s=30.0, retry_after_s=1.0)
     try:
+        # up before any test runs: a test that never calls the sim would otherwise stop it while it is still
+        # importing or building itself, and the teardown's clean exit would be left to chance
+        DriverClient(client_link, '/dc/sim_node').get_state()
         yield client_link
     finally:
         client_link.close()
