@@ -108,14 +108,21 @@ def test_sample_round_robins_and_every_ticket_has_an_id_of_its_own():
     assert result['r'].mastered and result['r'].iterations == 3
 
 
-def test_mastery_needs_the_latest_outcome_of_most_starts():
-    service = CurriculumService(0.8, phase_episode_budget=50)
+def _five_starts_handed_out_twice(service):
+    """Train a phase of 5 starts in a thread; hand out each start twice. Returns the thread, its result box and
+    the two rounds of start ids (slots 0..4, then 0..4 again)."""
     out = {}
     t = threading.Thread(daemon=True, target=lambda: out.setdefault('r', service.train_phase(list(range(5)))))
     t.start()
     service.wait_until(lambda s: s.state == 'training', 5)
-    ids = [service.sample().start_id for _ in range(5)]    # slots 0..4
-    again = [service.sample().start_id for _ in range(5)]  # slots 0..4 once more, new ids
+    first = [service.sample().start_id for _ in range(5)]
+    again = [service.sample().start_id for _ in range(5)]
+    return t, out, first, again
+
+
+def test_mastery_needs_the_latest_outcome_of_most_starts():
+    service = CurriculumService(0.8, phase_episode_budget=50)
+    t, out, ids, again = _five_starts_handed_out_twice(service)  # again: slots 0..4 once more, new ids
     for i in ids[:3]:
         assert not service.report(i, 1, True)    # 3/5: slot 4, untried, counts as a failure
     assert not service.report(ids[3], 1, False)
@@ -131,12 +138,7 @@ def test_mastery_holds_the_outcome_of_the_episode_that_began_last_not_the_one_re
     # With many lanes a failing episode (its whole step limit) reports long after a quick success from the same
     # start that began later, on a newer policy: the late failure must not overwrite that success.
     service = CurriculumService(0.8, phase_episode_budget=50)
-    out = {}
-    t = threading.Thread(daemon=True, target=lambda: out.setdefault('r', service.train_phase(list(range(5)))))
-    t.start()
-    service.wait_until(lambda s: s.state == 'training', 5)
-    first = [service.sample().start_id for _ in range(5)]   # slots 0..4
-    later = [service.sample().start_id for _ in range(5)]   # slots 0..4 again, begun after
+    t, out, first, later = _five_starts_handed_out_twice(service)  # later: slots 0..4 again, begun after
     for i in later[:3]:
         assert not service.report(i, 1, True)               # slots 0-2 succeed: 3/5
     for i in first[:3]:
