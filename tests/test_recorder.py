@@ -39,6 +39,23 @@ def _flushed(bag, least):
     return all(counts.get(topic, 0) >= n for topic, n in least.items())
 
 
+def _step_until_recorded(node, executor, step, bag, topic, least, deadline, publish_status=None):
+    """Step the sim until the recorder's metadata counts at least `least` messages on `topic` (its best-effort image
+    topic): the test node seeing the recorder's subscription in the graph does not mean the sim's writer has matched
+    it yet, so an image published right then may never reach the recorder (CI: 7 of 8 recorded). Returns the steps
+    taken; each one is followed by `publish_status(i)` when given."""
+    steps = 0
+    while time.monotonic() < deadline and not _flushed(bag, {topic: least}):
+        if steps < least or steps % 5 == 0:  # a step per image wanted, then one now and then while it flushes
+            call_service(node, executor, step, Step.Request(action=Action(discrete=steps % 4)))
+            if publish_status:
+                publish_status(steps)
+            steps += 1
+        executor.spin_once(timeout_sec=0.1 if steps > least else 0.0)
+    assert _flushed(bag, {topic: least}), f'{topic}: fewer than {least} messages recorded after {steps} steps'
+    return steps
+
+
 def test_records_topics_and_finalises_on_sigterm(tmp_path):
     bag = tmp_path / 'bag'
     sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-r', '__ns:=/rec'], tmp_path / 'sim.log')
@@ -56,12 +73,12 @@ def test_records_topics_and_finalises_on_sigterm(tmp_path):
                 executor.spin_once(timeout_sec=0.1)
             assert node.count_subscribers('/rec/status') == 1, (tmp_path / 'rec.log').read_text()
             _spin_while(executor, deadline, lambda: node.count_subscribers('/rec/sim_node/image_raw') < 1)
-            for i in range(10):
-                call_service(node, executor, step, Step.Request(action=Action(discrete=i % 4)))
-                pub.publish(PhaseStatus(phase_index=2, k=20, success_rate=0.5, state='training'))
-            # the recorder flushes every second: wait until its metadata counts what was sent
-            _spin_while(executor, deadline,
-                        lambda: not _flushed(bag, {'/rec/sim_node/image_raw': 10, '/rec/status': 10}))
+            steps = _step_until_recorded(
+                node, executor, step, bag, '/rec/sim_node/image_raw', 10, deadline,
+                lambda i: pub.publish(PhaseStatus(phase_index=2, k=20, success_rate=0.5, state='training')))
+            assert steps >= 10
+            # the status topic is reliable (the recorder flushes every second)
+            _spin_while(executor, deadline, lambda: not _flushed(bag, {'/rec/status': 10}))
         rec.send_signal(signal.SIGTERM)
         assert rec.wait(timeout=15) == 0, (tmp_path / 'rec.log').read_text()
     finally:
@@ -176,9 +193,7 @@ def test_trl_bag_record_records_mcap_until_ctrl_c_and_refuses_bad_input(tmp_path
             assert step.wait_for_service(timeout_sec=30)
             deadline = time.monotonic() + 30
             _spin_while(executor, deadline, lambda: node.count_subscribers('/brec/sim_node/image_raw') < 1)
-            for i in range(8):
-                call_service(node, executor, step, Step.Request(action=Action(discrete=i % 4)))
-            _spin_while(executor, deadline, lambda: not _flushed(bag, {'/brec/sim_node/image_raw': 8}))
+            _step_until_recorded(node, executor, step, bag, '/brec/sim_node/image_raw', 8, deadline)
         rec.send_signal(signal.SIGINT)
         assert rec.wait(timeout=15) == 0, (tmp_path / 'rec.log').read_text()
     finally:
