@@ -45,6 +45,15 @@ def _start_train(tmp_path, *extra, sigint_ignored=False):
                             else None)
 
 
+def _episode_reported_since(run, t):
+    """metrics.csv (a row per episode, flushed row by row) has a row written after wall time `t`."""
+    try:
+        last = rows(run / 'metrics.csv')[-1:]
+    except OSError:
+        return False
+    return bool(last) and float(last[0]['wall_time']) > t
+
+
 def _kill_each_node_once(run, tmp_path):
     """Resume `run`, SIGKILL one node while a phase after the resumed one trains, check the files; per node."""
     before = consistent(run)
@@ -56,10 +65,14 @@ def _kill_each_node_once(run, tmp_path):
             try:
                 done_before = before[0]
                 # mid-phase: training a phase after the one it resumed from (a status written by this segment:
-                # the file of the killed one says 'training' too)
+                # the file of the killed one says 'training' too), and the policy training in this segment (an
+                # episode reported): the curriculum says 'training' as it resumes, and a policy node killed or
+                # stopped before it has loaded anything has nothing to save (seen here: a kill 4 s after the
+                # resume, the policy node still starting)
                 wait_for(lambda: status(run).get('state') == 'training'
                          and status(run).get('wall_time', 0) > segment_start
-                         and status(run).get('phase_index', 0) > max(done_before, 1), 240,
+                         and status(run).get('phase_index', 0) > max(done_before, 1)
+                         and _episode_reported_since(run, segment_start), 240,
                          f'a phase to train before killing {victim}')
                 pid = wait_for(lambda: node_pid(victim, run), 30, f'the {victim} process')
                 os.kill(pid, signal.SIGKILL)
