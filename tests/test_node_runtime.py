@@ -1,9 +1,14 @@
 """trl_common.ros.node_runtime.run_node, the life of every trl-ros executable, in a child process: a Ctrl-C that
 comes while the node is being built is a clean stop (exit 0, no traceback), any other failure there still is one.
 CI caught the first as a race: a test stopped a sim node that had not finished its constructor, and rclpy's
-SIGINT handler had shut the context down under it ("publisher's context is invalid", exit 1)."""
+SIGINT handler had shut the context down under it ("publisher's context is invalid", exit 1).
+Earlier still, while an executable imports its node module (trl_common.early_stop) or while the policy node's
+object is built (run_working_node), a real SIGINT or SIGTERM is a clean stop too."""
+import os
+import signal
 import subprocess
 import sys
+import time
 
 import pytest
 
@@ -41,3 +46,83 @@ def test_another_failure_while_the_node_is_built_still_fails_with_its_traceback(
     done = _run('bug')
     assert done.returncode == 1
     assert 'RuntimeError: a bug in the constructor' in done.stderr
+
+
+WORKING_CHILD = """
+import os
+import signal
+import sys
+import threading
+import time
+import rclpy
+from trl_common.ros.node_runtime import run_working_node
+
+
+class Built:
+    def __init__(self):
+        self.node, self.stop = rclpy.create_node('stopped_while_built'), threading.Event()
+
+
+def make():
+    os.kill(os.getpid(), getattr(signal, sys.argv[1]))  # a stop while the node is being built
+    time.sleep(20)
+    return Built()
+
+
+sys.exit(run_working_node('runtime_test', make, lambda obj: 3, 'usage', args=[]))
+"""
+
+
+@pytest.mark.parametrize('sig', ['SIGINT', 'SIGTERM'])
+def test_a_stop_while_a_working_node_is_built_is_a_clean_stop(sig):
+    start = time.monotonic()
+    done = subprocess.run([sys.executable, '-c', WORKING_CHILD, sig], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr  # before: SIGINT a traceback (exit 1), SIGTERM death by it (-15)
+    assert 'Traceback' not in done.stderr and time.monotonic() - start < 15  # it did not sleep out the build
+
+
+SLOW_MODULE = """
+import sys
+import time
+print('importing', flush=True)
+time.sleep(30)
+
+
+def main(args=None):
+    return 5
+"""
+
+EARLY_CHILD = """
+import signal
+import sys
+from trl_common.early_stop import main_of
+if sys.argv[1] == 'handlers':  # after the import, the handlers are what they were before it
+    main = main_of('fast_module')
+    print(signal.getsignal(signal.SIGINT) is signal.default_int_handler,
+          signal.getsignal(signal.SIGTERM) is signal.SIG_DFL, main())
+else:
+    sys.exit(main_of('slow_module')())
+"""
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_a_stop_while_the_node_module_imports_is_a_clean_exit(tmp_path, sig):
+    (tmp_path / 'slow_module.py').write_text(SLOW_MODULE)
+    env = dict(os.environ, PYTHONPATH=f'{tmp_path}:{os.environ.get("PYTHONPATH", "")}')
+    child = subprocess.Popen([sys.executable, '-c', EARLY_CHILD, 'slow'], stdout=subprocess.PIPE,
+                             stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        assert child.stdout.readline() == 'importing\n'
+        child.send_signal(sig)
+        out, err = child.communicate(timeout=15)
+    finally:
+        child.kill()
+    assert child.returncode == 0 and 'Traceback' not in err, err
+
+
+def test_main_of_puts_the_signal_handlers_back_after_the_import(tmp_path):
+    (tmp_path / 'fast_module.py').write_text('def main(args=None):\n    return 7\n')
+    env = dict(os.environ, PYTHONPATH=f'{tmp_path}:{os.environ.get("PYTHONPATH", "")}')
+    done = subprocess.run([sys.executable, '-c', EARLY_CHILD, 'handlers'], capture_output=True, text=True,
+                          env=env, timeout=60)
+    assert done.returncode == 0 and done.stdout.split() == ['True', 'True', '7'], done.stderr

@@ -20,7 +20,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'grid_driver = trl_driver_template.ros.grid_driver:main',
+            'grid_driver = trl_driver_template.executables:grid_driver',
         ],
     },
 )

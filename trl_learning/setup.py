@@ -24,9 +24,9 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'tendency_node = trl_learning.ros.tendency_node:main',
-            'policy_node = trl_learning.ros.policy_node:main',
-            'curriculum_node = trl_learning.ros.curriculum_node:main',
+            'tendency_node = trl_learning.executables:tendency_node',
+            'policy_node = trl_learning.executables:policy_node',
+            'curriculum_node = trl_learning.executables:curriculum_node',
         ],
     },
 )

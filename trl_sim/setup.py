@@ -27,7 +27,7 @@ setup(
     extras_require={'test': ['pytest']},
     entry_points={
         'console_scripts': [
-            'sim_node = trl_sim.ros.sim_node:main',
+            'sim_node = trl_sim.executables:sim_node',
         ],
     },
 )

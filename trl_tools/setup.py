@@ -26,7 +26,7 @@ setup(
     entry_points={
         'console_scripts': [
             'trl = trl_tools.cli:main',
-            'recorder = trl_tools.ros.recorder:main',
+            'recorder = trl_tools.executables:recorder',
         ],
     },
 )

@@ -109,6 +109,10 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
         return 0
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     obj = spinner = None
+    # While the node is built (seconds: it waits for its peers) a stop interrupts the build: there is no `stop`
+    # to set yet, and without this SIGTERM would kill the process (-15) and Ctrl-C end it with a traceback.
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _interrupt)
     try:
         obj = make_node()
         for sig in (signal.SIGINT, signal.SIGTERM):
@@ -116,6 +120,8 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
         spinner = threading.Thread(target=_spin_until, args=(obj.node, obj.stop), daemon=True)
         spinner.start()
         return work(obj)
+    except KeyboardInterrupt:  # a stop while the node was being built
+        return 0
     except ValueError as exc:
         print(f'{name}: {exc}', file=sys.stderr)
         return 2
@@ -132,6 +138,10 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
                 spinner.join(timeout=5.0)
             obj.node.destroy_node()
         rclpy.try_shutdown()
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
 
 
 def _spin_until(node, stop: threading.Event) -> None:
