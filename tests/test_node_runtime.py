@@ -77,7 +77,7 @@ sys.exit(run_working_node('runtime_test', make, lambda obj: 3, 'usage', args=[])
 def test_a_stop_while_a_working_node_is_built_is_a_clean_stop(sig):
     start = time.monotonic()
     done = subprocess.run([sys.executable, '-c', WORKING_CHILD, sig], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0, done.stderr  # before: SIGINT a traceback (exit 1), SIGTERM death by it (-15)
+    assert done.returncode == 0, done.stderr  # before: a KeyboardInterrupt traceback (-2), death by SIGTERM (-15)
     assert 'Traceback' not in done.stderr and time.monotonic() - start < 15  # it did not sleep out the build
 
 

@@ -97,7 +97,8 @@ def test_a_node_executable_stopped_as_it_starts_exits_cleanly(pkg, exe, sig, tmp
     module is imported (before: at rclpy.init, ~0.5-1 s later; a stop then ended in a traceback, exit 1/-2, or
     for SIGTERM death by it, -15, measured on sim_node stopped 0.05 and 0.3 s after its start)."""
     # parameters it could run with, so that a stop landing late (a slow poll under load) is still a clean stop
-    args = ['--ros-args', '-p', 'topics:=["/early/x"]', '-p', f'output:={tmp_path / "bag"}'] if exe == 'recorder' else []
+    args = (['--ros-args', '-p', 'topics:=["/early/x"]', '-p', f'output:={tmp_path / "bag"}']
+            if exe == 'recorder' else [])
     child = subprocess.Popen([str(INSTALL / pkg / 'lib' / pkg / exe), *args], stdout=subprocess.PIPE,
                              stderr=subprocess.PIPE, text=True, start_new_session=True)
     try:

@@ -6,7 +6,9 @@ or -2) or, for SIGTERM, death by the signal (-15): measured on sim_node stopped 
 Launchers and tests that stop a run early read that as a crash. Each package's console entry points
 (`<pkg>/executables.py`) import their node module through `main_of`, which holds both signals for that import
 only and then puts the previous handlers back, so rclpy's own handling of a running node is unchanged.
-No rclpy here: the point is to run before it is imported.
+Measured here: the handlers are in place 70-90 ms after the exec (the console script's own start), sim_node is
+ready after 0.6-0.8 s; a stop in those first ~80 ms is still Python's default. No rclpy here: the point is to run
+before it is imported.
 """
 import importlib
 import signal
