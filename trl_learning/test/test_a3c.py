@@ -62,6 +62,43 @@ def test_starts_come_from_the_start_source():
     assert w.start_id == 1 and maze.get_state().extra_values[:2] == [6.0, 2.0]
 
 
+class LimitedStarts:
+    """A start source whose starts carry their own step limit (as a candidate's curriculum tickets do)."""
+
+    def __init__(self, start, limit):
+        self.start, self.limit, self.asked = start, limit, []
+
+    def sample(self, rng):
+        return 7, self.start
+
+    def step_limit(self, start_id):
+        self.asked.append(start_id)
+        return self.limit
+
+
+@pytest.mark.parametrize('limit,steps', [(7, 7), (0, 60), (500, 60)])
+def test_a_start_with_its_own_step_limit_is_truncated_there_and_fails(limit, steps):
+    """The task's limit is 60; a start's own limit below it ends the episode there (truncated: a time limit,
+    bootstrapped), reported as a failure; 0 or a limit above the task's changes nothing."""
+    maze = Maze(7, 60, layout_seed=3)
+    cfg = A3CConfig(workers=1, t_max=5)
+    a3c = A3C(cfg, SHAPE, 4)
+    source = LimitedStarts(maze.cell_state(0, 6), limit)
+    w = Worker(0, cfg, a3c.model, a3c.optimizer, maze, start_source=source)
+    torch.manual_seed(1)
+    outcome, rollouts = None, []
+    while outcome is None:
+        r = w.rollout()
+        rollouts.append(r)
+        outcome = w.finish_rollout(r, np.array(r.task_rewards))
+    if outcome.steps < 60 and limit != 7:
+        pytest.skip('the policy found the exit by chance')
+    assert source.asked == [7] and outcome.start_id == 7
+    assert outcome.steps == steps and not outcome.success
+    assert rollouts[-1].truncated and not rollouts[-1].terminated
+    assert sum(len(r.actions) for r in rollouts) == steps
+
+
 def _train_a_little(a3c, w, n=3):
     for _ in range(n):
         w.run_update()

@@ -56,6 +56,34 @@ def test_a_lane_whose_episode_ends_resets_only_its_own_state():
     assert worker.lanes[0].episode_steps == len(second[0].actions)
 
 
+class OwnLimits:
+    """Task starts whose start_id says the step limit: lane k's episodes get k * 4 steps (0: the task's)."""
+
+    def __init__(self, k):
+        self.k = k
+
+    def sample(self, rng):
+        return self.k + 1, None
+
+    def step_limit(self, start_id):
+        return (start_id - 1) * 4
+
+
+def test_each_lane_keeps_the_step_limit_of_its_own_start():
+    lanes = _lanes(3, max_steps=(50, 50, 50), config=A3CConfig(workers=1, t_max=20, seed=0))
+    for k, lane in enumerate(lanes):
+        lane.start_source = OwnLimits(k)
+    worker = BatchedWorker(lanes)
+    out = worker.rollouts()
+    lengths = [len(r.actions) for r in out]
+    if any(r.terminated for r in out):
+        pytest.skip('a lane found the exit by chance')
+    assert lengths == [20, 4, 8] and [r.truncated for r in out] == [False, True, True]
+    outcomes = [lane.finish_rollout(r, np.array(r.task_rewards)) for lane, r in zip(worker.lanes, out)]
+    assert outcomes[0] is None and [(o.steps, o.success) for o in outcomes[1:]] == [(4, False), (8, False)]
+    assert [r.bootstrap != 0.0 for r in out[1:]] == [True, True]  # a time limit: V(s_T) bootstraps
+
+
 class RecordingOptimizer:
     """Stands in for the shared Adam: records the gradient the worker hands to the shared model."""
 

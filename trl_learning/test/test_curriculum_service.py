@@ -333,3 +333,27 @@ def test_a_candidate_ticket_never_reported_is_written_off_and_replaced():
 def test_ticket_timeout_must_be_positive():
     with pytest.raises(ValueError, match='ticket_timeout_s = 0'):
         CurriculumService(0.8, ticket_timeout_s=0)
+
+
+@pytest.mark.parametrize('limit', [0, 120])
+def test_only_a_candidates_tickets_carry_the_candidate_step_limit(limit):
+    """candidate_max_steps (0: the task's limit, the paper's) is set on the m tickets that measure a candidate;
+    P_i's idle starts handed out meanwhile, and the phase's own starts, keep the task's limit."""
+    service = CurriculumService(0.8, candidate_max_steps=limit)
+    service.resume_at(2, ['a', 'b'])
+    idle = service.sample()
+    t, out = _measure(service, 2)
+    tickets = [service.sample() for _ in range(2)]
+    during = service.sample()
+    assert [x.state for x in tickets] == ['cand', 'cand'] and during.state in ('a', 'b')
+    assert [x.max_steps for x in tickets] == [limit, limit]
+    assert idle.max_steps == during.max_steps == 0
+    for ticket in tickets:  # a capped episode reports a failure like any other
+        service.report(ticket.start_id, ticket.phase_index, False, steps=limit)
+    t.join(5)
+    assert out['rate'] == 0.0
+
+
+def test_a_negative_candidate_step_limit_is_refused():
+    with pytest.raises(ValueError, match="candidate_max_steps = -1: must be >= 0"):
+        CurriculumService(0.8, candidate_max_steps=-1)

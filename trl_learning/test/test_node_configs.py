@@ -20,6 +20,8 @@ from trl_learning.tendency_config import TendencyNodeConfig
     ({'goal_file': 'GOAL', 'candidate_ticket_timeout_s': 0.0},
      'parameter candidate_ticket_timeout_s = 0.0: must be > 0'),
     ({'goal_file': 'GOAL', 'max_keyframes': -1}, 'parameter max_keyframes = -1: must be >= 0'),
+    ({'goal_file': 'GOAL', 'candidate_max_steps': -1},
+     "parameter candidate_max_steps = -1: must be >= 0 (0: the task's own step limit)"),
     ({'goal_file': 'GOAL', 'walk_rule': 'levy'}, "parameter walk_rule = 'levy': one of uniform, self_avoiding"),
     ({'goal_file': 'GOAL', 'set_state_timeout_s': 0.5},
      'parameter set_state_timeout_s = 0.5: must be >= service_retry_s (1.0)'),

@@ -9,7 +9,8 @@ One torch thread per worker, so workers do not serialise each other on the cores
 What comes in through interfaces, not ROS: the environment (`env_factory(worker_id)` -> an object with
 `reset_to(start) -> obs` and `step(action) -> trl_sim.task_api.Step`), the reward shaper
 (`shaper_factory()` -> a trl_learning.hybrid_reward.HybridReward, or None for the task reward alone), the start
-states (`start_source.sample(rng) -> (start_id, start)`), the episode hook (`episode_hook.on_episode(outcome,
+states (`start_source.sample(rng) -> (start_id, start)`; a source may also have `step_limit(start_id) -> int`, the
+episode's own step limit, 0 for the task's), the episode hook (`episode_hook.on_episode(outcome,
 observations)`, called in the worker process when an episode ends: the node suite reports outcomes and labelled
 episodes from there), and the outcome sink (`outcome_sink(EpisodeOutcome)`, called in the main process).
 """
@@ -261,6 +262,7 @@ class Worker:
         self.obs = None
         self.x = None  # self.obs encoded: each frame is encoded once, for the network and the revisit kernel
         self.start_id = 0
+        self.episode_limit = 0  # this episode's own step limit from the start source, 0 = the env's alone
         self.episode_steps = 0
         self.total_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
@@ -277,6 +279,8 @@ class Worker:
 
     def begin_episode(self) -> None:
         self.start_id, start = self.start_source.sample(self.rng)
+        step_limit = getattr(self.start_source, 'step_limit', None)
+        self.episode_limit = int(step_limit(self.start_id)) if step_limit is not None else 0
         self.obs = self.env.reset_to(start)
         self.x = self.encode(self.obs)
         self.lstm_state = tuple(s.to(self.device) for s in self.local.initial_state())  # reset per episode
@@ -345,6 +349,9 @@ class Worker:
         self.total_steps += 1
         if step.terminated or step.truncated:
             r.terminated, r.truncated = step.terminated, step.truncated
+            return True
+        if self.episode_limit and self.episode_steps >= self.episode_limit:
+            r.truncated = True  # the start's own limit (a candidate being measured): a time limit, bootstrapped
             return True
         return False
 

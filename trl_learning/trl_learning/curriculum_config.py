@@ -44,6 +44,11 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     """Alg. 2's SuccessRate(s) is measured on exactly success_rollouts episodes started from the candidate s. One of
     them not reported after this long (its worker died) is written off and another is handed out. Far longer than
     an episode (a failing 1,600-step maze40 episode takes ~40 s through the suite, Mario's 1,000 steps ~2 min)."""
+    candidate_max_steps: int = 0
+    """Step limit of the episodes that measure a candidate's SuccessRate (Alg. 2); 0: the task's own limit, the
+    paper's (it sets none apart). Not the paper's: a failing measurement then costs this many env steps instead of
+    a whole episode (1,600 on maze40, 10 per candidate), and a success later than this counts as a failure. Pick
+    it well above the steps a success from the frontier takes. A limit at or above the task's changes nothing."""
     service_timeout_s: float = 30.0
     """A call to the tendency node without an answer to any attempt after this long fails the curriculum, naming
     it; the driver's services have their own deadlines (reset_timeout_s, set_state_timeout_s, step_timeout_s,
@@ -68,6 +73,9 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
         if self.walk_rule not in WALK_RULES:
             raise ValueError(f'parameter walk_rule = {self.walk_rule!r}: one of {", ".join(WALK_RULES)}')
+        if self.candidate_max_steps < 0:
+            raise ValueError(f"parameter candidate_max_steps = {self.candidate_max_steps}: must be >= 0 (0: the "
+                             f"task's own step limit)")
         if not self.candidate_ticket_timeout_s > 0:
             raise ValueError(f'parameter candidate_ticket_timeout_s = {self.candidate_ticket_timeout_s}: must be > 0')
         if not 0 < self.service_retry_s <= self.service_timeout_s:

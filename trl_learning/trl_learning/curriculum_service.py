@@ -14,7 +14,10 @@ curriculum_node only turns SampleStart / ReportOutcome requests into `sample()` 
   outcomes to *arrive* decided, and a success (tens of steps) arrives long before a failure (a whole episode,
   1,600 steps on maze40), so with 16 lanes nearly every candidate measured 1.0 ("too easy") whatever its true
   rate. A ticket not reported within `ticket_timeout_s` (a worker that died) is written off and one more is
-  handed out, so the extension cannot hang; its late report is stale, no offence.
+  handed out, so the extension cannot hang; its late report is stale, no offence. With `candidate_max_steps`
+  (not the paper's: 0, the default, leaves the task's limit) a candidate's tickets carry that step limit, so a
+  failing measurement costs that many steps, not a whole episode (1,600 on maze40); a success that would have
+  come later counts as a failure.
 
 Start ids: (generation << 32) | serial, one per ticket: every published start set (a phase, a candidate, the
 idle set between phases) is a new generation, and every ticket of it a new serial. The service trusts only what
@@ -59,6 +62,7 @@ class Ticket:
     start_id: int
     phase_index: int
     state: State
+    max_steps: int = 0  # the episode's step limit, 0 = the task's (set on a candidate's tickets only)
 
 
 @dataclasses.dataclass
@@ -97,13 +101,17 @@ class _StartSet:
 class CurriculumService:
     def __init__(self, mastery_threshold: float, phase_episode_budget: int = 5000, final_window: int = 20,
                  on_change: Optional[Callable[[Status], None]] = None, first_generation: Optional[int] = None,
-                 ticket_timeout_s: float = 600.0, clock: Callable[[], float] = time.monotonic):
+                 ticket_timeout_s: float = 600.0, clock: Callable[[], float] = time.monotonic,
+                 candidate_max_steps: int = 0):
         if phase_episode_budget < 1:
             raise ValueError(f'phase_episode_budget = {phase_episode_budget}: must be >= 1')
         if final_window < 1:
             raise ValueError(f'final_window = {final_window}: must be >= 1')
         if not ticket_timeout_s > 0:
             raise ValueError(f'ticket_timeout_s = {ticket_timeout_s}: must be > 0')
+        if candidate_max_steps < 0:
+            raise ValueError(f'candidate_max_steps = {candidate_max_steps}: must be >= 0 (0: the task\'s limit)')
+        self.candidate_max_steps = int(candidate_max_steps)
         self.ticket_timeout_s, self._clock = float(ticket_timeout_s), clock
         self.mastery_threshold = mastery_threshold
         self.phase_episode_budget = phase_episode_budget
@@ -142,7 +150,8 @@ class CurriculumService:
             s.issued[serial] = slot
             if s.cap is not None:
                 s.issued_at[serial] = self._clock()
-            return Ticket((s.generation << SERIAL_BITS) | serial, s.phase_index, s.states[slot])
+            return Ticket((s.generation << SERIAL_BITS) | serial, s.phase_index, s.states[slot],
+                          self.candidate_max_steps if s.kind == 'candidate' else 0)
 
     def report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:
         """Count one outcome. Returns True when it completed what the loop waited for (the phase advanced).

@@ -53,7 +53,8 @@ class CurriculumNode:
         self._status_lock = threading.Lock()
         self.service = CurriculumService(self.trl.mastery_threshold, self.config.phase_episode_budget,
                                          self.config.final_window, on_change=self._publish,
-                                         ticket_timeout_s=self.config.candidate_ticket_timeout_s)
+                                         ticket_timeout_s=self.config.candidate_ticket_timeout_s,
+                                         candidate_max_steps=self.config.candidate_max_steps)
         self.keyframes = KeyframeMailbox(self.config.max_keyframes)  # ~/set_keyframes -> the loop
         self._keyframe_link = None
         log = node.get_logger()
@@ -82,6 +83,7 @@ class CurriculumNode:
         from trl_common.ros.convert import state_to_msg
         ticket = self.service.sample(request.worker_id)
         response.start_id, response.phase_index = ticket.start_id, ticket.phase_index
+        response.max_steps = ticket.max_steps
         response.state = state_to_msg(ticket.state, frame_id=self.frame_id)  # the driver's frame
         response.success = True
         return response

@@ -33,6 +33,7 @@ class WorkerLink(ServiceLink):
         super().__init__(node_name or f'policy_worker{worker_id}', endpoints.timeout_s, endpoints.retry_after_s)
         self.worker_id, self.endpoints = worker_id, endpoints
         self.phase_of: Dict[int, int] = {}  # start_id -> phase_index of the ticket (for ReportOutcome)
+        self.limit_of: Dict[int, int] = {}  # start_id -> the ticket's max_steps (0: the task's), until it begins
         self.steppers: Dict[str, BatchStepper] = {}  # sim node -> the stepper its lanes share
 
     def stepper(self, node_prefix: str) -> 'BatchStepper':
@@ -245,8 +246,14 @@ class CurriculumStartSource:
             r = worker_link.call(SampleStart, f'{self.endpoints.curriculum}/sample_start', request)
             if r.success:
                 worker_link.phase_of[int(r.start_id)] = int(r.phase_index)
+                if r.max_steps:
+                    worker_link.limit_of[int(r.start_id)] = int(r.max_steps)
                 return int(r.start_id), r.state
             time.sleep(self.endpoints.sample_retry_s)
+
+    def step_limit(self, start_id: int) -> int:
+        """The ticket's own step limit (SampleStart's max_steps: a candidate being measured), 0 = the task's."""
+        return link().limit_of.pop(start_id, 0) if self.endpoints.curriculum else 0
 
 
 class ServiceHints:
