@@ -90,6 +90,43 @@ def test_curriculum_services_refuse_bad_requests_and_stay_up(tmp_path):
     assert (tmp_path / 'run' / 'status.json').is_file() and (tmp_path / 'run' / 'phase_states.csv').is_file()
 
 
+def test_a_candidates_tickets_carry_candidate_max_steps_and_phase_tickets_do_not(tmp_path):
+    """Through the node and a policy worker's start source: phase 1's tickets say max_steps 0 (the task's limit);
+    once phase 1 is mastered (every ticket reported a success), Alg. 2 measures candidates, and their tickets
+    carry candidate_max_steps, which the worker's episode then takes as its step limit (once per ticket)."""
+    from trl_learning.endpoints import Endpoints
+    from trl_learning.ros import workers
+    sim = start_process([SIM, '--ros-args', '-p', 'task:=maze7', '-p', 'seed:=3', '-r', '__ns:=/cap/curriculum'],
+                        tmp_path / 'sim.log')
+    node = start_process([CURRICULUM, '--ros-args', '-r', '__ns:=/cap', '-p', f'goal_file:={_goal(tmp_path)}',
+                          '-p', 'driver:=/cap/curriculum/sim_node', '-p', 'variant:=plain', '-p', 'phase_size:=4',
+                          '-p', 'success_rollouts:=2', '-p', 'candidate_max_steps:=9'], tmp_path / 'curriculum.log')
+    endpoints = Endpoints(curriculum='/cap/curriculum_node', tendency='')
+    source = workers.CurriculumStartSource(endpoints)
+    link = workers.link(0, endpoints)  # what the env factory opens in a worker process
+    try:
+        limits = {}  # phase_index -> the step limits the worker's episodes got
+        deadline = time.monotonic() + 90
+        while 9 not in limits.get(2, set()) and time.monotonic() < deadline:
+            start_id, _ = source.sample(None)  # waits while there is no start
+            phase = link.phase_of.pop(start_id)
+            limit = source.step_limit(start_id)
+            assert source.step_limit(start_id) == 0  # taken once, by the episode that begins from the ticket
+            limits.setdefault(phase, set()).add(limit)
+            # (a report can be stale: the start set changed since the ticket, as for a real worker)
+            link.call(ReportOutcome, '/cap/curriculum_node/report_outcome', ReportOutcome.Request(
+                start_id=start_id, phase_index=phase, success=True, steps=3))
+        assert node.poll() is None
+    finally:
+        link.close()
+        workers._LINK = None
+        assert stop_process(node) == 0, (tmp_path / 'curriculum.log').read_text()[-2000:]
+        stop_process(sim)
+    # phase 1's own starts: the task's limit; tickets of phase 2 in the making: the candidate's (9) and, for the
+    # lanes that got P_1's idle starts meanwhile, 0
+    assert limits.get(1) == {0} and 9 in limits.get(2, set()), limits
+
+
 # What only a started node can show: the one-line exit 2 itself, a type that does not coerce, a parameter the node
 # does not have (the reward constants belong to the policy node), a prefixed A3C field. Every other refusal is a
 # config check, tested without ROS in trl_learning/test/test_node_configs.py.
