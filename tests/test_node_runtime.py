@@ -126,3 +126,53 @@ def test_main_of_puts_the_signal_handlers_back_after_the_import(tmp_path):
     done = subprocess.run([sys.executable, '-c', EARLY_CHILD, 'handlers'], capture_output=True, text=True,
                           env=env, timeout=60)
     assert done.returncode == 0 and done.stdout.split() == ['True', 'True', '7'], done.stderr
+
+
+SIGNALLED_CHILD = """
+import os
+import signal
+import sys
+import time
+import rclpy
+from trl_common.ros.node_runtime import run_node
+
+
+def make():
+    os.kill(os.getpid(), getattr(signal, sys.argv[1]))  # a real stop while the node is being built ...
+    time.sleep(20)  # ... which waits (as a constructor waiting for its driver's task_spec does)
+    return rclpy.create_node('signalled_while_built')
+
+
+sys.exit(run_node('runtime_test', make, 'usage', args=[]))
+"""
+
+
+@pytest.mark.parametrize('sig', ['SIGINT', 'SIGTERM'])
+def test_a_real_stop_while_a_node_is_built_ends_its_wait_at_once(sig):
+    """rclpy's handlers call the KeyboardInterrupt handler installed before rclpy.init: before, a SIGTERM left the
+    constructor's wait to run out (20 s here; 30 s for a curriculum node whose driver is not up)."""
+    start = time.monotonic()
+    done = subprocess.run([sys.executable, '-c', SIGNALLED_CHILD, sig], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0 and 'Traceback' not in done.stderr, done.stderr
+    assert time.monotonic() - start < 15
+
+
+def test_a_policy_node_stopped_while_its_driver_is_not_up_exits_at_once(tmp_path):
+    """It waits for its driver's task_spec (service_timeout_s, 30 s); SIGTERM there ends the wait: exit 0 at
+    once, not exit 1 after the timeout."""
+    from helpers.ros_proc import REPO
+    policy = str(REPO / 'ros2_ws/install/trl_learning/lib/trl_learning/policy_node')
+    log = tmp_path / 'policy.log'
+    with open(log, 'w') as out:
+        child = subprocess.Popen([policy, '--ros-args', '-r', '__ns:=/nodriver',
+                                  '-p', 'sim_node_format:=/nodriver/worker{worker}/sim_node'],
+                                 stdout=out, stderr=subprocess.STDOUT, start_new_session=True)
+    try:
+        time.sleep(4)  # started and waiting (under load it may still be importing: a clean exit too)
+        start = time.monotonic()
+        child.send_signal(signal.SIGTERM)
+        rc = child.wait(timeout=60)
+    finally:
+        child.kill()
+    assert rc == 0 and time.monotonic() - start < 10, log.read_text()
+    assert 'Traceback' not in log.read_text()

@@ -44,14 +44,18 @@ def _step_until_recorded(node, executor, step, bag, topic, least, deadline, publ
     topic): the test node seeing the recorder's subscription in the graph does not mean the sim's writer has matched
     it yet, so an image published right then may never reach the recorder (CI: 7 of 8 recorded). Returns the steps
     taken; each one is followed by `publish_status(i)` when given."""
-    steps = 0
+    steps, next_extra = 0, 0.0
     while time.monotonic() < deadline and not _flushed(bag, {topic: least}):
-        if steps < least or steps % 5 == 0:  # a step per image wanted, then one now and then while it flushes
+        # a step per image wanted, then one more every 1.5 s (the recorder flushes every second) until enough
+        # are recorded
+        if steps < least or time.monotonic() >= next_extra:
             call_service(node, executor, step, Step.Request(action=Action(discrete=steps % 4)))
             if publish_status:
                 publish_status(steps)
             steps += 1
-        executor.spin_once(timeout_sec=0.1 if steps > least else 0.0)
+            if steps >= least:
+                next_extra = time.monotonic() + 1.5
+        executor.spin_once(timeout_sec=0.1 if steps >= least else 0.0)
     assert _flushed(bag, {topic: least}), f'{topic}: fewer than {least} messages recorded after {steps} steps'
     return steps
 
@@ -73,10 +77,9 @@ def test_records_topics_and_finalises_on_sigterm(tmp_path):
                 executor.spin_once(timeout_sec=0.1)
             assert node.count_subscribers('/rec/status') == 1, (tmp_path / 'rec.log').read_text()
             _spin_while(executor, deadline, lambda: node.count_subscribers('/rec/sim_node/image_raw') < 1)
-            steps = _step_until_recorded(
+            _step_until_recorded(
                 node, executor, step, bag, '/rec/sim_node/image_raw', 10, deadline,
                 lambda i: pub.publish(PhaseStatus(phase_index=2, k=20, success_rate=0.5, state='training')))
-            assert steps >= 10
             # the status topic is reliable (the recorder flushes every second)
             _spin_while(executor, deadline, lambda: not _flushed(bag, {'/rec/status': 10}))
         rec.send_signal(signal.SIGTERM)

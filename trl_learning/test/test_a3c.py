@@ -83,7 +83,7 @@ def test_a_start_with_its_own_step_limit_is_truncated_there_and_fails(limit, ste
     maze = Maze(7, 60, layout_seed=3)
     cfg = A3CConfig(workers=1, t_max=5)
     a3c = A3C(cfg, SHAPE, 4)
-    source = LimitedStarts(maze.cell_state(0, 6), limit)
+    source = LimitedStarts(maze.cell_state(0, 6), limit)  # >= 9 steps from the exit (6, 3): 7 cannot reach it
     w = Worker(0, cfg, a3c.model, a3c.optimizer, maze, start_source=source)
     torch.manual_seed(1)
     outcome, rollouts = None, []

@@ -48,7 +48,9 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     """Step limit of the episodes that measure a candidate's SuccessRate (Alg. 2); 0: the task's own limit, the
     paper's (it sets none apart). Not the paper's: a failing measurement then costs this many env steps instead of
     a whole episode (1,600 on maze40, 10 per candidate), and a success later than this counts as a failure. Pick
-    it well above the steps a success from the frontier takes. A limit at or above the task's changes nothing."""
+    it well above the steps a success from the frontier takes. A limit at or above the task's changes nothing.
+    A capped episode is an ordinary failure everywhere else too: variant trl hands it to the tendency node as a
+    failed episode (its states labelled as such), as it does an episode that runs out the task's limit."""
     service_timeout_s: float = 30.0
     """A call to the tendency node without an answer to any attempt after this long fails the curriculum, naming
     it; the driver's services have their own deadlines (reset_timeout_s, set_state_timeout_s, step_timeout_s,
@@ -73,9 +75,9 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
                 raise ValueError(f'parameter {name} = {getattr(self, name)}: must be >= 1')
         if self.walk_rule not in WALK_RULES:
             raise ValueError(f'parameter walk_rule = {self.walk_rule!r}: one of {", ".join(WALK_RULES)}')
-        if self.candidate_max_steps < 0:
+        if not 0 <= self.candidate_max_steps < 1 << 32:  # SampleStart's max_steps is a uint32
             raise ValueError(f"parameter candidate_max_steps = {self.candidate_max_steps}: must be >= 0 (0: the "
-                             f"task's own step limit)")
+                             f"task's own step limit) and <= 4294967295 (SampleStart's uint32)")
         if not self.candidate_ticket_timeout_s > 0:
             raise ValueError(f'parameter candidate_ticket_timeout_s = {self.candidate_ticket_timeout_s}: must be > 0')
         if not 0 < self.service_retry_s <= self.service_timeout_s:

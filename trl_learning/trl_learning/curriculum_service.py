@@ -109,8 +109,9 @@ class CurriculumService:
             raise ValueError(f'final_window = {final_window}: must be >= 1')
         if not ticket_timeout_s > 0:
             raise ValueError(f'ticket_timeout_s = {ticket_timeout_s}: must be > 0')
-        if candidate_max_steps < 0:
-            raise ValueError(f'candidate_max_steps = {candidate_max_steps}: must be >= 0 (0: the task\'s limit)')
+        if not 0 <= candidate_max_steps < 1 << 32:
+            raise ValueError(f'candidate_max_steps = {candidate_max_steps}: must be >= 0 (0: the task\'s limit) '
+                             f'and <= 4294967295')
         self.candidate_max_steps = int(candidate_max_steps)
         self.ticket_timeout_s, self._clock = float(ticket_timeout_s), clock
         self.mastery_threshold = mastery_threshold

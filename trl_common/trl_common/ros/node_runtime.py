@@ -63,6 +63,23 @@ def guarded(logger, handler, cache=None):
     return callback
 
 
+class StopRequested(Exception):
+    """Raised by a wait that saw the node's stop (Ctrl-C or SIGTERM) before it had anything to lose: run_working_node
+    exits 0 on it."""
+
+
+def _interrupt(signum, frame):
+    raise KeyboardInterrupt
+
+
+def _hold_stops() -> None:
+    """Until the node's own stop handling is in place, SIGINT and SIGTERM raise KeyboardInterrupt (a clean stop).
+    rclpy.init's handlers, installed over these, call them after their own (so Ctrl-C still raises
+    KeyboardInterrupt, and a SIGTERM now does too instead of leaving a wait to run out its timeout)."""
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, _interrupt)
+
+
 def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,),
              on_close=None, threads: int = 1) -> int:
     """The whole life of a trl-ros executable: --help, init, spin until Ctrl-C or SIGTERM, clean shutdown.
@@ -71,7 +88,11 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
     if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
         print(usage)
         return 0
-    rclpy.init(args=args)
+    _hold_stops()
+    try:
+        rclpy.init(args=args)
+    except KeyboardInterrupt:  # stopped during init: nothing built yet
+        return 0
     node = None
     try:
         node = make_node()
@@ -107,20 +128,30 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
     if args is None and ('-h' in sys.argv[1:] or '--help' in sys.argv[1:]):
         print(usage)
         return 0
-    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    # Until the object is built (and so its `stop`) a stop interrupts init or the build: without this SIGTERM
+    # would kill the process (-15) and Ctrl-C end it with a traceback.
+    _hold_stops()
+    try:
+        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    except KeyboardInterrupt:
+        return 0
     obj = spinner = None
-    # While the node is built (seconds: it waits for its peers) a stop interrupts the build: there is no `stop`
-    # to set yet, and without this SIGTERM would kill the process (-15) and Ctrl-C end it with a traceback.
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, _interrupt)
+    built = False
     try:
         obj = make_node()
         for sig in (signal.SIGINT, signal.SIGTERM):
             signal.signal(sig, lambda *_: obj.stop.set())
+        built = True
         spinner = threading.Thread(target=_spin_until, args=(obj.node, obj.stop), daemon=True)
         spinner.start()
         return work(obj)
-    except KeyboardInterrupt:  # a stop while the node was being built
+    except KeyboardInterrupt:
+        if built:
+            raise
+        for sig in (signal.SIGINT, signal.SIGTERM):  # stopped while being built; a second stop waits for cleanup
+            signal.signal(sig, signal.SIG_IGN)
+        return 0
+    except StopRequested:  # the work saw the stop while it waited for its peers, before anything was trained
         return 0
     except ValueError as exc:
         print(f'{name}: {exc}', file=sys.stderr)
@@ -138,10 +169,6 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
                 spinner.join(timeout=5.0)
             obj.node.destroy_node()
         rclpy.try_shutdown()
-
-
-def _interrupt(signum, frame):
-    raise KeyboardInterrupt
 
 
 def _spin_until(node, stop: threading.Event) -> None:

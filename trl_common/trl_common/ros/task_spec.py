@@ -36,16 +36,20 @@ def publish_task_spec(node, spec: TaskSpec, topic: str = '~/task_spec'):
     return publisher
 
 
-def receive_task_spec(node, executor, topic: str, timeout_s: float) -> TaskSpec:
+def receive_task_spec(node, executor, topic: str, timeout_s: float, should_stop=None) -> TaskSpec:
     """Wait up to timeout_s for the spec latched on `topic` (spinning `executor`, which holds `node`). None
     within timeout_s: ServiceError naming the topic (the driver is not up, like a missing service); a malformed
-    one: ValueError naming the topic and the field."""
+    one: ValueError naming the topic and the field. `should_stop()` true while waiting: node_runtime.StopRequested
+    (a node stopped while its driver is not up stops at once instead of after timeout_s)."""
     from trl_msgs.msg import TaskSpec as TaskSpecMsg
     got = []
     subscription = node.create_subscription(TaskSpecMsg, topic, got.append, qos())
     try:
         deadline = time.monotonic() + timeout_s
         while not got and time.monotonic() < deadline:
+            if should_stop is not None and should_stop():
+                from trl_common.ros.node_runtime import StopRequested
+                raise StopRequested(f'stopped while waiting for {topic}')
             executor.spin_once(timeout_sec=0.05)
     finally:
         node.destroy_subscription(subscription)

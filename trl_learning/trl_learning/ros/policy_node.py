@@ -65,7 +65,8 @@ class PolicyNode:
         """The driver's task (lane 0's driver's ~/task_spec): the action count, step limit and observation
         encoding not set here come from it; one set here that differs ends the node (exit 2, naming it)."""
         topic = f'{link.endpoints.driver(0)}/task_spec'
-        self.spec = receive_task_spec(link.node, link.executor, topic, self.config.service_timeout_s)
+        self.spec = receive_task_spec(link.node, link.executor, topic, self.config.service_timeout_s,
+                                      should_stop=self.should_stop)
         self.config.serve(self.spec, self.a3c_config, topic)
 
     def _make_a3c(self, probe: SimServiceEnv) -> A3C:
