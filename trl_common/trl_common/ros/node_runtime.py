@@ -10,6 +10,8 @@ import threading
 import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 
+from trl_common.early_stop import STOP_SIGNALS
+
 
 def spin_until_stopped(node, slice_s: float = 0.1, threads: int = 1) -> None:
     """`threads` > 1: a multi-threaded executor, so callbacks of different callback groups run side by side
@@ -76,7 +78,7 @@ def _hold_stops() -> None:
     """Until the node's own stop handling is in place, SIGINT and SIGTERM raise KeyboardInterrupt (a clean stop).
     rclpy.init's handlers, installed over these, call them after their own (so Ctrl-C still raises
     KeyboardInterrupt, and a SIGTERM now does too instead of leaving a wait to run out its timeout)."""
-    for sig in (signal.SIGINT, signal.SIGTERM):
+    for sig in STOP_SIGNALS:
         signal.signal(sig, _interrupt)
 
 
@@ -139,7 +141,7 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
     built = False
     try:
         obj = make_node()
-        for sig in (signal.SIGINT, signal.SIGTERM):
+        for sig in STOP_SIGNALS:
             signal.signal(sig, lambda *_: obj.stop.set())
         built = True
         spinner = threading.Thread(target=_spin_until, args=(obj.node, obj.stop), daemon=True)
@@ -148,7 +150,7 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
     except KeyboardInterrupt:
         if built:
             raise
-        for sig in (signal.SIGINT, signal.SIGTERM):  # stopped while being built; a second stop waits for cleanup
+        for sig in STOP_SIGNALS:  # stopped while being built; a second stop waits for cleanup
             signal.signal(sig, signal.SIG_IGN)
         return 0
     except StopRequested:  # the work saw the stop while it waited for its peers, before anything was trained
