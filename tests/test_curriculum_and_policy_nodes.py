@@ -108,11 +108,9 @@ def test_a_candidates_tickets_carry_candidate_max_steps_and_phase_tickets_do_not
         limits = {}  # phase_index -> the step limits the worker's episodes got
         deadline = time.monotonic() + 90
         while 9 not in limits.get(2, set()) and time.monotonic() < deadline:
-            start_id, _ = source.sample(None)  # waits while there is no start
-            phase = link.phase_of.pop(start_id)
-            limit = source.step_limit(start_id)
-            assert source.step_limit(start_id) == 0  # taken once, by the episode that begins from the ticket
-            limits.setdefault(phase, set()).add(limit)
+            ticket = source.sample(None)  # waits while there is no start
+            start_id, phase = ticket.start_id, ticket.phase_index
+            limits.setdefault(phase, set()).add(ticket.max_steps)
             # (a report can be stale: the start set changed since the ticket, as for a real worker)
             link.call(ReportOutcome, '/cap/curriculum_node/report_outcome', ReportOutcome.Request(
                 start_id=start_id, phase_index=phase, success=True, steps=3))

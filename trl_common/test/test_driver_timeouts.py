@@ -3,7 +3,7 @@ name, the refusals naming the parameter, and the parameters' descriptions inheri
 import pytest
 
 from trl_common.driver_timeouts import DriverTimeoutParameters, DriverTimeouts
-from trl_common.ros.node_runtime import field_docs
+from trl_common.typed_params import field_docs
 
 
 def test_defaults_lookup_and_refusals():

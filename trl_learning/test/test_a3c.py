@@ -8,6 +8,7 @@ import torch
 
 from trl_learning.a3c import A3C, A3CConfig, FixedStartSet, Worker
 from trl_learning.checkpoint import load_checkpoint, save_checkpoint
+from trl_learning.start_tickets import StartTicket
 from trl_sim.maze import Maze, MazeFactory
 
 SHAPE = (5, 9, 9)
@@ -66,14 +67,11 @@ class LimitedStarts:
     """A start source whose starts carry their own step limit (as a candidate's curriculum tickets do)."""
 
     def __init__(self, start, limit):
-        self.start, self.limit, self.asked = start, limit, []
+        self.start, self.limit, self.asked = start, limit, 0
 
     def sample(self, rng):
-        return 7, self.start
-
-    def step_limit(self, start_id):
-        self.asked.append(start_id)
-        return self.limit
+        self.asked += 1
+        return StartTicket(7, self.start, max_steps=self.limit)
 
 
 @pytest.mark.parametrize('limit,steps', [(7, 7), (0, 60), (500, 60)])
@@ -93,7 +91,7 @@ def test_a_start_with_its_own_step_limit_is_truncated_there_and_fails(limit, ste
         outcome = w.finish_rollout(r, np.array(r.task_rewards))
     if outcome.steps < 60 and limit != 7:
         pytest.skip('the policy found the exit by chance')
-    assert source.asked == [7] and outcome.start_id == 7
+    assert source.asked == 1 and outcome.start_id == 7
     assert outcome.steps == steps and not outcome.success
     assert rollouts[-1].truncated and not rollouts[-1].terminated
     assert sum(len(r.actions) for r in rollouts) == steps

@@ -10,6 +10,7 @@ import torch
 from trl_learning.a3c import A3C, A3CConfig, BatchedWorker, SharedAdam, Worker
 from trl_learning.a3c_loss import lanes_loss
 from trl_learning.networks import build_network
+from trl_learning.start_tickets import StartTicket
 from trl_sim.maze import Maze, MazeFactory
 
 SHAPE = (5, 9, 9)
@@ -63,10 +64,7 @@ class OwnLimits:
         self.k = k
 
     def sample(self, rng):
-        return self.k + 1, None
-
-    def step_limit(self, start_id):
-        return (start_id - 1) * 4
+        return StartTicket(self.k + 1, None, max_steps=self.k * 4)
 
 
 def test_each_lane_keeps_the_step_limit_of_its_own_start():

@@ -34,9 +34,9 @@ def test_starts_are_uniform_over_the_demonstration_with_the_task_start_share():
     starts = DemonstrationStarts(['a', 'b', 'c', 'd'], task_start_share=0.25)
     rng = np.random.default_rng(0)
     draws = [starts.sample(rng) for _ in range(40_000)]
-    ids = np.array([i for i, _ in draws])
-    assert all(state is None for i, state in draws if i == 0)
-    assert all(state == 'abcd'[i - 1] for i, state in draws if i > 0)  # start_id i + 1 is the i-th state
+    ids = np.array([t.start_id for t in draws])
+    assert all(t.state is None for t in draws if t.start_id == 0)
+    assert all(t.state == 'abcd'[t.start_id - 1] for t in draws if t.start_id > 0)  # id i + 1: the i-th state
     counts = np.bincount(ids, minlength=5) / len(ids)
     # 0.25 at the task start, 0.75 / 4 each on the demonstration; 4 binomial std devs at n = 40,000 are < 0.009
     np.testing.assert_allclose(counts, [0.25, 0.1875, 0.1875, 0.1875, 0.1875], atol=0.009)
@@ -46,7 +46,7 @@ def test_starts_are_uniform_over_the_demonstration_with_the_task_start_share():
 def test_a_share_of_0_never_starts_at_the_task_start_and_1_always_does(share, task_starts):
     starts = DemonstrationStarts(['a', 'b'], task_start_share=share)
     rng = np.random.default_rng(1)
-    assert sum(starts.sample(rng)[0] == 0 for _ in range(500)) == task_starts
+    assert sum(starts.sample(rng).start_id == 0 for _ in range(500)) == task_starts
 
 
 @pytest.mark.parametrize('states,share,needle', [([], 0.1, 'holds no states'), (['a'], 1.5, 'must be in [0, 1]'),

@@ -9,10 +9,10 @@ One torch thread per worker, so workers do not serialise each other on the cores
 What comes in through interfaces, not ROS: the environment (`env_factory(worker_id)` -> an object with
 `reset_to(start) -> obs` and `step(action) -> trl_sim.task_api.Step`), the reward shaper
 (`shaper_factory()` -> a trl_learning.hybrid_reward.HybridReward, or None for the task reward alone), the start
-states (`start_source.sample(rng) -> (start_id, start)`; a source may also have `step_limit(start_id) -> int`, the
-episode's own step limit, 0 for the task's), the episode hook (`episode_hook.on_episode(outcome,
-observations)`, called in the worker process when an episode ends: the node suite reports outcomes and labelled
-episodes from there), and the outcome sink (`outcome_sink(EpisodeOutcome)`, called in the main process).
+states (`start_source.sample(rng) -> StartTicket`: trl_learning.start_tickets), the episode hook
+(`episode_hook.on_episode(outcome, observations)`, called in the worker process when an episode ends: the
+engines report outcomes and labelled episodes from there), and the outcome sink (`outcome_sink(EpisodeOutcome)`,
+called in the main process).
 """
 import dataclasses
 import math
@@ -30,6 +30,7 @@ from trl_learning.a3c_loss import lanes_loss
 from trl_learning.curiosity import icm_loss, intrinsic_rewards
 from trl_learning.lane_eval import evaluate_lanes
 from trl_learning.networks import ActorCritic, build_network, encode_observation, encode_observations
+from trl_learning.start_tickets import TASK_START, StartTicket
 from trl_learning.task_start_eval import EpisodePolicy, TaskStartCurve, evaluate_policy
 
 
@@ -150,7 +151,7 @@ class EpisodeOutcome:
     global_steps: int
     wall_time: float = 0.0  # time.time() when the worker finished the episode
     hinted_steps: int = 0   # steps whose reward got a tendency hint (not revisited, variant with hints)
-    phase_index: int = 0    # curriculum phase of the start state (set by the node suite's episode hook)
+    phase_index: int = 0    # curriculum phase of the start state (its ticket's)
     # the loss terms per step, averaged over the updates made during the episode (for logs: TensorBoard)
     policy_loss: float = 0.0
     value_loss: float = 0.0
@@ -205,8 +206,8 @@ class ModelPolicy(EpisodePolicy):
 class TaskStartSource:
     """Every episode starts at the task start (reset())."""
 
-    def sample(self, rng: np.random.Generator):
-        return 0, None
+    def sample(self, rng: np.random.Generator) -> StartTicket:
+        return TASK_START
 
 
 @dataclasses.dataclass
@@ -215,9 +216,9 @@ class FixedStartSet:
 
     states: Sequence[Any]
 
-    def sample(self, rng: np.random.Generator):
+    def sample(self, rng: np.random.Generator) -> StartTicket:
         i = int(rng.integers(len(self.states)))
-        return i + 1, self.states[i]
+        return StartTicket(i + 1, self.states[i])
 
 
 @dataclasses.dataclass
@@ -261,8 +262,8 @@ class Worker:
         self.lstm_state = None
         self.obs = None
         self.x = None  # self.obs encoded: each frame is encoded once, for the network and the revisit kernel
-        self.start_id = 0
-        self.episode_limit = 0  # this episode's own step limit from the start source, 0 = the env's alone
+        self.start_id = self.phase_index = 0  # the episode's ticket (trl_learning.start_tickets)
+        self.episode_limit = 0  # this episode's own step limit from its ticket, 0 = the env's alone
         self.episode_steps = 0
         self.total_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
@@ -278,10 +279,9 @@ class Worker:
         return torch.from_numpy(encode_observation(obs, self.config.observation_encoding)).unsqueeze(0)
 
     def begin_episode(self) -> None:
-        self.start_id, start = self.start_source.sample(self.rng)
-        step_limit = getattr(self.start_source, 'step_limit', None)
-        self.episode_limit = int(step_limit(self.start_id)) if step_limit is not None else 0
-        self.obs = self.env.reset_to(start)
+        ticket = self.start_source.sample(self.rng)
+        self.start_id, self.phase_index, self.episode_limit = ticket.start_id, ticket.phase_index, ticket.max_steps
+        self.obs = self.env.reset_to(ticket.state)
         self.x = self.encode(self.obs)
         self.lstm_state = tuple(s.to(self.device) for s in self.local.initial_state())  # reset per episode
         self.episode_steps = 0
@@ -414,7 +414,7 @@ class Worker:
             means = {k: v / max(1, self.episode_updates) for k, v in self.episode_loss.items()}
             outcome = EpisodeOutcome(self.id, self.start_id, bool(r.terminated and self.episode_task_return > 0),
                                      self.episode_steps, self.episode_task_return, self.episode_total_return, 0,
-                                     hinted_steps=self.episode_hinted, **means)
+                                     hinted_steps=self.episode_hinted, phase_index=self.phase_index, **means)
             if self.hook is not None:
                 self.hook.on_episode(outcome, self.episode_observations)
             self.obs = None  # the next rollout begins a new episode (and resets the LSTM state)

@@ -55,6 +55,6 @@ def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config,
     entropy_sum = (entropy * m).sum()
     if terms is not None:
         n = float(mask.sum())
-        terms.update(policy_loss=float(policy_loss) / n, value_loss=float(value_loss) / n,
-                     entropy=float(entropy_sum) / n)
+        terms.update(policy_loss=float(policy_loss.detach()) / n, value_loss=float(value_loss.detach()) / n,
+                     entropy=float(entropy_sum.detach()) / n)
     return policy_loss + config.value_loss_coef * value_loss - config.entropy_coef * entropy_sum

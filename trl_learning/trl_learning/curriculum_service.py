@@ -47,6 +47,7 @@ from typing import Callable, Deque, Dict, List, Optional, Sequence, Set
 import numpy as np
 
 from trl_learning.curriculum_api import MasteryTracker, PhaseTraining, State
+from trl_learning.start_tickets import StartTicket
 
 SLOT_BITS = 16      # at most 2^16 - 1 start states in a set
 SERIAL_BITS = 32    # tickets per start set
@@ -55,14 +56,6 @@ STATES = ('waiting', 'training', 'extending', 'final', 'done', 'failed')
 
 class CurriculumClosed(Exception):
     """The service was closed (node shutting down) while the loop waited for outcomes."""
-
-
-@dataclasses.dataclass
-class Ticket:
-    start_id: int
-    phase_index: int
-    state: State
-    max_steps: int = 0  # the episode's step limit, 0 = the task's (set on a candidate's tickets only)
 
 
 @dataclasses.dataclass
@@ -133,7 +126,7 @@ class CurriculumService:
         self._phase_set: Optional[_StartSet] = None  # the last P_i published (status while extending)
 
     # ------------------------------------------------------------------ worker side (service callbacks)
-    def sample(self, worker_id: str = '') -> Ticket:
+    def sample(self, worker_id: str = '') -> StartTicket:
         """The next start state, round-robin over the published set (so every start of a phase gets tried).
         ValueError while there is nothing to hand out (no phase yet, or the curriculum failed)."""
         with self._cv:
@@ -151,8 +144,9 @@ class CurriculumService:
             s.issued[serial] = slot
             if s.cap is not None:
                 s.issued_at[serial] = self._clock()
-            return Ticket((s.generation << SERIAL_BITS) | serial, s.phase_index, s.states[slot],
-                          self.candidate_max_steps if s.kind == 'candidate' else 0)
+            # max_steps: set on a candidate's tickets only (candidate_max_steps; 0 = the task's limit)
+            return StartTicket((s.generation << SERIAL_BITS) | serial, s.states[slot], s.phase_index,
+                               self.candidate_max_steps if s.kind == 'candidate' else 0)
 
     def report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:
         """Count one outcome. Returns True when it completed what the loop waited for (the phase advanced).

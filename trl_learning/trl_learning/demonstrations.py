@@ -30,11 +30,12 @@ neither node for them; PotentialShaping asks for no hints).
 """
 import dataclasses
 import pathlib
-from typing import Callable, List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence
 
 import numpy as np
 
 from trl_learning.kernel import normalise
+from trl_learning.start_tickets import TASK_START, StartTicket
 
 BASELINES = ('data_efficient', 'pbrs_demo')
 
@@ -61,11 +62,11 @@ class DemonstrationStarts:
         if not 0.0 <= self.task_start_share <= 1.0:
             raise ValueError(f'task_start_share = {self.task_start_share}: must be in [0, 1]')
 
-    def sample(self, rng: np.random.Generator) -> Tuple[int, Optional[object]]:
+    def sample(self, rng: np.random.Generator) -> StartTicket:
         if rng.random() < self.task_start_share:
-            return 0, None
+            return TASK_START
         i = int(rng.integers(len(self.states)))
-        return i + 1, self.states[i]
+        return StartTicket(i + 1, self.states[i])
 
 
 class DemonstrationPotential:

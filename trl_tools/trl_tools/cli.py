@@ -70,7 +70,7 @@ def _train(args) -> int:
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
                        args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker,
                        args.budget_steps, args.until, drivers=args.drivers, storage=args.storage,
-                       demonstrations=args.demonstrations)
+                       demonstrations=args.demonstrations, engine=args.engine)
 
 
 def _experiment(args) -> int:
@@ -109,7 +109,7 @@ def _driver_check(args) -> int:
 
 def _eval(args) -> int:
     from trl_tools import train
-    return train.evaluate(args.run, args.episodes, args.task)
+    return train.evaluate(args.run, args.episodes, args.task, args.engine)
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -143,6 +143,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')
     t.add_argument('--storage', choices=['sqlite3', 'mcap'], help='the bag\'s storage with --record (default: '
                    'the config\'s trl_train.record_storage, else sqlite3)')
+    t.add_argument('--engine', default='suite', help='suite: the ROS 2 node suite (the default; robots too); '
+                   'embedded: the same run in one process tree at in-process speed, simulated tasks only '
+                   '(trl_tools.embedded); a run made under one resumes under the other')
     t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')
     t.add_argument('--runs', default='runs', help='folder for new run folders (default: runs)')
     t.add_argument('--max-minutes', type=float, help='time budget (default: the config\'s max_minutes)')
@@ -175,6 +178,8 @@ def build_parser() -> argparse.ArgumentParser:
     e.add_argument('--task', help='evaluate on this task instead of the run\'s (same observations and actions: '
                    'mario1-2 or mario1-3 for a policy trained on mario, with that level\'s completion degree); '
                    'the result goes to <run>/eval-<task>.json')
+    e.add_argument('--engine', default='suite', help='suite: a policy node beside a sim node (the default); '
+                   'embedded: in this process (simulated tasks only)')
     e.set_defaults(func=_eval)
     drv = sub.add_parser('driver', help='robot driver tools').add_subparsers(dest='driver_command',
                                                                              metavar='DRIVER_COMMAND', required=True)

@@ -338,7 +338,7 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
           max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False,
           envs: Optional[int] = None, budget_steps: Optional[int] = None, until: Optional[str] = None,
           run_dir: Optional[str] = None, drivers: Optional[str] = None, storage: Optional[str] = None,
-          demonstrations: Optional[list] = None) -> int:
+          demonstrations: Optional[list] = None, engine: str = 'suite') -> int:
     """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1).
     `budget_steps`: stop after this many env steps (0: no budget); `until`: 'curriculum' (end when the
     curriculum is done) or 'task_start' (end when the task-start curve reaches the mastery threshold; the
@@ -347,10 +347,11 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
     a new one under runs_root). `drivers`: 'sim' (start sim nodes) or 'external' (wait for drivers already
     running; the goal and keyframes from trl_train.goal / keyframes). `storage`: the bag's with --record (sqlite3,
     mcap; default: the config's trl_train.record_storage, else sqlite3). `demonstrations`: state files, one
-    trajectory each (trl_train.demonstrations), for the variants data_efficient and pbrs_demo."""
+    trajectory each (trl_train.demonstrations), for the variants data_efficient and pbrs_demo. `engine`: 'suite'
+    (the nodes) or 'embedded' (the same run in one process tree: trl_tools.embedded)."""
     try:
         return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-                      budget_steps, until, run_dir, drivers, storage, demonstrations)
+                      budget_steps, until, run_dir, drivers, storage, demonstrations, engine)
     except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
         print(f'trl train: {exc}', file=sys.stderr)
         return 1
@@ -369,9 +370,79 @@ def curve_reached(run_dir: pathlib.Path, threshold: float):
     return next((p for p in read_curve(run_dir / CURVE_FILE) if p.success_rate >= threshold), None)
 
 
+def time_budget_s(cfg: launch_plan.TaskConfig, max_minutes: Optional[float]) -> float:
+    """--max-minutes, else trl_train.max_minutes, else 15 minutes: when a run stops unfinished."""
+    return 60.0 * float(max_minutes if max_minutes is not None else cfg.launcher.get('max_minutes', 15.0))
+
+
+def announce(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path, resumed: bool, engine: str) -> None:
+    """The first line of a run: the task, variant, workers, engine, run folder and what ends it."""
+    envs = launch_plan.envs_per_worker(cfg)
+    budget_steps, threshold = int(cfg.launcher.get('max_env_steps', 0)), mastery_threshold(cfg)
+    _print(f'trl train: {cfg.name}, variant {cfg.launcher.get("variant")}, {cfg.launcher.get("workers")} workers'
+           f'{f" x {envs} environments" if envs > 1 else ""}, engine {engine}; run folder {run_dir}'
+           f'{" (resumed)" if resumed else ""}'
+           + (f'; until the task-start curve reaches {threshold:.0%}' if launch_plan.until(cfg) == 'task_start'
+              else '')
+           + (f'; budget {budget_steps:,} env steps' if budget_steps else ''))
+
+
+class RunWatch:
+    """What ends a run, the same under either engine, checked a few times a second: the progress line every
+    PROGRESS_EVERY_S, then the curriculum done (trl_train.until curriculum) or failed, the task-start curve at
+    the mastery threshold (until task_start), the time budget. The step budget is the policy's own end."""
+
+    def __init__(self, run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s: float):
+        self.run_dir, self.cfg, self.budget_s = run_dir, cfg, budget_s
+        self.end_on, self.threshold = launch_plan.until(cfg), mastery_threshold(cfg)
+        self.start, self.launched_at = time.monotonic(), time.time()
+        self.last_progress, self.recent, self.done_said = 0.0, RecentRate(), False
+
+    def elapsed(self) -> float:
+        return time.monotonic() - self.start
+
+    def check(self) -> Optional[Tuple[str, str]]:
+        """None (go on), or (verdict, line): ('ended', why: the run is judged next), ('failed', the line to print:
+        exit 1) or ('out_of_time', the line: exit 1, the plots written)."""
+        run_dir, cfg = self.run_dir, self.cfg
+        status = read_status(run_dir, self.launched_at)
+        elapsed = self.elapsed()
+        if time.monotonic() - self.last_progress >= PROGRESS_EVERY_S:
+            self.last_progress = time.monotonic()
+            _print(progress_line(run_dir, elapsed, self.budget_s, launch_plan.uses_curriculum(cfg), self.recent,
+                                 cfg.launcher.get('variant', 'trl')))
+        if status.get('state') == 'done':
+            if self.end_on == 'curriculum':
+                return 'ended', 'the curriculum is done'
+            if not self.done_said:
+                self.done_said = True
+                _print(f'trl train: curriculum done; training on from the task start until the task-start '
+                       f'curve reaches {self.threshold:.0%}')
+        if status.get('state') == 'failed':
+            return 'failed', f'trl train: the curriculum failed: {status.get("message")}'
+        if self.end_on == 'task_start':
+            point = curve_reached(run_dir, self.threshold)
+            if point is not None:
+                return 'ended', (f'the task-start curve reached {100 * point.success_rate:.0f} % at '
+                                 f'{point.env_steps:,} env steps')
+        if elapsed > self.budget_s:
+            return 'out_of_time', (f'trl train: not done after {self.budget_s / 60:.1f} min (the time budget); '
+                                   f'stopped. Continue with: trl train --resume {run_dir}')
+        return None
+
+
 def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-           budget_steps, until, run_dir, drivers, storage, demonstrations=None) -> int:
-    if not dry_run:
+           budget_steps, until, run_dir, drivers, storage, demonstrations=None, engine='suite') -> int:
+    from trl_tools.embedded import check_engine, train_embedded
+    try:  # before the run folder is made: a refused start leaves nothing behind
+        check_engine(engine, record=record)
+        if engine == 'embedded':
+            check_engine(engine, launch_plan.read_run_config(pathlib.Path(resume)) if resume else
+                         launch_plan.resolve(launch_plan.task_config(task), pathlib.Path('.'), drivers=drivers))
+    except ValueError as exc:
+        print(f'trl train: {exc}', file=sys.stderr)
+        return 2
+    if not dry_run and engine == 'suite':
         from trl_tools.ros.graph_check import refusal, running_suite
         found = running_suite()
         if found:  # before the run folder is made: a refused start leaves nothing behind
@@ -392,26 +463,21 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
         cfg.launcher['bag'] = str(bag)
     params = launch_plan.write_session_params(cfg, run_dir)  # absolute paths into the run folder where it is now
     nodes = launch_plan.plan(cfg)
+    if engine == 'embedded' and not dry_run:
+        return train_embedded(run_dir, cfg, time_budget_s(cfg, max_minutes),
+                              int(eval_episodes or cfg.launcher.get('eval_episodes', 50)), bool(resume))
     if dry_run:
         _print(f'trl train: wrote {run_dir}/params.yaml, launcher.yaml, goal.yaml and {params.name} (what the '
                f'nodes get); the nodes would be:')
         for spec in nodes:
             _print('  ' + ' '.join(spec.command(params)))
         return 0
-    budget_s = 60.0 * float(max_minutes if max_minutes is not None else cfg.launcher.get('max_minutes', 15.0))
+    budget_s = time_budget_s(cfg, max_minutes)
     budget_steps = int(cfg.launcher.get('max_env_steps', 0))
-    end_on, threshold = launch_plan.until(cfg), mastery_threshold(cfg)
+    threshold = mastery_threshold(cfg)
     sup = Supervisor(run_dir, params)
-    envs_note = f' x {launch_plan.envs_per_worker(cfg)} environments' if launch_plan.envs_per_worker(cfg) > 1 else ''
-    _print(f'trl train: {cfg.name}, variant {cfg.launcher.get("variant")}, {cfg.launcher.get("workers")} workers'
-           f'{envs_note}; run folder {run_dir}{" (resumed)" if resume else ""}'
-           + (f'; until the task-start curve reaches {threshold:.0%}' if end_on == 'task_start' else '')
-           + (f'; budget {budget_steps:,} env steps' if budget_steps else ''))
-    start = time.monotonic()
-    launched_at = time.time()
-    last_progress = 0.0
-    recent = RecentRate()
-    curriculum_done_said = False
+    announce(cfg, run_dir, bool(resume), 'suite')
+    watch = RunWatch(run_dir, cfg, budget_s)
     try:
         if launch_plan.external(cfg) and not wait_for_drivers(cfg):
             return 2
@@ -427,38 +493,18 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
                 _print(_node_ended(run_dir, dead))
                 sup.stop_all()
                 return 1
-            status = read_status(run_dir, launched_at)
-            elapsed = time.monotonic() - start
-            if time.monotonic() - last_progress >= PROGRESS_EVERY_S:
-                last_progress = time.monotonic()
-                _print(progress_line(run_dir, elapsed, budget_s, launch_plan.uses_curriculum(cfg), recent,
-                                     cfg.launcher.get('variant', 'trl')))
-            if status.get('state') == 'done':
-                if end_on == 'curriculum':
-                    ended = 'the curriculum is done'
-                    break
-                if not curriculum_done_said:
-                    curriculum_done_said = True
-                    _print(f'trl train: curriculum done; training on from the task start until the task-start '
-                           f'curve reaches {threshold:.0%}')
-            if status.get('state') == 'failed':
-                _print(f'trl train: the curriculum failed: {status.get("message")}')
+            verdict = watch.check()
+            if verdict is not None and verdict[0] == 'ended':
+                ended = verdict[1]
+                break
+            if verdict is not None:
+                _print(verdict[1])
                 sup.stop_all()
-                return 1
-            if end_on == 'task_start':
-                point = curve_reached(run_dir, threshold)
-                if point is not None:
-                    ended = (f'the task-start curve reached {100 * point.success_rate:.0f} % at '
-                             f'{point.env_steps:,} env steps')
-                    break
-            if elapsed > budget_s:
-                _print(f'trl train: not done after {budget_s / 60:.1f} min (the time budget); stopped. '
-                       f'Continue with: trl train --resume {run_dir}')
-                sup.stop_all()
-                finish_plots(run_dir)
+                if verdict[0] == 'out_of_time':
+                    finish_plots(run_dir)
                 return 1
             time.sleep(0.2)
-        wall = time.monotonic() - start
+        wall = watch.elapsed()
         code = sup.stop(policy)  # saves policy.pt (or takes the exit code of one that ended at its budget)
         if code != 0:
             full = no_space_note(run_dir, policy.log)
@@ -479,6 +525,13 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
         return 130
     finally:
         sup.stop_all()
+    return judge(run_dir, cfg, wall, steps, ended, result, threshold, 'suite')
+
+
+def judge(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, wall: float, steps: int, ended: str,
+          result: Optional[dict], threshold: float, engine: str) -> int:
+    """The end of a run under either engine: the plots, summary.json and the last line from the final evaluation
+    (`result`, eval.json's content; None: it failed). Exit 0 only when it reaches the mastery threshold."""
     if not finish_plots(run_dir) or result is None:
         return 1
     reached = curve_reached(run_dir, threshold)
@@ -487,7 +540,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     # episodes still running when the policy stopped
     steps = max(steps, int(result.get('env_steps_trained', 0)))
     summary = {'task': cfg.name, 'variant': cfg.launcher.get('variant'), 'workers': cfg.launcher.get('workers'),
-               'wall_s': round(wall, 1), 'env_steps': steps, 'ended': ended,
+               'engine': engine, 'wall_s': round(wall, 1), 'env_steps': steps, 'ended': ended,
                'eval_success_rate': result['success_rate'], 'eval_episodes': result['episodes'],
                'mastery_threshold': threshold, 'mastered': mastered,
                'curve_steps_to_threshold': reached.env_steps if reached else None}
@@ -525,21 +578,29 @@ def eval_file(task: Optional[str] = None) -> str:
     return 'eval.json' if not task else f'eval-{task}.json'
 
 
-def other_task_overrides(task: str) -> Tuple[List[str], List[str]]:
-    """The --ros-args of an evaluation on another task than the run's: (the sim node's, the policy node's).
-    The sim node runs `task`; for a Mario level the policy node measures that level's completion degree
-    (trl_sim.mario.progress_span), for any other task no progress. ValueError (one line) for an unknown task, or
-    a Mario level whose length is not measured."""
+def progress_of(task: str) -> tuple:
+    """The task-start evaluation's progress measure on `task` (PolicyNodeConfig's progress_extra, _from, _to):
+    a Mario level's completion degree (trl_sim.mario.progress_span), () for any other task. ValueError (one
+    line) for an unknown task, or a Mario level whose length is not measured."""
     from trl_sim.tasks import entry_for
     entry, args = entry_for(task)  # an unknown task lists the known ones
-    sim = ['-p', f'task:={task}']
-    if entry.name == 'mario':
-        from trl_sim.mario import progress_span
-        start, end = progress_span(args['level'])
-        policy = ['-p', 'progress_extra:=x', '-p', f'progress_from:={start!r}', '-p', f'progress_to:={end!r}']
+    if entry.name != 'mario':
+        return ()
+    from trl_sim.mario import progress_span
+    start, end = progress_span(args['level'])
+    return 'x', start, end
+
+
+def other_task_overrides(task: str) -> Tuple[List[str], List[str]]:
+    """The --ros-args of an evaluation on another task than the run's: (the sim node's, the policy node's).
+    The sim node runs `task`; the policy node measures its progress_of(task) and writes eval_file(task)."""
+    progress = progress_of(task)
+    if progress:
+        extra, start, end = progress
+        policy = ['-p', f'progress_extra:={extra}', '-p', f'progress_from:={start!r}', '-p', f'progress_to:={end!r}']
     else:
         policy = ['-p', "progress_extra:=''"]
-    return sim, policy + ['-p', f'eval_file:={eval_file(task)}']
+    return ['-p', f'task:={task}'], policy + ['-p', f'eval_file:={eval_file(task)}']
 
 
 def run_eval(sup: Supervisor, run_dir: pathlib.Path, episodes: int, timeout_s: float = 600.0,
@@ -576,11 +637,14 @@ def run_eval(sup: Supervisor, run_dir: pathlib.Path, episodes: int, timeout_s: f
     return result
 
 
-def evaluate(run: str, episodes: Optional[int] = None, task: Optional[str] = None) -> int:
+def evaluate(run: str, episodes: Optional[int] = None, task: Optional[str] = None, engine: str = 'suite') -> int:
     """`trl eval RUN [--task T]`: the run's policy from the task start of its own task, or of task T (its
-    observations and actions must be the run's: Mario 1-2 for a policy trained on 1-1)."""
+    observations and actions must be the run's: Mario 1-2 for a policy trained on 1-1). `engine`: 'suite' (a
+    policy node in mode eval beside a sim node) or 'embedded' (in this process)."""
+    from trl_tools.embedded import check_engine, evaluate_embedded
     run_dir = pathlib.Path(run)
     try:
+        check_engine(engine)
         if not run_dir.is_dir():
             raise ValueError(f'{run_dir}: no such run folder')
         cfg = launch_plan.read_run_config(run_dir)
@@ -591,18 +655,32 @@ def evaluate(run: str, episodes: Optional[int] = None, task: Optional[str] = Non
                 raise ValueError(f'--task {task}: the run trained on external drivers; --task starts a sim node '
                                  f'of that task, which needs the run\'s own sim nodes (drivers: sim)')
             other_task_overrides(task)
+        check_engine(engine, cfg)
     except ValueError as exc:
         print(f'trl eval: {exc}', file=sys.stderr)
         return 2
+    episodes = int(episodes or cfg.launcher.get('eval_episodes', 50))
+    if engine == 'embedded':
+        try:
+            result = evaluate_embedded(run_dir, cfg, episodes, task)
+        except ValueError as exc:
+            print(f'trl eval: {exc}', file=sys.stderr)
+            return 2
+        return said_eval(cfg, result, task)
     try:
         sup = Supervisor(run_dir, launch_plan.write_session_params(cfg, run_dir))
     except NoSpaceError as exc:
         print(f'trl eval: {exc}', file=sys.stderr)
         return 1
     try:
-        result = run_eval(sup, run_dir, int(episodes or cfg.launcher.get('eval_episodes', 50)), task=task)
+        result = run_eval(sup, run_dir, episodes, task=task)
     finally:
         sup.stop_all()
+    return said_eval(cfg, result, task)
+
+
+def said_eval(cfg: launch_plan.TaskConfig, result: Optional[dict], task: Optional[str]) -> int:
+    """The line `trl eval` prints about an evaluation (None: it failed, exit 1)."""
     if result is None:
         return 1
     trained_on = f' (a policy trained on {cfg.name})' if task else ''

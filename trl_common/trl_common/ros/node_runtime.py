@@ -11,6 +11,7 @@ import rclpy
 from rclpy.executors import ExternalShutdownException, MultiThreadedExecutor, SingleThreadedExecutor
 
 from trl_common.early_stop import STOP_SIGNALS
+from trl_common.typed_params import coerce, field_docs
 
 
 def spin_until_stopped(node, slice_s: float = 0.1, threads: int = 1) -> None:
@@ -189,54 +190,6 @@ def _spin_until(node, stop: threading.Event) -> None:
             pass
 
 
-def field_docs(cls) -> dict:
-    """The docstrings under a dataclass's fields (a string literal on the line after `x: int = 1`), by field name:
-    the typed configs document each value once, and the nodes reuse that text as the ROS parameter description."""
-    import ast
-    import dataclasses
-    import inspect
-    import textwrap
-    docs = {}
-    for klass in reversed(cls.__mro__):  # fields a config inherits (DriverTimeoutParameters) are documented there
-        if not dataclasses.is_dataclass(klass):
-            continue
-        body = ast.parse(textwrap.dedent(inspect.getsource(klass))).body[0].body
-        for node, nxt in zip(body, body[1:]):
-            if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(nxt, ast.Expr) \
-                    and isinstance(getattr(nxt, 'value', None), ast.Constant) and isinstance(nxt.value.value, str):
-                docs[node.target.id] = ' '.join(nxt.value.value.split())
-    return docs
-
-
-def _coerce(name: str, value, default):
-    """A parameter value in the type of the field's default (ROS YAML gives 1 for 1.0, for instance)."""
-    kind = type(default)
-    try:
-        if isinstance(default, bool):
-            if not isinstance(value, bool):
-                raise TypeError
-            return value
-        if isinstance(default, (int, float)):
-            if isinstance(value, bool) or not isinstance(value, (int, float)):
-                raise TypeError
-            if kind is int and float(value) != int(value):
-                raise TypeError
-            return kind(value)
-        if isinstance(default, str):
-            if not isinstance(value, str):
-                raise TypeError
-            return value
-        if isinstance(default, list):
-            if value is None:
-                return []
-            return list(value)
-    except (TypeError, ValueError, OverflowError):
-        pass
-    else:
-        return value
-    raise ValueError(f'parameter {name} = {value!r}: must be {kind.__name__} (like the default {default!r})')
-
-
 def declare_config(node, cls, prefix: str = '', descriptions: dict = None, skip=(), defaults=None):
     """Declare every field of the dataclass `cls` as a ROS parameter `<prefix><field>` (described by
     `descriptions` or the field's docstring), read them back, and return `cls(**values)`. Numbers are typed
@@ -263,7 +216,7 @@ def declare_config(node, cls, prefix: str = '', descriptions: dict = None, skip=
             declared = node.declare_parameter(name, kind, desc).value
         else:
             declared = node.declare_parameter(name, default, desc).value
-        values[field.name] = _coerce(name, declared, default)
+        values[field.name] = coerce(name, declared, default)
     return dataclasses.replace(defaults, **values)
 
 

@@ -30,7 +30,8 @@ from trl_learning.ros.workers import SimServiceEnv, WorkerLink, check_drivers, w
 from trl_learning.policy_run import PolicyRun, evaluate_checkpoint
 from trl_learning.task_start_eval import CURVE_FILE, TaskStartCurve
 from trl_learning.trl_config import TRLConfig
-from trl_common.ros.node_runtime import declare_checked, declare_config, field_docs, run_working_node
+from trl_common.ros.node_runtime import declare_checked, declare_config, run_working_node
+from trl_common.typed_params import field_docs
 from trl_common.ros.task_spec import receive_task_spec
 
 

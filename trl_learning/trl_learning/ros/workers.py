@@ -23,17 +23,16 @@ from trl_common.ros.service_link import ServiceError, ServiceLink, new_request_i
 from trl_common.task_types import Step, TaskState
 from trl_learning.endpoints import Endpoints  # noqa: F401 (re-exported: the workers' endpoints)
 from trl_learning.a3c import EpisodeHook, EpisodeOutcome
+from trl_learning.start_tickets import TASK_START, StartTicket
 
 
 class WorkerLink(ServiceLink):
-    """A worker process's ServiceLink: named after the worker, timeouts from its Endpoints, and the phase of each
-    start ticket it was given (for ReportOutcome)."""
+    """A worker process's ServiceLink: named after the worker, timeouts from its Endpoints, and the batch
+    steppers its lanes share."""
 
     def __init__(self, worker_id: int, endpoints: Endpoints, node_name: str = ''):
         super().__init__(node_name or f'policy_worker{worker_id}', endpoints.timeout_s, endpoints.retry_after_s)
         self.worker_id, self.endpoints = worker_id, endpoints
-        self.phase_of: Dict[int, int] = {}  # start_id -> phase_index of the ticket (for ReportOutcome)
-        self.limit_of: Dict[int, int] = {}  # start_id -> the ticket's max_steps (0: the task's), until it begins
         self.steppers: Dict[str, BatchStepper] = {}  # sim node -> the stepper its lanes share
 
     def stepper(self, node_prefix: str) -> 'BatchStepper':
@@ -232,28 +231,21 @@ def batch_lanes(worker_link: ServiceLink, endpoints: Endpoints, workers: int, gr
 
 @dataclasses.dataclass
 class CurriculumStartSource:
-    """Start states from the curriculum node; (0, None) = the task start when there is no curriculum."""
+    """Start tickets from the curriculum node (SampleStart); the task start when there is no curriculum."""
 
     endpoints: Endpoints
 
-    def sample(self, rng):
+    def sample(self, rng) -> StartTicket:
         if not self.endpoints.curriculum:
-            return 0, None
+            return TASK_START
         from trl_msgs.srv import SampleStart
         worker_link = link()
         request = SampleStart.Request(worker_id=str(worker_link.worker_id))
         while True:  # no start yet (before phase 1) or the curriculum failed: wait, keep asking
             r = worker_link.call(SampleStart, f'{self.endpoints.curriculum}/sample_start', request)
             if r.success:
-                worker_link.phase_of[int(r.start_id)] = int(r.phase_index)
-                if r.max_steps:
-                    worker_link.limit_of[int(r.start_id)] = int(r.max_steps)
-                return int(r.start_id), r.state
+                return StartTicket(int(r.start_id), r.state, int(r.phase_index), int(r.max_steps))
             time.sleep(self.endpoints.sample_retry_s)
-
-    def step_limit(self, start_id: int) -> int:
-        """The ticket's own step limit (SampleStart's max_steps: a candidate being measured), 0 = the task's."""
-        return link().limit_of.pop(start_id, 0) if self.endpoints.curriculum else 0
 
 
 class ServiceHints:
@@ -302,9 +294,7 @@ class OutcomeHook(EpisodeHook):
         from trl_msgs.msg import LabelledEpisode
         from trl_msgs.srv import ReportOutcome, SubmitEpisodes
         from trl_common.ros.convert import observation_msg
-        worker_link = link()
-        phase = worker_link.phase_of.pop(outcome.start_id, 0)
-        outcome.phase_index = phase  # travels with the outcome to the policy node's statistics
+        worker_link, phase = link(), outcome.phase_index  # the ticket's
         # neither answer changes what the worker does next: send both without waiting
         worker_link.send(ReportOutcome, f'{self.endpoints.curriculum}/report_outcome',
                          ReportOutcome.Request(start_id=outcome.start_id, phase_index=phase,

@@ -1,0 +1,28 @@
+"""What an A3C worker is told about the start of its next episode, and the source that tells it (no rclpy).
+
+A `StartTicket` is one start handed out: the curriculum's (trl_learning.curriculum_service), the task start, a
+demonstration's state. The worker begins its episode from `state`, truncates it at `max_steps` when that is set
+(a candidate being measured, Alg. 2), and its outcome carries `start_id` and `phase_index` back to whoever
+counts it. Both engines hand the same tickets to the same workers: the node suite over SampleStart
+(trl_learning.ros.workers), the embedded engine over a pipe (trl_learning.local_links).
+"""
+import dataclasses
+from typing import Any, Protocol
+
+import numpy as np
+
+
+@dataclasses.dataclass(frozen=True)
+class StartTicket:
+    start_id: int          # 0: no ticket to report (the task start without a curriculum)
+    state: Any = None      # what the environment's reset_to takes; None: the task start
+    phase_index: int = 0   # the curriculum phase the episode counts for (0: none)
+    max_steps: int = 0     # the episode's own step limit; 0: the task's alone
+
+
+TASK_START = StartTicket(0)
+
+
+class StartSource(Protocol):
+    def sample(self, rng: np.random.Generator) -> StartTicket:
+        """The next episode's start (a worker's own generator, for sources that draw)."""
