@@ -41,7 +41,7 @@ def _cell(values, spec):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(1200)  # four trainings through the node suite: minutes, more under load
+@pytest.mark.timeout(1200)  # four trainings (the embedded engine, a new experiment's default): minutes under load
 def test_an_experiment_writes_every_file_its_table_agrees_with_the_run_folders_and_it_resumes(tmp_path):
     out = _trl('experiment', 'ablation', '--tasks', CONFIG, '--seeds', 2, '--variants', 'trl', 'plain_a3c',
                '--budget-steps', 1200, '--results', tmp_path)
@@ -66,6 +66,7 @@ def test_an_experiment_writes_every_file_its_table_agrees_with_the_run_folders_a
         assert mine['exit_code'] == (0 if mine['final_success'] >= 0.8 else 1)  # the final evaluation judges
         assert row['experiment'] == 'ablation' and row['task'] == 'maze5'
         ran = json.loads((run / 'summary.json').read_text())
+        assert row['engine'] == ran['engine'] == plan['engine'] == 'embedded'  # a new experiment's default
         assert int(ran['env_steps']) >= 400  # evaluated at least once
         # the policy's own count, not the last finished episode's: a run stopped by its budget trained all of it
         assert ran['env_steps'] == json.loads((run / 'eval.json').read_text())['env_steps_trained']

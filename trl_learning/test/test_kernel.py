@@ -153,3 +153,32 @@ def test_the_detector_passes_sigma_on():
     det = RevisitDetector(window=2, sigma=4.0)
     det.observe(np.array([0.0]))
     assert det.observe(np.array([0.5])) is True
+
+
+def _rho_as_written(frames, vec, window, sigma, delta):
+    """Eq. 2 straight from its definition: max over the d most recent frames of Eq. 1."""
+    recent = frames[-window:]
+    return max((kernel(vec, f, sigma, delta) for f in recent), default=0.0)
+
+
+@pytest.mark.parametrize('scale,delta,sigma', [(1.0, 0.0, 1.0),   # the fast path: values in [0, 1]
+                                               (1.0, 0.0, 3.0),
+                                               (3.0, 0.0, 1.0),   # width 3: the clip bites, kernel_matrix
+                                               (1.0, 0.05, 1.0)])  # delta > 0: kernel_matrix
+def test_the_detectors_rho_is_eq_2_as_written_over_a_wrapping_window(scale, delta, sigma):
+    """The ring buffer and the squared-distance path give Eq. 2's rho (to rounding), the window wrapping around
+    several times; revisits (a frame seen 2 steps ago) and far frames both occur."""
+    rng = np.random.default_rng(3)
+    base = rng.random((6, 12)) * scale
+    detector = RevisitDetector(window=4, sigma=sigma, delta=delta, threshold=0.9)
+    seen, revisits = [], 0
+    for t in range(40):
+        vec = base[t % 2] if t % 5 else rng.random(12) * scale
+        expected = _rho_as_written(seen, vec, 4, sigma, delta)
+        assert detector.rho(vec) == pytest.approx(expected, rel=1e-9, abs=1e-12)
+        assert detector.observe(vec) == (expected > 0.9)
+        revisits += expected > 0.9
+        seen.append(vec)
+    assert 10 < revisits < 40
+    detector.reset()
+    assert detector.rho(base[0]) == 0.0

@@ -123,7 +123,7 @@ def _fake_mario_training(calls):
     """Stands in for trl train: writes a finished run folder (config, curve, summary, eval.json, a checkpoint)."""
     from trl_tools import launch_plan
 
-    def train(config, workers=None, envs=None, run_dir=None):
+    def train(config, workers=None, envs=None, run_dir=None, engine='suite'):
         calls.append(('train', run_dir))
         run = pathlib.Path(run_dir)
         cfg = launch_plan.resolve(launch_plan.task_config(config), run)
@@ -145,7 +145,7 @@ def test_mario_table_evaluates_each_policy_on_the_other_levels_and_a_stop_there_
     calls = []
     progress = {'mario1-2': 0.05, 'mario1-3': 0.125}
 
-    def evaluate(run, episodes, task):
+    def evaluate(run, episodes, task, engine='suite'):
         calls.append(('eval', task))
         if task == 'mario1-3' and sum(1 for c in calls if c == ('eval', 'mario1-3')) == 1:
             raise KeyboardInterrupt
@@ -158,7 +158,7 @@ def test_mario_table_evaluates_each_policy_on_the_other_levels_and_a_stop_there_
     assert experiment.run(plan, results, _fake_mario_training(calls), say=lambda line: None,
                           eval_fn=evaluate) == 130
     assert not (results / 'runs.csv').exists() and [c[0] for c in calls] == ['train', 'eval', 'eval']
-    failing = lambda run, episodes, task: calls.append(('failed', task)) or 1  # noqa: E731 (a node that died)
+    failing = lambda run, episodes, task, engine: calls.append(('failed', task)) or 1  # noqa: E731 (a node that died)
     assert experiment.run(plan, results, _fake_mario_training(calls), say=lambda line: None, eval_fn=failing) == 0
     assert calls[3:] == [('failed', 'mario1-3')]  # trained once; 1-3 tried again, failed, the run counted
     assert experiment.run(plan, results, _fake_mario_training(calls), say=lambda line: None, eval_fn=evaluate) == 0

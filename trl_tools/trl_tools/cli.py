@@ -76,7 +76,7 @@ def _train(args) -> int:
 def _experiment(args) -> int:
     from trl_tools import experiment
     return experiment.experiment(args.name, args.seeds, args.tasks, args.budget_steps, args.variants, args.resume,
-                                 args.workers, args.envs_per_worker, args.max_minutes, args.results)
+                                 args.workers, args.envs_per_worker, args.max_minutes, args.results, args.engine)
 
 
 def _record(kind):
@@ -171,6 +171,8 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument('--resume', metavar='RESULTS', help='go on with the experiment in this folder; finished runs '
                    'are kept')
     x.add_argument('--results', default='results', help='folder for new experiments (default: results)')
+    x.add_argument('--engine', help='embedded (a new experiment\'s default: the runs at in-process speed) or suite '
+                   '(every run through the node suite); a resumed experiment keeps its own unless given')
     x.set_defaults(func=_experiment)
     e = sub.add_parser('eval', help='run a trained policy from the task start and print its success rate')
     e.add_argument('run', help='the run folder of trl train')

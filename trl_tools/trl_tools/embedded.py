@@ -34,14 +34,14 @@ ENGINES = ('suite', 'embedded')
 too) or 'embedded' (the same cores in one process tree, simulated tasks only)."""
 
 
-def check_engine(engine: str, cfg: Optional[launch_plan.TaskConfig] = None, record: bool = False) -> None:
+def check_engine(engine: str, external: bool = False, record: bool = False) -> None:
     """ValueError in one line for an engine that is not one of ENGINES, or the embedded engine asked for what only
     the suite does (external drivers, a bag of the run's topics)."""
     if engine not in ENGINES:
         raise ValueError(f'--engine {engine}: one of {", ".join(ENGINES)}')
     if engine != 'embedded':
         return
-    if cfg is not None and launch_plan.external(cfg):
+    if external:
         raise ValueError('--engine embedded --drivers external: the embedded engine runs simulated tasks only; '
                          'robot drivers need the node suite (--engine suite)')
     if record:

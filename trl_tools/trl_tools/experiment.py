@@ -150,6 +150,9 @@ class Plan:
     workers: Optional[int] = None
     envs_per_worker: Optional[int] = None
     max_minutes: Optional[float] = None
+    # how its runs run (trl_tools.embedded.ENGINES): a new experiment's default is the embedded engine; a plan
+    # written before plans named it ran through the suite
+    engine: str = 'suite'
 
     def runs(self):
         for task in self.tasks:
@@ -355,7 +358,8 @@ def extend_plan(plan: Plan, seeds: Optional[int], variants: Optional[List[str]],
                                max_minutes=plan.max_minutes if max_minutes is None else float(max_minutes))
 
 
-def transfer_evaluations(exp: Experiment, run_dir: pathlib.Path, eval_fn: Callable, say=print) -> int:
+def transfer_evaluations(exp: Experiment, run_dir: pathlib.Path, eval_fn: Callable, say=print,
+                         engine: str = 'suite') -> int:
     """The run's policy on each of the experiment's transfer tasks (eval-<task>.json), those it lacks. Returns
     130 on Ctrl-C; a failed evaluation is said and left out (the report shows it missing)."""
     from trl_tools.train import eval_file
@@ -367,7 +371,7 @@ def transfer_evaluations(exp: Experiment, run_dir: pathlib.Path, eval_fn: Callab
             continue
         say(f'trl experiment: {run_dir.name}: evaluating its policy on {other}')
         try:
-            code = eval_fn(str(run_dir), None, other)
+            code = eval_fn(str(run_dir), None, other, engine)
         except KeyboardInterrupt:
             return 130
         if code != 0:
@@ -395,7 +399,7 @@ def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, 
         run_dir = results / name
         if (report.task_name(task), variant, seed) in done:
             say(f'trl experiment: {name}: finished already (runs.csv), kept')
-            if transfer_evaluations(exp, run_dir, eval_fn, say):  # one that failed before is tried again
+            if transfer_evaluations(exp, run_dir, eval_fn, say, plan.engine):  # one that failed before: again
                 say(f'trl experiment: stopped in {name}\'s evaluations (resume with --resume {results})')
                 return 130
             continue
@@ -410,14 +414,15 @@ def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, 
                                              sort_keys=False, width=1 << 20))
             say(f'trl experiment: run {i + 1} of {len(list(plan.runs()))}: {name}')
             t0 = time.monotonic()
-            code = train_fn(str(config), workers=plan.workers, envs=plan.envs_per_worker, run_dir=str(run_dir))
+            code = train_fn(str(config), workers=plan.workers, envs=plan.envs_per_worker, run_dir=str(run_dir),
+                            engine=plan.engine)
             if code in (2, 130):
                 say(f'trl experiment: {name}: trl train exited {code}; stopped (resume with --resume {results})')
                 return code
             _write_json(run_dir / 'experiment_run.json', {'exit_code': code, 'wall_s': round(time.monotonic() - t0, 1),
                                                           'experiment': plan.experiment, 'task': report.task_name(task),
-                                                          'variant': variant, 'seed': seed})
-        code = transfer_evaluations(exp, run_dir, eval_fn, say)
+                                                          'variant': variant, 'seed': seed, 'engine': plan.engine})
+        code = transfer_evaluations(exp, run_dir, eval_fn, say, plan.engine)
         if code:
             say(f'trl experiment: {name}: stopped in its evaluations (resume with --resume {results}: they are '
                 f'made again, the training is kept)')
@@ -429,9 +434,13 @@ def run(plan: Plan, results: pathlib.Path, train_fn: Optional[Callable] = None, 
 
 
 def experiment(name: Optional[str], seeds=None, tasks=None, budget_steps=None, variants=None, resume=None,
-               workers=None, envs=None, max_minutes=None, results_root=RESULTS_ROOT) -> int:
-    """The CLI's entry: a new experiment in results/<name>, or the resume of one (its plan kept)."""
+               workers=None, envs=None, max_minutes=None, results_root=RESULTS_ROOT, engine=None) -> int:
+    """The CLI's entry: a new experiment in results/<name>, or the resume of one (its plan kept). `engine`: a new
+    experiment's (default embedded); a resumed one keeps its plan's unless given."""
+    from trl_tools.embedded import check_engine
     try:
+        if engine is not None:
+            check_engine(engine)
         if resume:
             results = pathlib.Path(resume)
             plan = read_plan(results)
@@ -442,10 +451,13 @@ def experiment(name: Optional[str], seeds=None, tasks=None, budget_steps=None, v
                                  f'environments per worker (experiment.json); runs with others would not be '
                                  f'comparable (--max-minutes may change: the time cap of the runs still to make)')
             plan = extend_plan(plan, seeds, variants, max_minutes)
+            if engine is not None:  # the engine changes the speed, not the run: runs stay comparable
+                plan = dataclasses.replace(plan, engine=engine)
         else:
             if not name:
                 raise ValueError(f"which experiment? one of {', '.join(EXPERIMENTS)}")
-            plan = make_plan(name, seeds, tasks, budget_steps, variants, workers, envs, max_minutes)
+            plan = dataclasses.replace(make_plan(name, seeds, tasks, budget_steps, variants, workers, envs, max_minutes),
+                                       engine=engine or 'embedded')
             results = pathlib.Path(results_root) / name
             if (results / 'experiment.json').exists():
                 raise ValueError(f'{results}: holds an experiment already; --resume {results} goes on with it, or '

@@ -25,7 +25,8 @@ from typing import Dict, List, Optional
 import numpy as np
 
 RUN_FIELDS = ['experiment', 'task', 'variant', 'seed', 'steps_to_80', 'final_success', 'wall_s', 'env_steps',
-              'mastery_threshold', 'exit_code', 'ended']
+              'mastery_threshold', 'exit_code', 'ended', 'engine']
+OLD_ENGINE = 'suite'  # the engine of runs made before runs.csv and summary.json named it: the node suite's
 
 
 def task_name(task: str) -> str:
@@ -66,7 +67,8 @@ def run_row(run_dir: pathlib.Path) -> Dict:
             'seed': int(meta['seed']), 'steps_to_80': '' if reached is None else reached,
             'final_success': round(float(summary['eval_success_rate']), 4) if 'eval_success_rate' in summary else '',
             'wall_s': meta['wall_s'], 'env_steps': int(metrics_steps), 'mastery_threshold': threshold,
-            'exit_code': meta['exit_code'], 'ended': summary.get('ended', 'no final evaluation (see the run log)')}
+            'exit_code': meta['exit_code'], 'ended': summary.get('ended', 'no final evaluation (see the run log)'),
+            'engine': summary.get('engine') or meta.get('engine') or OLD_ENGINE}
 
 
 def _threshold(run_dir: pathlib.Path) -> float:
@@ -84,8 +86,21 @@ def read_runs(results: pathlib.Path) -> List[Dict]:
 
 
 def append_run(results: pathlib.Path, row: Dict) -> None:
+    """One row more in runs.csv; a file of an older header (before the engine column) is rewritten first, its
+    rows' engine the node suite's."""
     path = results / 'runs.csv'
     new = not path.exists() or path.stat().st_size == 0
+    if not new:
+        with open(path, newline='') as f:
+            header, old = next(csv.reader(f), []), None
+        if header != RUN_FIELDS:
+            with open(path, newline='') as f:
+                old = list(csv.DictReader(f))
+            with open(path, 'w', newline='') as f:
+                writer = csv.DictWriter(f, RUN_FIELDS)
+                writer.writeheader()
+                writer.writerows({**{k: r.get(k, '') for k in RUN_FIELDS}, 'engine': r.get('engine') or OLD_ENGINE}
+                                 for r in old)
     with open(path, 'a', newline='') as f:
         writer = csv.DictWriter(f, RUN_FIELDS)
         if new:
@@ -110,8 +125,9 @@ def summary_table(rows: List[Dict]) -> List[Dict]:
         groups.setdefault((r['task'], r['variant']), []).append(r)
     table = []
     for (task, variant), rs in groups.items():
+        engines = ', '.join(dict.fromkeys(r.get('engine') or OLD_ENGINE for r in rs))
         steps, final, wall = _numbers(rs, 'steps_to_80'), _numbers(rs, 'final_success'), _numbers(rs, 'wall_s')
-        table.append({'task': task, 'variant': variant, 'seeds': len(rs), 'reached': len(steps),
+        table.append({'task': task, 'variant': variant, 'engine': engines, 'seeds': len(rs), 'reached': len(steps),
                       'steps_to_80': (float(np.mean(steps)), float(np.std(steps))) if steps else None,
                       'final_success': (float(np.mean(final)), float(np.std(final))) if final else None,
                       'wall_s': (float(np.mean(wall)), float(np.std(wall))) if wall else None})
@@ -125,13 +141,13 @@ def write_summary(results: pathlib.Path, rows: List[Dict]) -> pathlib.Path:
              'Mean +- std over seeds (std over the seeds that have the value); steps to 80 %: env steps to the '
              'first task-start evaluation at or above the mastery threshold, over the seeds that reached it. '
              'Made from runs.csv by trl_tools.experiment_report.', '',
-             '| task | variant | seeds | reached 80 % | env steps to 80 % | final task-start success | wall s |',
-             '| --- | --- | --- | --- | --- | --- | --- |']
+             '| task | variant | engine | seeds | reached 80 % | env steps to 80 % | final task-start success | wall s |',
+             '| --- | --- | --- | --- | --- | --- | --- | --- |']
 
     def fmt(pair, spec):
         return '-' if pair is None else f'{pair[0]:{spec}} +- {pair[1]:{spec}}'
     for t in summary_table(rows):
-        lines.append(f'| {t["task"]} | {t["variant"]} | {t["seeds"]} | {t["reached"]}/{t["seeds"]} | '
+        lines.append(f'| {t["task"]} | {t["variant"]} | {t["engine"]} | {t["seeds"]} | {t["reached"]}/{t["seeds"]} | '
                      f'{fmt(t["steps_to_80"], ",.0f")} | {fmt(t["final_success"], ".2f")} | '
                      f'{fmt(t["wall_s"], ".0f")} |')
     path = results / 'summary.md'

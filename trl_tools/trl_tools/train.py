@@ -437,8 +437,8 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     try:  # before the run folder is made: a refused start leaves nothing behind
         check_engine(engine, record=record)
         if engine == 'embedded':
-            check_engine(engine, launch_plan.read_run_config(pathlib.Path(resume)) if resume else
-                         launch_plan.resolve(launch_plan.task_config(task), pathlib.Path('.'), drivers=drivers))
+            saved = launch_plan.read_run_config(pathlib.Path(resume)) if resume else launch_plan.task_config(task)
+            check_engine(engine, external=(drivers or saved.launcher.get('drivers', 'sim')) == 'external')
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
@@ -655,7 +655,7 @@ def evaluate(run: str, episodes: Optional[int] = None, task: Optional[str] = Non
                 raise ValueError(f'--task {task}: the run trained on external drivers; --task starts a sim node '
                                  f'of that task, which needs the run\'s own sim nodes (drivers: sim)')
             other_task_overrides(task)
-        check_engine(engine, cfg)
+        check_engine(engine, external=launch_plan.external(cfg))
     except ValueError as exc:
         print(f'trl eval: {exc}', file=sys.stderr)
         return 2
