@@ -30,7 +30,7 @@ REPO = pathlib.Path(__file__).resolve().parents[1]
 
 
 def bare_rate(task: str, envs: int, steps: int) -> float:
-    from trl_learning.a3c import A3C, A3CConfig
+    from trl_learning.a3c import A3C
     from trl_learning.networks import encode_observation
     from trl_tools.embedded import LocalEnv, make_tasks, read_configs
     from trl_tools.launch_plan import resolve, session_config, task_config

@@ -456,8 +456,8 @@ def experiment(name: Optional[str], seeds=None, tasks=None, budget_steps=None, v
         else:
             if not name:
                 raise ValueError(f"which experiment? one of {', '.join(EXPERIMENTS)}")
-            plan = dataclasses.replace(make_plan(name, seeds, tasks, budget_steps, variants, workers, envs, max_minutes),
-                                       engine=engine or 'embedded')
+            plan = make_plan(name, seeds, tasks, budget_steps, variants, workers, envs, max_minutes)
+            plan = dataclasses.replace(plan, engine=engine or 'embedded')
             results = pathlib.Path(results_root) / name
             if (results / 'experiment.json').exists():
                 raise ValueError(f'{results}: holds an experiment already; --resume {results} goes on with it, or '

@@ -141,13 +141,15 @@ def write_summary(results: pathlib.Path, rows: List[Dict]) -> pathlib.Path:
              'Mean +- std over seeds (std over the seeds that have the value); steps to 80 %: env steps to the '
              'first task-start evaluation at or above the mastery threshold, over the seeds that reached it. '
              'Made from runs.csv by trl_tools.experiment_report.', '',
-             '| task | variant | engine | seeds | reached 80 % | env steps to 80 % | final task-start success | wall s |',
+             '| task | variant | engine | seeds | reached 80 % | env steps to 80 % | final task-start success '
+             '| wall s |',
              '| --- | --- | --- | --- | --- | --- | --- | --- |']
 
     def fmt(pair, spec):
         return '-' if pair is None else f'{pair[0]:{spec}} +- {pair[1]:{spec}}'
     for t in summary_table(rows):
-        lines.append(f'| {t["task"]} | {t["variant"]} | {t["engine"]} | {t["seeds"]} | {t["reached"]}/{t["seeds"]} | '
+        lines.append(f'| {t["task"]} | {t["variant"]} | {t["engine"]} | {t["seeds"]} | '
+                     f'{t["reached"]}/{t["seeds"]} | '
                      f'{fmt(t["steps_to_80"], ",.0f")} | {fmt(t["final_success"], ".2f")} | '
                      f'{fmt(t["wall_s"], ".0f")} |')
     path = results / 'summary.md'
