@@ -5,7 +5,8 @@ import json
 
 import pytest
 
-from trl_learning.curriculum_files import RESUME_FORMAT, RunLog, read_resume, resume_point, resume_to_dict
+from trl_learning.curriculum_files import (PHASE_COLUMNS, RESUME_FORMAT, RunLog, read_resume, resume_point,
+                                           resume_to_dict)
 from trl_learning.curriculum_service import CurriculumService
 from trl_learning.driver_env import DriverCurriculumEnv, TaskDriver
 from trl_learning.trl_loop import PhaseRecord, PhaseStart, ResumePoint
@@ -80,6 +81,18 @@ def test_phase_rows_the_eta_gauge_and_nothing_without_a_folder(tmp_path):
     # the goal is 6 rows from the start (0, 3); (5, 3) is 5: one sixth of the way
     assert log.progress == pytest.approx(1 / 6)
     RunLog(None).phase(PhaseRecord(1, 'goal', 1, 0, 1, True, 1, 0, 0))  # writes nothing, raises nothing
+
+
+def test_a_phase_row_carries_its_env_steps_and_an_older_file_gets_the_new_columns(tmp_path):
+    """phases.csv of a run made before the env-step columns (a resume of it): rewritten under the new header
+    first, the old rows' new columns empty, so that every row has every column."""
+    old = PHASE_COLUMNS[:-2]
+    (tmp_path / 'phases.csv').write_text(','.join(old) + '\n' + '1.0,1,goal,20,0,24,1,,0,0,0\n')
+    RunLog(tmp_path).phase(PhaseRecord(2, 'extension', 14, 10, 21, True, 14, 0, 0), (51_000, 430_000))
+    rows = list(csv.DictReader(open(tmp_path / 'phases.csv')))
+    assert list(rows[0]) == PHASE_COLUMNS
+    assert [(r['phase_index'], r['train_env_steps'], r['measure_env_steps']) for r in rows] == \
+        [('1', '', ''), ('2', '51000', '430000')]
 
 
 def test_status_is_written_on_a_change_and_at_most_once_a_second_otherwise(tmp_path):

@@ -203,7 +203,8 @@ def test_success_rate_counts_the_first_m_outcomes_of_the_candidate():
             pass  # the fifth comes after the measurement ended: stale
     t.join(5)
     assert out['rate'] == 0.5
-    assert service.status().message == 'extending P_0: 1 candidate measured, the last SuccessRate 0.50'
+    assert service.status().message == ('extending P_0: 1 candidate measured, the last SuccessRate 0.50; env steps '
+                                        'measuring 0, training 0')
 
 
 def test_close_wakes_a_waiting_loop():
@@ -265,7 +266,8 @@ def test_a_resumed_extension_counts_on_from_its_saved_candidates():
     ticket = service.sample()
     service.report(ticket.start_id, ticket.phase_index, True)
     t.join(5)
-    assert service.status().message == 'extending P_2: 64 candidates measured, the last SuccessRate 1.00'
+    assert service.status().message == ('extending P_2: 64 candidates measured, the last SuccessRate 1.00; env steps '
+                                        'measuring 0, training 0')
 
 
 def test_a_finished_curriculum_resumes_with_nothing_to_extend():
@@ -357,3 +359,41 @@ def test_only_a_candidates_tickets_carry_the_candidate_step_limit(limit):
 def test_a_negative_candidate_step_limit_is_refused():
     with pytest.raises(ValueError, match="candidate_max_steps = -1: must be >= 0"):
         CurriculumService(0.8, candidate_max_steps=-1)
+
+
+def test_every_reported_env_step_is_accounted_to_its_phase_as_training_or_measuring():
+    """Issue 28's accounting: P_1's episodes are phase 1's training; while P_1 is extended, the candidate's m
+    episodes are phase 2's measuring and the idle starts trained meanwhile phase 2's training; a stale report
+    (an episode that ran on after its set was replaced) still spent its steps; a report refused as never handed
+    out or as a replay spent none. The sum over phases is every step reported."""
+    service = CurriculumService(mastery_threshold=0.5, phase_episode_budget=3)
+    spent = 0
+    phase = threading.Thread(daemon=True, target=lambda: service.train_phase(['a']))
+    phase.start()
+    service.wait_until(lambda s: s.state == 'training', 5)
+    late = service.sample()  # begun in phase 1, reported after its set was replaced
+    for steps in (5, 7, 9):
+        ticket = service.sample()
+        service.report(ticket.start_id, ticket.phase_index, False, steps)
+        spent += steps
+    phase.join(5)
+    assert service.env_steps(1) == (21, 0)
+    with pytest.raises(ValueError, match='stale'):
+        service.report(late.start_id, late.phase_index, True, 11)
+    spent += 11
+    measured = threading.Thread(daemon=True, target=lambda: service.success_rate('cand', 2))
+    measured.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    tickets = [service.sample() for _ in range(3)]  # 2 of the candidate, then an idle start of P_1
+    assert [t.state for t in tickets] == ['cand', 'cand', 'a'] and {t.phase_index for t in tickets} == {2}
+    with pytest.raises(ValueError, match='stale'):
+        service.report(tickets[2].start_id, 2, True, 4)  # idle: acknowledged, not counted, spent
+    for t, steps in zip(tickets[:2], (30, 40)):
+        service.report(t.start_id, t.phase_index, True, steps)
+    measured.join(5)
+    with pytest.raises(ValueError, match='never handed out'):
+        service.report(tickets[0].start_id + 50, 2, True, 1000)
+    spent += 4 + 30 + 40
+    assert service.env_steps(1) == (21 + 11, 0) and service.env_steps(2) == (4, 70)
+    assert sum(sum(service.env_steps(i)) for i in range(4)) == spent
+    assert 'env steps measuring 70, training 4' in service.status().message

@@ -26,8 +26,11 @@ from trl_learning.phase_administrator import ExtensionProgress
 from trl_learning.trl_loop import ResumePoint
 
 RESUME_FORMAT = 'trl-curriculum-resume/1'
+# train_env_steps / measure_env_steps: env steps of the episodes reported for the phase's tickets: its training
+# (and the idle starts trained while its extension ran) / its extension's SuccessRate episodes (Alg. 2), since this
+# start of the curriculum (CurriculumService.env_steps)
 PHASE_COLUMNS = ['wall_time', 'phase_index', 'source', 'size', 'step_size', 'iterations', 'mastered',
-                 'extension_status', 'candidates', 'too_hard', 'too_easy']
+                 'extension_status', 'candidates', 'too_hard', 'too_easy', 'train_env_steps', 'measure_env_steps']
 
 
 def resume_to_dict(point: ResumePoint, status: str = 'training') -> dict:
@@ -120,11 +123,21 @@ class RunLog:
             return True
 
     def _append(self, name: str, header: List[str], rows) -> None:
+        """Rows appended under `header`; a file of an older header (a run resumed from before a column was added)
+        is first rewritten under the new one, the new columns empty in its rows."""
         if self.run_dir is None:
             return
         path = self.run_dir / name
         with self._lock:
             new = not path.exists()
+            if not new:
+                with open(path, newline='') as f:
+                    old = list(csv.reader(f))
+                if old and old[0] != header and set(old[0]) <= set(header):
+                    index = {column: k for k, column in enumerate(old[0])}
+                    with open(path, 'w', newline='') as f:
+                        csv.writer(f).writerows([header] + [[row[index[c]] if c in index and index[c] < len(row)
+                                                             else '' for c in header] for row in old[1:]])
             with open(path, 'a', newline='') as f:
                 writer = csv.writer(f)
                 if new:
@@ -139,13 +152,14 @@ class RunLog:
                      [[start.index, start.source, i] + [f'{v:.6g}' for v in env.state_vector(s)]
                       for i, s in enumerate(start.states)])
 
-    def phase(self, record) -> None:
-        """phases.csv's row of a PhaseRecord."""
+    def phase(self, record, env_steps=(0, 0)) -> None:
+        """phases.csv's row of a PhaseRecord; `env_steps`: (training, measuring) of its tickets."""
         ext = record.extension
         self._append('phases.csv', PHASE_COLUMNS,
                      [[f'{time.time():.3f}', record.index, record.source, record.size, record.step_size,
                        record.iterations, int(record.mastered), ext.status if ext else '',
-                       ext.candidates if ext else 0, ext.too_hard if ext else 0, ext.too_easy if ext else 0]])
+                       ext.candidates if ext else 0, ext.too_hard if ext else 0, ext.too_easy if ext else 0,
+                       *env_steps]])
 
     def resume(self, point: ResumePoint, status: str = 'training') -> None:
         """curriculum.json (atomic)."""

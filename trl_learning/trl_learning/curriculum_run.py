@@ -45,9 +45,11 @@ def run_to_the_end(env, service: CurriculumService, trl: TRLConfig, run_log: Run
                 service.announce(start.step_size, start.keyframe_jumps, start.keyframes_left)
 
             def on_phase(record):
-                run_log.phase(record)
+                training, measuring = service.env_steps(record.index)
+                run_log.phase(record, (training, measuring))
                 logger.info(f'phase {record.index} ({record.source}, x = {record.step_size}) trained in '
-                            f'{record.iterations} episodes, mastered: {record.mastered}')
+                            f'{record.iterations} episodes, mastered: {record.mastered}; env steps of its tickets: '
+                            f'{training:,} training, {measuring:,} measuring candidates')
 
             result = run_curriculum(env, service, trl, tendency=tendency, keyframes=keyframes, on_phase=on_phase,
                                     on_phase_start=on_phase_start, on_checkpoint=run_log.resume, resume=resume,

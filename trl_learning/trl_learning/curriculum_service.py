@@ -42,7 +42,7 @@ import dataclasses
 import threading
 import time
 import random
-from typing import Callable, Deque, Dict, List, Optional, Sequence, Set
+from typing import Callable, Deque, Dict, List, Optional, Sequence, Set, Tuple
 
 import numpy as np
 
@@ -115,6 +115,8 @@ class CurriculumService:
         # a random base: a ticket of an earlier run of the node (a worker that outlived it) is unknown here
         self._generation = (random.randrange(1, 1 << 20) << 8) if first_generation is None else first_generation - 1
         self._handed: Dict[int, int] = {}  # generation -> tickets handed out
+        self._set_of: Dict[int, Tuple[str, int]] = {}  # generation -> (kind, phase_index) of its set
+        self._env_steps: Dict[Tuple[int, str], int] = {}  # (phase_index, 'training' | 'measuring') -> env steps
         self._refused = 0
         self._active: Optional[_StartSet] = None   # what sample() hands out
         self._counted: Optional[_StartSet] = None  # what report() counts (None while idle)
@@ -154,7 +156,7 @@ class CurriculumService:
         stale one (nothing is counted then)."""
         refused = self._refused
         try:
-            completed = self._report(start_id, phase_index, success)
+            completed = self._report(start_id, phase_index, success, steps)
         except ValueError:
             if self._refused != refused:
                 self._changed()  # the status counts refused reports as they come
@@ -162,7 +164,7 @@ class CurriculumService:
         self._changed()
         return completed
 
-    def _report(self, start_id: int, phase_index: int, success: bool) -> bool:
+    def _report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:
         generation, serial = start_id >> SERIAL_BITS, start_id & ((1 << SERIAL_BITS) - 1)
         with self._cv:
             if serial >= self._handed.get(generation, 0):
@@ -170,21 +172,41 @@ class CurriculumService:
             self._reported += 1
             s = self._counted
             if s is None or generation != s.generation:
+                self._account(generation, steps)  # an episode that ran all the same: its steps were spent
                 raise ValueError(f'start_id {start_id}: stale (its start set was replaced); not counted')
             if phase_index != s.phase_index:
                 self._refuse(f'start_id {start_id}: phase_index {phase_index}, the start was handed out in phase '
                              f'{s.phase_index}')
             if serial in s.written_off:
                 s.written_off.discard(serial)
+                self._account(generation, steps)
                 raise ValueError(f'start_id {start_id}: reported after {self.ticket_timeout_s:g} s, written off '
                                  f'and replaced; not counted')
             slot = s.issued.pop(serial, None)
             if slot is None:
                 self._refuse(f'start_id {start_id}: reported already; counted once')
             s.issued_at.pop(serial, None)
+            self._account(generation, steps)
             completed = self._count(s, slot, bool(success), serial)
             self._cv.notify_all()
         return completed
+
+    def _account(self, generation: int, steps: int) -> None:
+        """Add a reported episode's env steps to its ticket's phase: 'measuring' for a candidate's (Alg. 2's
+        SuccessRate), 'training' for every other (P_i's own, idle starts between phases, the task start)."""
+        kind, phase = self._set_of.get(generation, ('idle', self._phase_index))
+        key = (phase, 'measuring' if kind == 'candidate' else 'training')
+        self._env_steps[key] = self._env_steps.get(key, 0) + max(0, int(steps))
+
+    def env_steps(self, phase_index: int) -> Tuple[int, int]:
+        """(training, measuring): env steps of the reported episodes whose tickets carried `phase_index`: P_i's
+        own, and the extension that built P_i (its candidates' SuccessRate episodes, and the idle starts
+        trained meanwhile). Summed over every phase: all reported env steps (those of episodes still running, or
+        never reported, are not in it). A report is taken at its word: its ticket must have been handed out and
+        not be counted yet, but the steps it says are not checked."""
+        with self._cv:
+            return (self._env_steps.get((phase_index, 'training'), 0),
+                    self._env_steps.get((phase_index, 'measuring'), 0))
 
     def _refuse(self, message: str) -> None:
         self._refused += 1
@@ -222,6 +244,7 @@ class CurriculumService:
     def _new_set(self, states: List[State], kind: str, phase_index: int) -> _StartSet:
         self._generation += 1
         self._handed[self._generation] = 0
+        self._set_of[self._generation] = (kind, phase_index)
         return _StartSet(self._generation, phase_index, states, kind)
 
     def _wait(self, done: Callable[[], bool]) -> None:
@@ -292,8 +315,11 @@ class CurriculumService:
             self._active, self._counted = previous, None  # back to idle starts
             # what an extension has done so far, for the status (an extension of a long task runs for minutes)
             self._candidates += 1
+            training, measuring = (self._env_steps.get((self._phase_index + 1, k), 0) for k in ('training',
+                                                                                                 'measuring'))
             self._message = (f'extending P_{self._phase_index}: {self._candidates} candidate'
-                             f'{"s" if self._candidates != 1 else ""} measured, the last SuccessRate {rate:.2f}')
+                             f'{"s" if self._candidates != 1 else ""} measured, the last SuccessRate {rate:.2f}; '
+                             f'env steps measuring {measuring:,}, training {training:,}')
         self._changed()
         return rate
 
