@@ -315,8 +315,8 @@ class CurriculumService:
             self._active, self._counted = previous, None  # back to idle starts
             # what an extension has done so far, for the status (an extension of a long task runs for minutes)
             self._candidates += 1
-            training, measuring = (self._env_steps.get((self._phase_index + 1, k), 0) for k in ('training',
-                                                                                                 'measuring'))
+            key = self._phase_index + 1  # the phase being built: its candidates' and idle starts' tickets
+            training, measuring = (self._env_steps.get((key, k), 0) for k in ('training', 'measuring'))
             self._message = (f'extending P_{self._phase_index}: {self._candidates} candidate'
                              f'{"s" if self._candidates != 1 else ""} measured, the last SuccessRate {rate:.2f}; '
                              f'env steps measuring {measuring:,}, training {training:,}')
