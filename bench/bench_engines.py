@@ -4,6 +4,8 @@
 
 - bare: A3C.train alone (trl_learning.a3c), 2 workers x E environments from the task start, the task's App. D
   network; no curriculum, no hints, no tendency, no files;
+- embedded plain A3C: `trl train CONFIG --engine embedded --variant plain_a3c`, bare's episodes (from the task
+  start) with the engine's machinery (tickets over pipes, metrics.csv, checkpoints): what the engine itself costs;
 - embedded: `trl train CONFIG --engine embedded`, the full TRL loop (curriculum, hints, tendency updates, Alg. 2's
   measurements, checkpoints, metrics.csv), 2 workers x E, with the task-start evaluation off (eval_every_steps 0:
   its episodes are not training steps, so they would count against either engine alike);
@@ -12,7 +14,7 @@ CONFIG is the shipped task config with those two changes, written to a temporary
 between its first and its last finished episode / the wall time between them (metrics.csv's wall_time and
 env_steps; start-up not counted); bare's, the same from A3C.train's outcomes.
 
-Goals (issue 27): embedded >= 0.8 x bare; suite >= 0.4 x embedded.
+Goals (issue 27): embedded full TRL >= 0.8 x bare; suite >= 0.4 x embedded.
 
 Reproduce:  . env.sh && python bench/bench_engines.py [--task maze40] [--envs 8] [--steps 120000] [--suite]
 """
@@ -110,11 +112,14 @@ def main():
         for e in args.envs:
             config = bench_config(args.task, e, args.steps, tmp)
             bare = bare_rate(args.task, e, args.steps)
+            runs = tmp / f'embedded-plain-{e}'
+            runs.mkdir()
+            plain = run_rate('embedded', config, runs, 'plain_a3c')
             runs = tmp / f'embedded-{e}'
             runs.mkdir()
             embedded = run_rate('embedded', config, runs)
-            line = (f'E = {e:2d}: bare A3C {bare:7.0f} | embedded full TRL {embedded:7.0f} ({embedded / bare:.2f} x '
-                    f'bare, goal >= 0.8)')
+            line = (f'E = {e:2d}: bare A3C {bare:7.0f} | embedded plain A3C {plain:7.0f} ({plain / bare:.2f} x bare) '
+                    f'| embedded full TRL {embedded:7.0f} ({embedded / bare:.2f} x bare, goal >= 0.8)')
             if args.suite:
                 runs = tmp / f'suite-{e}'
                 runs.mkdir()

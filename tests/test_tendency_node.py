@@ -215,3 +215,53 @@ def test_a_corrupt_saved_model_is_named(tmp_path):
     out = subprocess.run([NODE, '--ros-args', '-p', f'run_dir:={run}', *STANDALONE], capture_output=True, text=True,
                          timeout=60)
     assert out.returncode == 2 and 'tendency.pt: cannot load the tendency model' in out.stderr
+
+
+def test_the_workers_own_hints_from_the_weights_topic_equal_evaluates(tmp_path):
+    """hint_source 'weights': a worker's hints computed from the node's latched ~/weights (TopicHints, the policy
+    workers' default) are ~/evaluate's for the same observations, before the first update (all 0) and after
+    one, and after the node restarted from its tendency.pt (published at start)."""
+    from trl_learning.ros import workers
+    endpoints = Endpoints(tendency='/tw/tendency_node', timeout_s=30.0, retry_after_s=2.0)
+    frames = [np.full((9, 9), v, dtype=np.uint8) for v in (0, 1, 2, 3, 4, 2)]
+
+    def both(t, hints):
+        served = t.evaluate(*[Observation(image=image_msg(f, 'mono8')) for f in frames])
+        assert served.success, served.message
+        deadline = time.monotonic() + 20  # the topic's newest weights reach the worker while its calls spin
+        while True:
+            mine = hints(np.stack(frames))
+            if np.allclose(mine, served.hints, atol=1e-6) or time.monotonic() > deadline:
+                return mine, np.asarray(served.hints)
+            time.sleep(0.05)
+
+    proc = _start(tmp_path, 'tw')
+    t = Tendency('tw')
+    workers._LINK = t.link  # the worker's link: TopicHints subscribes on it
+    try:
+        hints = workers.TopicHints(endpoints)
+        mine, served = both(t, hints)
+        assert np.array_equal(mine, np.zeros(6)) and np.array_equal(served, np.zeros(6))
+        t.phase(1)
+        assert t.submit(_episode(4, True), _episode(1, False)).success
+        assert t.train(1).success
+        mine, served = both(t, hints)
+        assert not np.allclose(served, 0.0)
+        np.testing.assert_allclose(mine, served, atol=1e-6)
+    finally:
+        workers._LINK = None
+        workers._TOPIC_HINTS.clear()
+        t.close()
+        assert stop_process(proc) == 0
+    proc = _start(tmp_path, 'tw')  # restarted: the model from tendency.pt, its weights published at start
+    t = Tendency('tw')
+    workers._LINK = t.link
+    try:
+        mine, again = both(t, workers.TopicHints(endpoints))
+        np.testing.assert_allclose(again, served, atol=1e-6)
+        np.testing.assert_allclose(mine, again, atol=1e-6)
+    finally:
+        workers._LINK = None
+        workers._TOPIC_HINTS.clear()
+        t.close()
+        assert stop_process(proc) == 0

@@ -20,6 +20,7 @@ set(msg_files
   "msg/TrainingStats.msg"
   "msg/TaskSpec.msg"
   "msg/StepResult.msg"
+  "msg/TendencyWeights.msg"
 )
 set(srv_files
   "srv/Reset.srv"

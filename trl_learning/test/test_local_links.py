@@ -116,19 +116,19 @@ def test_local_hints_are_the_tendency_services_for_the_same_weights_and_observat
     rng = np.random.default_rng(0)
     service, inputs = _tendency()
     weights = SharedTendencyWeights(CTX, inputs.net_shape)
+    service.on_weights = lambda: weights.publish(service.classifier)
     weights.publish(service.classifier)
     hints = LocalHints(weights, (5, 5), 'mono8', 'maze_codes', 'centered')
     frames = _frames(rng, 30)
     batch = inputs.batch([('mono8', lambda f=f: f) for f in frames])
     assert np.array_equal(hints(np.stack(frames)), np.zeros(30))  # before the first update: no tendency
-    on_status = follow_status(service, weights)
+    on_status = follow_status(service)
 
     class Status:
         phase_index, state = 1, 'training'
     on_status(Status)
     service.submit(1, [(batch[:15], True), (batch[15:], False)])
-    assert service.train(1).success
-    weights.publish(service.classifier)
+    assert service.train(1).success  # on_weights publishes the new weights
     _, expected = service.hints(batch)
     assert not np.allclose(expected, 0.0)
     np.testing.assert_allclose(hints(np.stack(frames)), expected, rtol=0, atol=1e-6)
@@ -137,7 +137,7 @@ def test_local_hints_are_the_tendency_services_for_the_same_weights_and_observat
 def test_a_submitted_episode_reaches_the_gate_and_a_stale_one_is_counted():
     rng = np.random.default_rng(1)
     service, inputs = _tendency()
-    curriculum = CurriculumService(mastery_threshold=0.8, on_change=follow_status(service, None))
+    curriculum = CurriculumService(mastery_threshold=0.8, on_change=follow_status(service))
     desk = TicketDesk(CTX, 1, curriculum, (service, inputs), Log()).start()
     try:
         _publish_phase(curriculum, ['s'])

@@ -17,6 +17,7 @@ from typing import Optional, Tuple
 from trl_common.driver_timeouts import DriverTimeouts
 
 PLACEHOLDERS = ('worker', 'env', 'lane')
+HINT_SOURCES = ('weights', 'evaluate')  # where a worker's tendency hints come from (PolicyNodeConfig.hint_source)
 
 
 def driver_prefix(sim_node_format: str, worker: int, env: int = 0, envs_per_worker: int = 1) -> str:
@@ -64,6 +65,8 @@ class Endpoints:
     # (extra, value at the task start, value at the goal): the task-start evaluation's progress measure
     # (PolicyNodeConfig.progress_extra); () = off
     progress: Tuple = ()
+    # where the workers' tendency hints come from (PolicyNodeConfig.hint_source): 'weights' or 'evaluate'
+    hint_source: str = 'weights'
 
     def batch_node(self, worker: int) -> Optional[str]:
         """Worker `worker`'s multi-environment sim node, whose environment k is lane k (the default mapping with

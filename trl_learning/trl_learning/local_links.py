@@ -22,7 +22,7 @@ import torch
 from trl_learning.a3c import EpisodeHook, EpisodeOutcome
 from trl_learning.start_tickets import TASK_START, StartTicket
 from trl_learning.tendency import TendencyClassifier, TendencyNet
-from trl_learning.tendency_inputs import ClassifierInputs
+from trl_learning.tendency_hints import HintModel
 
 SAMPLE_RETRY_S = 0.05  # a worker's wait between asks while there is no start (before phase 1): Endpoints' too
 
@@ -144,7 +144,7 @@ class LocalOutcomeHook(EpisodeHook):
 
 class SharedTendencyWeights:
     """The tendency classifier's weights in shared memory, with a version that grows at every publish: the main
-    process publishes after every update (and a rollback), each worker copies them when the version moved."""
+    process publishes each change (TendencyService.on_weights), each worker copies them when the version moved."""
 
     def __init__(self, ctx, net_shape):
         self.net_shape = tuple(net_shape)
@@ -161,47 +161,41 @@ class SharedTendencyWeights:
             self.trained.value = int(classifier.trained)
             self.version.value += 1
 
-    def read_into(self, classifier: TendencyClassifier, seen: int) -> int:
-        """Copy the weights into `classifier` if they changed since version `seen`; returns the version held."""
+    def read_into(self, model: HintModel, seen: int) -> int:
+        """Install the weights in `model` if they changed since version `seen`; returns the version it holds."""
         if self.version.value == seen:
             return seen
-        with self.lock, torch.no_grad():
-            for mine, theirs in zip(classifier.net.state_dict().values(), self.net.state_dict().values()):
-                mine.copy_(theirs)
-            classifier.trained = bool(self.trained.value)
+        with self.lock:
+            model.load(self.net.state_dict(), bool(self.trained.value))
             return self.version.value
 
 
 class LocalHints:
-    """hint_fn of the hybrid reward (EvaluateTendency's part), in the worker: the frames laid out as the tendency
-    node lays them out (ClassifierInputs), one forward pass, zero hints before the first update."""
+    """hint_fn of the hybrid reward (EvaluateTendency's part), in the worker: a HintModel fed from the shared
+    weights (trl_learning.tendency_hints: the hints ~/evaluate gives for the same weights and frames)."""
 
     def __init__(self, weights: SharedTendencyWeights, obs_shape, encoding: str, observation_encoding: str,
                  hint_mapping: str):
-        self.weights, self.hint_mapping = weights, hint_mapping
-        self.inputs = ClassifierInputs(obs_shape, encoding, observation_encoding, max_frames=1 << 62)
-        self.classifier = None
+        self.weights, self.layout = weights, (tuple(obs_shape), encoding, observation_encoding, hint_mapping)
+        self.model = None
         self.seen = -1
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
-        if self.classifier is None:  # built in the worker process, not pickled to it
-            self.classifier = TendencyClassifier(self.inputs.net_shape, self.hint_mapping)
-        self.seen = self.weights.read_into(self.classifier, self.seen)
-        batch = self.inputs.batch([(self.inputs.encoding, lambda o=o: o) for o in observations])
-        return self.classifier.hints(self.classifier.check_batch(batch))
+        if self.model is None:  # built in the worker process, not pickled to it
+            self.model = HintModel(*self.layout)
+        self.seen = self.weights.read_into(self.model, self.seen)
+        return self.model(observations)
 
 
 class LocalTendency:
     """The curriculum loop's classifier in the embedded engine (what RemoteTendency is to the node suite): the
     workers' episodes reach it through the TicketDesk; after each phase the loop asks for the update, trained here
-    by the TendencyService, and the new weights are published to the workers."""
+    by the TendencyService, whose on_weights publishes the new weights to the workers."""
 
     held_observations = 0
 
-    def __init__(self, service, curriculum, weights: SharedTendencyWeights, logger,
-                 closed: Callable[[], bool] = lambda: False):
-        self.service, self.curriculum, self.weights, self.log, self.closed = \
-            service, curriculum, weights, logger, closed
+    def __init__(self, service, curriculum, logger, closed: Callable[[], bool] = lambda: False):
+        self.service, self.curriculum, self.log, self.closed = service, curriculum, logger, closed
 
     def add_episode(self, observations, success):  # never called: PhaseTraining.episodes is empty here
         raise RuntimeError('embedded engine: episodes reach the tendency service from the workers')
@@ -218,21 +212,17 @@ class LocalTendency:
                 self.log.info(f'tendency update of phase {phase}: epoch {epoch}/{epochs}, loss {loss:.3f}')
             return not self.closed()
 
-        r = self.service.train(phase, on_epoch)
+        r = self.service.train(phase, on_epoch)  # the new weights reach the workers through on_weights
         if r.success:
-            self.weights.publish(self.service.classifier)
             self.log.info(f'tendency trained on phase {phase}: {r.samples} of {r.held} observations, loss '
                           f'{r.loss:.3f}, accuracy {r.accuracy:.2f}, {time.monotonic() - started:.1f} s')
         else:
             self.log.warning(f'tendency update of phase {phase} refused: {r.message}')
 
 
-def follow_status(tendency_service, weights: Optional[SharedTendencyWeights]) -> Callable:
+def follow_status(tendency_service) -> Callable:
     """The curriculum's status, as the tendency node follows ~/phase_status: its gate and rollback
-    (TendencyService.on_status); weights a rollback changed are published."""
+    (TendencyService.on_status)."""
     def on_status(status) -> None:
-        before = tendency_service.classifier.updates
         tendency_service.on_status(int(status.phase_index), status.state)
-        if weights is not None and tendency_service.classifier.updates != before:
-            weights.publish(tendency_service.classifier)
     return on_status

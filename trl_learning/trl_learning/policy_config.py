@@ -3,7 +3,7 @@ import dataclasses
 import math
 
 from trl_common.driver_timeouts import DriverTimeoutParameters
-from trl_learning.endpoints import Endpoints, check_sim_node_format
+from trl_learning.endpoints import HINT_SOURCES, Endpoints, check_sim_node_format
 from trl_learning.trl_config import VARIANTS, TRLConfig
 
 LEARNER_ENCODINGS = ('maze_codes', 'mono8', 'rgb8', 'depth')  # networks.encode_observation
@@ -30,6 +30,11 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     """Service prefix of the curriculum node; empty: every episode starts at the task start."""
     tendency: str = '/trl/tendency_node'
     """Service prefix of the tendency node (used by variant trl)."""
+    hint_source: str = 'weights'
+    """Where the workers' tendency hints come from (variant trl): 'weights' (each worker computes them from the
+    tendency node's latched ~/weights, published after every update: no call per rollout) or 'evaluate' (one
+    ~/evaluate call per rollout). The hints are the same for the same weights; 'weights' may use the old ones
+    for a rollout or two after an update, as ~/evaluate does until the update is in."""
     service_timeout_s: float = 30.0
     """A call to the curriculum or tendency node without an answer to any attempt after this long stops training
     with an error naming it (the peer is taken for gone). The driver's services have their own deadlines
@@ -104,6 +109,8 @@ class PolicyNodeConfig(DriverTimeoutParameters):
             raise ValueError(f"parameter mode = {self.mode!r}: 'train' or 'eval'")
         if self.variant not in VARIANTS:
             raise ValueError(f'parameter variant = {self.variant!r}: one of {VARIANTS}')
+        if self.hint_source not in HINT_SOURCES:
+            raise ValueError(f'parameter hint_source = {self.hint_source!r}: one of {", ".join(HINT_SOURCES)}')
         if self.eval_every_steps < 0:
             raise ValueError(f'parameter eval_every_steps = {self.eval_every_steps}: must be >= 0 (0 = off)')
         for name in ('checkpoint_every_steps', 'eval_episodes', 'stats_window'):
@@ -174,7 +181,7 @@ class PolicyNodeConfig(DriverTimeoutParameters):
                          driver_failures=self.driver_failures,
                          driver_timeouts=self.driver_timeouts(self.service_retry_s),
                          progress=(self.progress_extra, self.progress_from, self.progress_to)
-                         if self.progress_extra else ())
+                         if self.progress_extra else (), hint_source=self.hint_source)
 
     def serve(self, spec, a3c_config, source: str) -> None:
         """Take the driver's task (a TaskSpec read from `source`): the action count, step limit and observation

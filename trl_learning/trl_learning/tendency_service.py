@@ -41,6 +41,9 @@ class TendencyService:
         self.results = {}     # phase -> UpdateResult of its update (a repeated goal gets it again)
         self.lock = threading.Lock()        # the gate, the held data, the weights, the file
         self.train_lock = threading.Lock()  # one update at a time
+        # told of every change of the weights (loaded, updated, rolled back), under the lock: the engines publish
+        # them to the policy workers, which hint from them (trl_learning.tendency_hints)
+        self.on_weights: Optional[Callable[[], None]] = None
 
     def load(self) -> None:
         """tendency.pt, when there is one; ValueError naming the file when it cannot be read."""
@@ -56,6 +59,7 @@ class TendencyService:
             raise ValueError(f'{self.model_path}: cannot load the tendency model: {exc}') from exc
         self.log.info(f'loaded {self.model_path} ({self.classifier.updates} updates, trained through phase '
                       f'{self.gate.trained_phase})')
+        self._weights_changed()
 
     def hints(self, batch: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """(P(success), hints) of a checked batch: one forward pass with one set of weights, old or new; zero
@@ -90,6 +94,7 @@ class TendencyService:
             self.previous = None
             self.results = {p: r for p, r in self.results.items() if p < phase}
             self._save()
+            self._weights_changed()
             self.log.warning(f'the curriculum resumed before phase {phase}: rolled the model back to its weights '
                              f'after phase {phase - 1}, so phase {phase} is redone as in an uninterrupted run')
 
@@ -124,10 +129,15 @@ class TendencyService:
                 self.classifier.install(net)
                 self.gate.end_training(True)
                 self._save()
+                self._weights_changed()
                 result = UpdateResult('succeeded', f'phase {phase}: {report.samples} of {report.held} observations',
                                       report.loss, report.accuracy, report.samples, report.held)
                 self.results = {phase: result}
             return result
+
+    def _weights_changed(self) -> None:
+        if self.on_weights is not None:
+            self.on_weights()
 
     def _save(self) -> None:
         if self.model_path is not None:

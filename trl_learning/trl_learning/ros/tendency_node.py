@@ -21,6 +21,9 @@ updates of the curriculum's phase only; stale, unknown and far-future phases are
 trained already returns that update's result again (a retried goal trains once). tendency.pt also keeps the
 weights from before the last update: when a resumed curriculum redoes a phase the model was already updated on
 (a kill between the two saves), the node rolls back to them, so the files of a run always agree.
+Topic: ~/weights (trl_msgs/TendencyWeights, transient local): the classifier's weights at start (a loaded
+model), after every update and after a rollback; the policy workers hint from them (trl_learning.tendency_hints),
+~/evaluate stays for other clients.
 Executor: multi-threaded; hints, submissions and training run in callback groups of their own.
 At start the model is loaded from <run_dir>/tendency.pt when there is one. The node only translates messages;
 the classifier is trl_learning.tendency.TendencyClassifier.
@@ -33,11 +36,12 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.callback_groups import MutuallyExclusiveCallbackGroup, ReentrantCallbackGroup
 from rclpy.node import Node
 from trl_msgs.action import TrainTendency
-from trl_msgs.msg import PhaseStatus
+from trl_msgs.msg import PhaseStatus, TendencyWeights
 from trl_msgs.srv import EvaluateTendency, SubmitEpisodes
 
 from trl_learning.tendency import TendencyClassifier
 from trl_learning.tendency_config import TendencyNodeConfig
+from trl_learning.tendency_hints import weights_payload
 from trl_learning.tendency_inputs import ClassifierInputs
 from trl_learning.tendency_service import TendencyService
 from trl_common.ros.node_runtime import clip, declare_config, guarded, latched_qos, run_node
@@ -60,7 +64,11 @@ class TendencyNode(Node):
         model_path = pathlib.Path(cfg.run_dir) / 'tendency.pt' if cfg.run_dir else None
         self.core = TendencyService(self.classifier, cfg.hint_mapping, model_path, bool(cfg.curriculum),
                                     self.get_logger())
+        # the weights for the policy workers' own hints (trl_learning.tendency_hints), latched
+        self.weights_pub = self.create_publisher(TendencyWeights, '~/weights', latched_qos())
+        self.core.on_weights = self._publish_weights
         self.core.load()
+        self._publish_weights()  # untrained too: a worker's first hint waits for the first weights
         hints, data = MutuallyExclusiveCallbackGroup(), MutuallyExclusiveCallbackGroup()
         log = self.get_logger()
         self.create_service(EvaluateTendency, '~/evaluate', guarded(log, self._evaluate), callback_group=hints)
@@ -74,6 +82,16 @@ class TendencyNode(Node):
         if cfg.curriculum:
             self.create_subscription(PhaseStatus, f'{cfg.curriculum.rstrip("/")}/phase_status', self._on_status,
                                      latched_qos(), callback_group=data)
+
+    def _publish_weights(self) -> None:
+        """~/weights after every change of the weights (called by the core under its lock)."""
+        cfg, c = self.config, self.classifier
+        payload = weights_payload(c, cfg.obs_shape, cfg.received_encoding, cfg.observation_encoding,
+                                  self.core.gate.trained_phase)
+        msg = TendencyWeights(trained_phase=int(self.core.gate.trained_phase), updates=int(c.updates),
+                              trained=bool(c.trained), model=payload)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.weights_pub.publish(msg)
 
     def _batch(self, observations) -> np.ndarray:
         """Observation messages -> one checked array in the classifier's layout."""

@@ -249,7 +249,8 @@ class CurriculumStartSource:
 
 
 class ServiceHints:
-    """hint_fn for trl_learning.hybrid_reward: one EvaluateTendency call for a whole rollout."""
+    """hint_fn for trl_learning.hybrid_reward: one EvaluateTendency call for a whole rollout (hint_source
+    'evaluate')."""
 
     def __init__(self, endpoints: Endpoints, encoding: str):
         from trl_msgs.srv import EvaluateTendency
@@ -264,6 +265,49 @@ class ServiceHints:
         return np.asarray(r.hints, dtype=np.float64)
 
 
+_TOPIC_HINTS: Dict[str, 'TopicHints'] = {}  # this process's, by topic: one subscription for all its lanes
+
+
+class TopicHints:
+    """hint_fn for trl_learning.hybrid_reward (hint_source 'weights', the default): the hints computed in this
+    worker from the tendency node's latched ~/weights (trl_learning.tendency_hints.PublishedHints), no call per
+    rollout. The first call waits for the first weights (the node publishes them at its start), up to the link's
+    timeout_s; later ones take whatever arrived since, while the link's calls spin."""
+
+    def __init__(self, endpoints: Endpoints):
+        from trl_learning.tendency_hints import PublishedHints
+        self.topic, self.timeout_s = f'{endpoints.tendency}/weights', endpoints.timeout_s
+        self.published, self.subscription = PublishedHints(), None
+        self.heard = False
+
+    @classmethod
+    def of(cls, endpoints: Endpoints) -> 'TopicHints':
+        topic = f'{endpoints.tendency}/weights'
+        if topic not in _TOPIC_HINTS:
+            _TOPIC_HINTS[topic] = cls(endpoints)
+        return _TOPIC_HINTS[topic]
+
+    def _on_weights(self, msg) -> None:
+        self.published.offer(msg.model)
+        self.heard = True
+
+    def __call__(self, observations: np.ndarray) -> np.ndarray:
+        worker_link = link()
+        if self.subscription is None:
+            from trl_msgs.msg import TendencyWeights
+            from trl_common.ros.node_runtime import latched_qos
+            self.subscription = worker_link.node.create_subscription(TendencyWeights, self.topic, self._on_weights,
+                                                                     latched_qos())
+            deadline = time.monotonic() + self.timeout_s
+            while not self.heard and time.monotonic() < deadline:
+                worker_link.executor.spin_once(timeout_sec=0.05)
+            if not self.heard:
+                raise ServiceError(f'{self.topic}: no tendency weights after {self.timeout_s} s (is the tendency '
+                                   f'node up?)')
+        worker_link.executor.spin_once(timeout_sec=0.0)
+        return self.published(observations)
+
+
 @dataclasses.dataclass
 class ShaperFactory:
     """A HybridReward per worker; hints from the tendency node when the variant uses them."""
@@ -276,7 +320,10 @@ class ShaperFactory:
 
     def __call__(self):
         from trl_learning.hybrid_reward import HybridReward
-        hints = ServiceHints(self.endpoints, self.encoding) if self.trl_config.uses_tendency else None
+        hints = None
+        if self.trl_config.uses_tendency:
+            hints = (TopicHints.of(self.endpoints) if self.endpoints.hint_source == 'weights'
+                     else ServiceHints(self.endpoints, self.encoding))
         return HybridReward(self.trl_config, self.max_episode_steps, hints, self.observation_encoding)
 
 
