@@ -9,7 +9,9 @@
 - embedded: `trl train CONFIG --engine embedded`, the full TRL loop (curriculum, hints, tendency updates, Alg. 2's
   measurements, checkpoints, metrics.csv), 2 workers x E, with the task-start evaluation off (eval_every_steps 0:
   its episodes are not training steps, so they would count against either engine alike);
-- suite (--suite): the same config through the node suite (`--engine suite`).
+- suite (--suite): the same config through the node suite (`--engine suite`), once per --hint-sources (the policy
+  node's hint_source: 'weights', hints computed in the workers from the tendency node's ~/weights, or
+  'evaluate', one ~/evaluate call per rollout).
 CONFIG is the shipped task config with those two changes, written to a temporary folder. A run's rate is env steps
 between its first and its last finished episode / the wall time between them (metrics.csv's wall_time and
 env_steps; start-up not counted); bare's, the same from A3C.train's outcomes.
@@ -68,15 +70,16 @@ class TaskFactory:
         return make_tasks(self.sim)[0]
 
 
-def bench_config(task: str, envs: int, steps: int, folder: pathlib.Path) -> pathlib.Path:
-    """The shipped config with the evaluation off, E environments per worker and a step budget."""
+def bench_config(task: str, envs: int, steps: int, folder: pathlib.Path, hint_source: str = 'weights') -> pathlib.Path:
+    """The shipped config with the evaluation off, E environments per worker, a step budget and a hint source."""
     from trl_tools.launch_plan import config_dir
     data = yaml.safe_load((config_dir() / f'{task}.yaml').read_text())
     data['trl_train'].update(max_env_steps=steps, max_minutes=60.0)
     policy = data.setdefault('/**/policy_node', {'ros__parameters': {}})['ros__parameters']
     policy['eval_every_steps'] = 0
+    policy['hint_source'] = hint_source
     policy.setdefault('a3c', {})['envs_per_worker'] = envs
-    path = folder / f'{task}-bench.yaml'
+    path = folder / f'{task}-bench-{hint_source}.yaml'
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path
 
@@ -103,28 +106,36 @@ def main():
     parser.add_argument('--envs', type=int, nargs='+', default=[8])
     parser.add_argument('--steps', type=int, default=120000, help='env steps of each run')
     parser.add_argument('--suite', action='store_true', help='also the node suite')
+    parser.add_argument('--hint-sources', nargs='+', default=['weights'], choices=['weights', 'evaluate'],
+                        help='the suite runs\' hint_source (one run each)')
+    parser.add_argument('--skip-bare', action='store_true', help='no bare and no embedded runs (the suite only)')
     args = parser.parse_args()
     print(f'# env steps/s of {args.task}, 2 workers x E environments; ratios within this run')
     print(f'# reproduce: python bench/bench_engines.py --task {args.task} --envs {" ".join(map(str, args.envs))} '
-          f'--steps {args.steps}{" --suite" if args.suite else ""}')
+          f'--steps {args.steps}{" --suite" if args.suite else ""} --hint-sources {" ".join(args.hint_sources)}'
+          f'{" --skip-bare" if args.skip_bare else ""}')
     with tempfile.TemporaryDirectory() as tmp:
         tmp = pathlib.Path(tmp)
         for e in args.envs:
             config = bench_config(args.task, e, args.steps, tmp)
-            bare = bare_rate(args.task, e, args.steps)
-            runs = tmp / f'embedded-plain-{e}'
-            runs.mkdir()
-            plain = run_rate('embedded', config, runs, 'plain_a3c')
-            runs = tmp / f'embedded-{e}'
-            runs.mkdir()
-            embedded = run_rate('embedded', config, runs)
-            line = (f'E = {e:2d}: bare A3C {bare:7.0f} | embedded plain A3C {plain:7.0f} ({plain / bare:.2f} x bare) '
-                    f'| embedded full TRL {embedded:7.0f} ({embedded / bare:.2f} x bare, goal >= 0.8)')
-            if args.suite:
-                runs = tmp / f'suite-{e}'
+            line, embedded = f'E = {e:2d}:', None
+            if not args.skip_bare:
+                bare = bare_rate(args.task, e, args.steps)
+                runs = tmp / f'embedded-plain-{e}'
                 runs.mkdir()
-                suite = run_rate('suite', config, runs)
-                line += f' | suite full TRL {suite:7.0f} ({suite / embedded:.2f} x embedded, goal >= 0.4)'
+                plain = run_rate('embedded', config, runs, 'plain_a3c')
+                runs = tmp / f'embedded-{e}'
+                runs.mkdir()
+                embedded = run_rate('embedded', config, runs)
+                line += (f' bare A3C {bare:7.0f} | embedded plain A3C {plain:7.0f} ({plain / bare:.2f} x bare) | '
+                         f'embedded full TRL {embedded:7.0f} ({embedded / bare:.2f} x bare, goal >= 0.8)')
+            for source in (args.hint_sources if args.suite else []):
+                runs = tmp / f'suite-{e}-{source}'
+                runs.mkdir()
+                suite = run_rate('suite', bench_config(args.task, e, args.steps, tmp, source), runs)
+                line += f' | suite full TRL, hints {source} {suite:7.0f}'
+                if embedded:
+                    line += f' ({suite / embedded:.2f} x embedded, goal >= 0.4)'
             print(line, flush=True)
 
 

@@ -5,8 +5,9 @@
 Worker w steps its own sim node (or robot driver) at `sim_node_format.format(worker=w)` (~/reset, ~/set_state,
 ~/step; with a3c.envs_per_worker E > 1, lane k steps environment k of it, or the driver a format with {env} or
 {lane} names: trl_learning.endpoints), takes start states from the curriculum node (~/sample_start), reports
-every episode (~/report_outcome) and hands labelled episodes to the tendency node (~/submit), whose hints it
-fetches once per rollout (~/evaluate) for the hybrid reward of Eq. 3. The node itself only spawns the workers,
+every episode (~/report_outcome) and hands labelled episodes to the tendency node (~/submit); each worker computes
+the tendency hints of the hybrid reward (Eq. 3) itself from the tendency node's latched ~/weights (hint_source
+weights; 'evaluate': one ~/evaluate call per rollout). The node itself only spawns the workers,
 publishes statistics and keeps the checkpoint.
 
 Topic: ~/stats (trl_msgs/TrainingStats), once a second.

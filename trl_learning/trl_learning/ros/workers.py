@@ -7,7 +7,8 @@ Each worker process opens one rclpy context and one node (`WorkerLink`) and, thr
   the lanes that are environments of one sim node serving ~/step_batch (decided at start by `check_drivers`)
   share one `BatchStepper`: one StepBatch call per worker step for all of them instead of E Step calls;
 - asks the curriculum node for start states: `CurriculumStartSource` (SampleStart);
-- fetches tendency hints once per rollout: `ServiceHints` (EvaluateTendency), inside the hybrid reward;
+- computes its tendency hints from the tendency node's latched ~/weights: `TopicHints` (hint_source 'weights'),
+  or fetches them once per rollout: `ServiceHints` (EvaluateTendency, hint_source 'evaluate');
 - reports each episode: `OutcomeHook` (ReportOutcome to the curriculum, SubmitEpisodes to the tendency node).
 All calls use call_async + spin_once (about 0.35 ms a call here; spin_until_future_complete costs 6-19 ms).
 Objects handed to A3C.train are small picklable descriptions; the link is opened in the worker process.
