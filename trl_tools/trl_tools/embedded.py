@@ -243,8 +243,9 @@ class CurriculumSide:
         if configs.tendency is not None:
             self.tendency, self.inputs = self._tendency_service(configs.tendency)
             self.weights = SharedTendencyWeights(ctx, self.inputs.net_shape)
-            self.weights.publish(self.tendency.classifier)
-            follow = follow_status(self.tendency, self.weights)
+            self.tendency.on_weights = lambda: self.weights.publish(self.tendency.classifier)
+            self.tendency.load()  # tendency.pt of a resumed run (its weights published)
+            follow = follow_status(self.tendency)
         self._status_lock = threading.Lock()
 
         def on_change(status):
@@ -268,7 +269,6 @@ class CurriculumSide:
                                         seed=cfg.seed, max_observations=cfg.max_train_observations)
         service = TendencyService(classifier, cfg.hint_mapping, self.run_dir / 'tendency.pt', True,
                                   node_logger(self.run_dir, 'tendency_node'))
-        service.load()
         return service, inputs
 
     def hints(self):
@@ -292,8 +292,7 @@ class CurriculumSide:
             template, env, keyframes = open_env(TaskDriver(make_tasks(self.configs.sim)[0]), cfg)
             tendency = None
             if self.tendency is not None:
-                tendency = LocalTendency(self.tendency, self.service, self.weights, self.log,
-                                         closed=lambda: self.service.closed)
+                tendency = LocalTendency(self.tendency, self.service, self.log, closed=lambda: self.service.closed)
         except Exception as exc:  # a refused goal: the status says why, the launcher stops the run
             self.log.error(f'curriculum failed: {type(exc).__name__}: {exc}')
             self.service.finish('failed', f'{type(exc).__name__}: {exc}')
