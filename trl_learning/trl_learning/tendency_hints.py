@@ -61,22 +61,38 @@ def read_payload(data: bytes) -> dict:
 
 class PublishedHints:
     """hint_fn over published payloads: `offer(data)` takes a new one (the latest wins), the call hints from the
-    last one taken; 0 until the first. The model is built from the first payload (its shapes and encodings)."""
+    last one taken; 0 until the first. The model is built from the first payload (its shapes and encodings).
+
+    A payload that is not one, or whose network does not fit the model built from the first, is refused: the
+    weights in use stay, `refused` counts it and `last_refusal` says why (anyone may publish on a topic)."""
 
     def __init__(self):
         self.model: Optional[HintModel] = None
         self._pending: Optional[bytes] = None
+        self.refused, self.last_refusal = 0, ''
 
     def offer(self, data: bytes) -> None:
         self._pending = bytes(data)
 
+    def _take(self, data: bytes) -> None:
+        try:
+            payload = read_payload(data)
+            model = self.model or HintModel(payload['obs_shape'], payload['encoding'],
+                                            payload['observation_encoding'], payload['hint_mapping'])
+            shapes = [tuple(t.shape) for t in model.classifier.net.state_dict().values()]
+            given = payload['net']
+            if not isinstance(given, dict) or [tuple(getattr(t, 'shape', ())) for t in given.values()] != shapes:
+                raise ValueError('tendency weights: the network does not fit the classifier (its layers differ)')
+            model.load(given, payload['trained'])
+        except (ValueError, TypeError, KeyError) as exc:
+            self.refused, self.last_refusal = self.refused + 1, str(exc)[:300]
+            return
+        self.model = model
+
     def __call__(self, observations: np.ndarray) -> np.ndarray:
         if self._pending is not None:
-            payload, self._pending = read_payload(self._pending), None
-            if self.model is None:
-                self.model = HintModel(payload['obs_shape'], payload['encoding'], payload['observation_encoding'],
-                                       payload['hint_mapping'])
-            self.model.load(payload['net'], payload['trained'])
+            data, self._pending = self._pending, None
+            self._take(data)
         if self.model is None:
             return np.zeros(len(observations))
         return self.model(observations)

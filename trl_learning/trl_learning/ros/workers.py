@@ -306,7 +306,12 @@ class TopicHints:
                 raise ServiceError(f'{self.topic}: no tendency weights after {self.timeout_s} s (is the tendency '
                                    f'node up?)')
         worker_link.executor.spin_once(timeout_sec=0.0)
-        return self.published(observations)
+        refused = self.published.refused
+        hints = self.published(observations)
+        if self.published.refused != refused:  # a payload that is not one: the weights in use stay
+            worker_link.node.get_logger().warning(f'{self.topic}: weights refused, the earlier ones kept: '
+                                                  f'{self.published.last_refusal}')
+        return hints
 
 
 @dataclasses.dataclass
