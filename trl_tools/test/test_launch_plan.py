@@ -90,6 +90,33 @@ def test_envs_per_worker_gives_each_worker_sim_node_that_many_environments(tmp_p
     assert build_parser().parse_args(['train', 'maze7', '--envs-per-worker', '4']).envs_per_worker == 4
 
 
+def test_the_paper_preset_brings_alg_2_back_over_a_configs_options_and_a_resume_keeps_it(tmp_path, capsys):
+    """--preset paper over a config that chose other options (self-avoiding walks, capped SuccessRate episodes,
+    relative Eq. 4): the curriculum gets the paper's rule, launcher.yaml remembers the preset, and a resume with
+    another one is refused; an unknown preset lists the presets."""
+    data = yaml.safe_load((launch_plan.config_dir() / 'maze40.yaml').read_text())
+    data['/**/curriculum_node']['ros__parameters'].update(walk_rule='self_avoiding', candidate_max_steps=400,
+                                                         eq4_scaling='relative')
+    config = tmp_path / 'maze40-options.yaml'
+    config.write_text(yaml.safe_dump(data))
+    chosen = launch_plan.resolve(launch_plan.task_config(str(config)), tmp_path / 'a').params('curriculum_node')
+    assert (chosen['walk_rule'], chosen['candidate_max_steps']) == ('self_avoiding', 400)
+    cfg = launch_plan.resolve(launch_plan.task_config(str(config)), tmp_path / 'b', preset='paper')
+    curriculum = cfg.params('curriculum_node')
+    assert (curriculum['walk_rule'], curriculum['candidate_max_steps'], curriculum['eq4_scaling']) == \
+        ('uniform', 0, 'paper')
+    assert cfg.launcher['preset'] == 'paper'
+    for name in ('maze7', 'grasp', 'mario'):  # it fits every task
+        launch_plan.resolve(launch_plan.task_config(name), tmp_path / name, preset='paper')
+    with pytest.raises(ValueError, match='--preset fast: one of paper'):
+        launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'c', preset='fast')
+    assert train.train('maze7', runs_root=str(tmp_path / 'runs'), dry_run=True, preset='paper') == 0
+    [run] = list((tmp_path / 'runs').iterdir())
+    assert launch_plan.read_run_config(run).launcher['preset'] == 'paper'
+    assert train.train(None, resume=str(run), dry_run=True, preset='other') == 2
+    assert '--preset other: the run was made with paper' in capsys.readouterr().err
+
+
 def test_dry_run_writes_a_run_folder_that_reads_back(tmp_path, capsys):
     assert train.train('maze7', runs_root=str(tmp_path), dry_run=True) == 0
     [run] = list(tmp_path.iterdir())

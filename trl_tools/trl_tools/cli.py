@@ -70,7 +70,7 @@ def _train(args) -> int:
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
                        args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker,
                        args.budget_steps, args.until, drivers=args.drivers, storage=args.storage,
-                       demonstrations=args.demonstrations, engine=args.engine)
+                       demonstrations=args.demonstrations, engine=args.engine, preset=args.preset)
 
 
 def _experiment(args) -> int:
@@ -146,6 +146,9 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument('--engine', default='suite', help='suite: the ROS 2 node suite (the default; robots too); '
                    'embedded: the same run in one process tree at in-process speed, simulated tasks only '
                    '(trl_tools.embedded); a run made under one resumes under the other')
+    t.add_argument('--preset', help='paper: Alg. 2 as the paper writes it, whatever the task config chose (uniform '
+                   'random walks, SuccessRate over m whole episodes, Eq. 4 in its own form); trl_tools.launch_plan.'
+                   'PRESETS')
     t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')
     t.add_argument('--runs', default='runs', help='folder for new run folders (default: runs)')
     t.add_argument('--max-minutes', type=float, help='time budget (default: the config\'s max_minutes)')

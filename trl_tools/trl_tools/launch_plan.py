@@ -21,7 +21,12 @@ from typing import Dict, List, Optional
 import yaml
 
 LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 'record_storage', 'max_minutes',
-                 'eval_episodes', 'max_env_steps', 'until', 'drivers', 'goal', 'demonstrations'}
+                 'eval_episodes', 'max_env_steps', 'until', 'drivers', 'goal', 'demonstrations', 'preset'}
+# Named sets of node parameters laid over a task config (trl_train.preset, `trl train --preset`). 'paper': Alg. 2 as
+# the paper writes it, whatever options the task's config chose: uniform random walks (walk_rule), SuccessRate
+# over m whole episodes (candidate_max_steps 0: the task's limit), Eq. 4 in its own form (eq4_scaling); it fits
+# every task. A shipped config may hold other measured options; this one flag brings the paper's rule back.
+PRESETS = {'paper': {'curriculum_node': {'walk_rule': 'uniform', 'candidate_max_steps': 0, 'eq4_scaling': 'paper'}}}
 RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES)
 # who serves the drivers: 'sim' (the launcher starts a sim_node per worker and one for the curriculum) or
 # 'external' (robot drivers, or simulators of your own, already running at the drivers' namespaces; the goal and
@@ -217,12 +222,21 @@ def resolve(cfg: TaskConfig, run_dir: pathlib.Path, workers: Optional[int] = Non
             variant: Optional[str] = None, record: bool = False,
             envs: Optional[int] = None, max_env_steps: Optional[int] = None,
             until_: Optional[str] = None, drivers: Optional[str] = None,
-            storage: Optional[str] = None, demonstrations: Optional[List[str]] = None) -> TaskConfig:
+            storage: Optional[str] = None, demonstrations: Optional[List[str]] = None,
+            preset: Optional[str] = None) -> TaskConfig:
     """A copy with the command-line overrides and the run folder's paths filled in, relative to the run folder
     (`run_dir` is where it will be; session_config makes them absolute for the nodes). `envs`: the policy node's
     a3c.envs_per_worker (--envs-per-worker); `max_env_steps`: the budget (--budget-steps, 0 = none); `until_`:
-    when the run ends (UNTIL); `demonstrations`: trl_train.demonstrations (--demonstrations)."""
+    when the run ends (UNTIL); `demonstrations`: trl_train.demonstrations (--demonstrations); `preset`: one of
+    PRESETS (--preset; else the config's trl_train.preset, if any)."""
     out = copy.deepcopy(cfg)
+    preset = preset if preset is not None else out.launcher.get('preset')
+    if preset:
+        if preset not in PRESETS:
+            raise ValueError(f'--preset {preset}: one of {", ".join(PRESETS)}')
+        for node, values in PRESETS[preset].items():
+            out.params(node).update(copy.deepcopy(values))
+        out.launcher['preset'] = preset
     if demonstrations is not None:
         out.launcher['demonstrations'] = absolute_paths(demonstrations)
     if drivers is not None:

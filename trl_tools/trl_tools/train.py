@@ -178,7 +178,8 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
 
 def prepare(task: Optional[str], workers=None, variant=None, record=False, resume=None,
             runs_root='runs', envs=None, budget_steps=None, until=None,
-            run_dir=None, drivers=None, storage=None, demonstrations=None) -> (pathlib.Path, launch_plan.TaskConfig):
+            run_dir=None, drivers=None, storage=None, demonstrations=None,
+            preset=None) -> (pathlib.Path, launch_plan.TaskConfig):
     """The run folder and its config: a resumed one checked, or a new one made (`run_dir`: its place; default:
     a new folder under runs_root)."""
     if resume:
@@ -193,7 +194,8 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
                                    ('--until', until, launch_plan.until(cfg)),
                                    ('--drivers', drivers, cfg.launcher.get('drivers', 'sim')),
                                    ('--demonstrations', demonstrations and launch_plan.absolute_paths(demonstrations),
-                                    cfg.launcher.get('demonstrations'))):
+                                    cfg.launcher.get('demonstrations')),
+                                   ('--preset', preset, cfg.launcher.get('preset'))):
             if value is not None and value != saved:
                 raise ValueError(f'{flag} {value}: the run was made with {saved}; a resume keeps its config')
         launch_plan.set_record(cfg, record, storage)
@@ -201,7 +203,7 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
     cfg = launch_plan.task_config(task)
     run_dir = pathlib.Path(run_dir) if run_dir else launch_plan.new_run_dir(runs_root, cfg.name)
     cfg = launch_plan.resolve(cfg, run_dir, workers, variant, record, envs, budget_steps, until, drivers, storage,
-                              demonstrations)
+                              demonstrations, preset)
     try:
         run_dir.mkdir(parents=True)
     except OSError as exc:
@@ -338,7 +340,7 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
           max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False,
           envs: Optional[int] = None, budget_steps: Optional[int] = None, until: Optional[str] = None,
           run_dir: Optional[str] = None, drivers: Optional[str] = None, storage: Optional[str] = None,
-          demonstrations: Optional[list] = None, engine: str = 'suite') -> int:
+          demonstrations: Optional[list] = None, engine: str = 'suite', preset: Optional[str] = None) -> int:
     """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1).
     `budget_steps`: stop after this many env steps (0: no budget); `until`: 'curriculum' (end when the
     curriculum is done) or 'task_start' (end when the task-start curve reaches the mastery threshold; the
@@ -348,10 +350,11 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
     running; the goal and keyframes from trl_train.goal / keyframes). `storage`: the bag's with --record (sqlite3,
     mcap; default: the config's trl_train.record_storage, else sqlite3). `demonstrations`: state files, one
     trajectory each (trl_train.demonstrations), for the variants data_efficient and pbrs_demo. `engine`: 'suite'
-    (the nodes) or 'embedded' (the same run in one process tree: trl_tools.embedded)."""
+    (the nodes) or 'embedded' (the same run in one process tree: trl_tools.embedded). `preset`: one of
+    launch_plan.PRESETS ('paper': Alg. 2 as written)."""
     try:
         return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-                      budget_steps, until, run_dir, drivers, storage, demonstrations, engine)
+                      budget_steps, until, run_dir, drivers, storage, demonstrations, engine, preset)
     except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
         print(f'trl train: {exc}', file=sys.stderr)
         return 1
@@ -432,7 +435,7 @@ class RunWatch:
 
 
 def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-           budget_steps, until, run_dir, drivers, storage, demonstrations=None, engine='suite') -> int:
+           budget_steps, until, run_dir, drivers, storage, demonstrations=None, engine='suite', preset=None) -> int:
     from trl_tools.embedded import check_engine, train_embedded
     try:  # before the run folder is made: a refused start leaves nothing behind
         check_engine(engine, record=record)
@@ -450,7 +453,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             return 2
     try:
         run_dir, cfg = prepare(task, workers, variant, record, resume, runs_root, envs, budget_steps, until, run_dir,
-                               drivers, storage, demonstrations)
+                               drivers, storage, demonstrations, preset)
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
