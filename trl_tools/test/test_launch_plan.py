@@ -95,8 +95,8 @@ def test_the_paper_preset_brings_alg_2_back_over_a_configs_options_and_a_resume_
     relative Eq. 4): the curriculum gets the paper's rule, launcher.yaml remembers the preset, and a resume with
     another one is refused; an unknown preset lists the presets."""
     data = yaml.safe_load((launch_plan.config_dir() / 'maze40.yaml').read_text())
-    data['/**/curriculum_node']['ros__parameters'].update(walk_rule='self_avoiding', candidate_max_steps=400,
-                                                         eq4_scaling='relative')
+    options = dict(walk_rule='self_avoiding', candidate_max_steps=400, eq4_scaling='relative')
+    data['/**/curriculum_node']['ros__parameters'].update(options)
     config = tmp_path / 'maze40-options.yaml'
     config.write_text(yaml.safe_dump(data))
     chosen = launch_plan.resolve(launch_plan.task_config(str(config)), tmp_path / 'a').params('curriculum_node')
