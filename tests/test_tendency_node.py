@@ -2,6 +2,7 @@
 before and after training, the TrainTendency action (feedback, cancel, a repeated goal trains once, hints served while
 it trains), the phase rules (it follows the curriculum's phase_status), the model saved and reloaded, the
 rollback when a resumed curriculum redoes a phase, and malformed requests answered while the node stays up."""
+import contextlib
 import subprocess
 import threading
 import time
@@ -235,10 +236,7 @@ def test_the_workers_own_hints_from_the_weights_topic_equal_evaluates(tmp_path):
                 return mine, np.asarray(served.hints)
             time.sleep(0.05)
 
-    proc = _start(tmp_path, 'tw')
-    t = Tendency('tw')
-    workers._LINK = t.link  # the worker's link: TopicHints subscribes on it
-    try:
+    with _node_as_a_workers_peer(tmp_path) as t:
         hints = workers.TopicHints(endpoints)
         mine, served = both(t, hints)
         assert np.array_equal(mine, np.zeros(6)) and np.array_equal(served, np.zeros(6))
@@ -248,18 +246,22 @@ def test_the_workers_own_hints_from_the_weights_topic_equal_evaluates(tmp_path):
         mine, served = both(t, hints)
         assert not np.allclose(served, 0.0)
         np.testing.assert_allclose(mine, served, atol=1e-6)
-    finally:
-        workers._LINK = None
-        workers._TOPIC_HINTS.clear()
-        t.close()
-        assert stop_process(proc) == 0
-    proc = _start(tmp_path, 'tw')  # restarted: the model from tendency.pt, its weights published at start
-    t = Tendency('tw')
-    workers._LINK = t.link
-    try:
+    with _node_as_a_workers_peer(tmp_path) as t:  # restarted: the model from tendency.pt, published at start
         mine, again = both(t, workers.TopicHints(endpoints))
         np.testing.assert_allclose(again, served, atol=1e-6)
         np.testing.assert_allclose(mine, again, atol=1e-6)
+
+
+@contextlib.contextmanager
+def _node_as_a_workers_peer(tmp_path):
+    """A tendency node in namespace /tw, and a client whose link is this process's worker link (TopicHints
+    subscribes on it)."""
+    from trl_learning.ros import workers
+    proc = _start(tmp_path, 'tw')
+    t = Tendency('tw')
+    workers._LINK = t.link
+    try:
+        yield t
     finally:
         workers._LINK = None
         workers._TOPIC_HINTS.clear()
