@@ -276,3 +276,19 @@ def test_eq4_relative_scaling_grades_x_where_the_paper_form_saturates():
         TRLConfig(eq4_scaling='log').validate()
     with pytest.raises(ValueError, match="scaling 'log'"):
         step_size(20, 1, [1], 'log')
+
+
+@pytest.mark.parametrize('rule,previous,first', [('carry', 40, 40),    # longer than x_i: begins there
+                                                 ('carry', 3, 5),      # shorter: x_i
+                                                 ('carry', 500, 40),   # never past the longest walk
+                                                 ('restart', 40, 5)])  # the default: x_i, as Alg. 2
+def test_extension_walk_carry_begins_where_the_previous_extension_ended(rule, previous, first):
+    env = ScriptedEnv(range(1, 1000))
+    ext = _admin(phase_size=2, candidate_budget=1, max_walk_steps=10, extension_walk=rule).extend(
+        [0], 1, [1], env, lambda s, m: 0.5, np.random.default_rng(0), previous_walk=previous)
+    assert ext.step_size == 5 and env.walks[0] == first
+
+
+def test_an_unknown_extension_walk_is_refused_naming_the_choices():
+    with pytest.raises(ValueError, match="extension_walk = 'far': must be one of \\('restart', 'carry'\\)"):
+        TRLConfig(extension_walk='far').validate()

@@ -309,3 +309,20 @@ def test_a_stop_during_an_extension_resumes_it_with_the_candidates_it_had_measur
     other = dataclasses.replace(points[-1], earlier_n=[points[-1].n_i + 1000])
     first, calls = resume(other)
     assert first.extension.candidates == calls
+
+
+def test_the_loop_hands_each_extension_the_walk_length_the_previous_one_ended_with(monkeypatch):
+    """TRLConfig.extension_walk 'carry' needs the previous extension's final walk: the loop passes it on (0
+    before the first)."""
+    from trl_learning.phase_administrator import PhaseAdministrator
+    seen, real = [], PhaseAdministrator.extend
+
+    def extend(self, *args, **kwargs):
+        seen.append(kwargs.get('previous_walk', args[8] if len(args) > 8 else 0))  # phase ... previous_walk
+        ext = real(self, *args, **kwargs)
+        seen.append(ext.final_step_size)
+        return ext
+    monkeypatch.setattr(PhaseAdministrator, 'extend', extend)
+    result, _ = _run('plain', extension_walk='carry')
+    assert result.status == 'done' and len(seen) >= 4
+    assert seen[0] == 0 and seen[2::2] == seen[1:-1:2]  # each passed the one before's final walk

@@ -89,17 +89,21 @@ class PhaseAdministrator:
     def extend(self, phase: Sequence[State], n_i: float, earlier_n: Sequence[float], env: CurriculumEnv,
                success_rate: Callable[[State, int], float], rng: np.random.Generator,
                progress: Optional['ExtensionProgress'] = None,
-               on_candidate: Optional[Callable[['ExtensionProgress'], None]] = None) -> Extension:
+               on_candidate: Optional[Callable[['ExtensionProgress'], None]] = None,
+               previous_walk: int = 0) -> Extension:
         """Alg. 2 with the bounded retry policy of TRLConfig.candidate_budget. `progress`: an extension of this
         phase begun before a stop (ExtensionProgress, from the resume file), continued where it was;
-        `on_candidate(progress)` after every measured candidate (what the resume file saves)."""
+        `on_candidate(progress)` after every measured candidate (what the resume file saves); `previous_walk`:
+        the walk length the previous extension ended with (TRLConfig.extension_walk 'carry' begins there when it
+        is longer than x_i; 0: none)."""
         cfg = self.config
         if not len(phase):
             raise ValueError('phase administrator: the current phase is empty')
         k = cfg.phase_size
         x_i = self.step_size_for(n_i, earlier_n)
-        p = progress.copy() if progress is not None else ExtensionProgress(x_i, x_i)  # the caller's stays as it was
         longest = max(x_i, cfg.easy_walk_limit * cfg.max_walk_steps)
+        first = min(longest, max(x_i, previous_walk)) if cfg.extension_walk == 'carry' else x_i
+        p = progress.copy() if progress is not None else ExtensionProgress(x_i, first)  # the caller's stays as is
         new_vectors = [np.asarray(env.state_vector(v), dtype=np.float64) for v in p.new_states]
         easy_vectors = [np.asarray(env.state_vector(v), dtype=np.float64) for v in p.easy_states]
         while len(p.new_states) < k and p.candidates + p.duplicates < cfg.candidate_budget * k:

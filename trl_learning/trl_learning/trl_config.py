@@ -9,6 +9,7 @@ import math
 VARIANTS = ('trl', 'rcg', 'plain')
 STEP_SIZE_MODES = ('administrator', 'fixed')
 EASY_FRONTIERS = ('hardest', 'phase', 'goal')
+EXTENSION_WALKS = ('restart', 'carry')
 HINT_MAPPINGS = ('centered', 'sign')
 
 
@@ -75,6 +76,13 @@ class TRLConfig:
     easy_walk_limit * x_max steps. Why: Eq. 4 caps x_i at x_max, but a policy that generalises masters every
     start within x_max steps of P_i, and then Alg. 2's filter finds nothing in (alpha, beta) however long it
     tries: only a longer walk reaches starts of the right difficulty. 1: the walk never exceeds x_max."""
+    extension_walk: str = 'restart'
+    """Our option (the paper is silent; 'restart' is the default): the walk length an extension begins with.
+    'restart': x_i of Eq. 4 every time (then adapted within the extension, see candidate_budget). 'carry': the
+    longer of x_i and the length the previous extension ended with, so that an extension whose walks had to
+    double to find candidates does not begin the doubling again (maze40: after phase 3 every extension began at
+    x_i = 1, needed seven doublings of 20 rejections each to reach 80 steps and spent its budget first;
+    docs/results.md). A resumed curriculum begins its next extension at x_i."""
     easy_frontier: str = 'hardest'
     """Our choice: which too-easy candidates form an 'easy' phase: 'hardest' (the lowest measured SuccessRate
     first, ties farthest from P_i), 'phase' (farthest from P_i: it let the frontier wander back towards the goal
@@ -149,6 +157,7 @@ class TRLConfig:
         need(isinstance(self.easy_walk_limit, int) and self.easy_walk_limit >= 1, 'easy_walk_limit',
              'an integer >= 1')
         need(self.easy_frontier in EASY_FRONTIERS, 'easy_frontier', f'one of {EASY_FRONTIERS}')
+        need(self.extension_walk in EXTENSION_WALKS, 'extension_walk', f'one of {EXTENSION_WALKS}')
         need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
              'an integer >= 1')
         need(0 < self.min_phase_fraction <= 1, 'min_phase_fraction', 'in (0, 1]')

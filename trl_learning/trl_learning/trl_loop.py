@@ -140,6 +140,7 @@ class _CurriculumRun:
         self.n_i = 0.0
         self.failures = 0
         self.pending_extension: Optional[ExtensionProgress] = None  # a resumed run's extension under way
+        self.last_walk = 0  # the walk length the last extension ended with (0: none since this start)
 
     def run(self) -> CurriculumResult:
         cfg = self.config
@@ -238,8 +239,10 @@ class _CurriculumRun:
             if time.monotonic() - saved_at[0] >= EXTENSION_SAVE_S:
                 saved_at[0] = time.monotonic()
                 self.checkpoint(extension=p.copy())
-        return self.administrator.extend(self.current, self.n_i, self.earlier_n, self.env, self.trainer.success_rate,
-                                         self.rng, progress, save if self.on_checkpoint else None)
+        ext = self.administrator.extend(self.current, self.n_i, self.earlier_n, self.env, self.trainer.success_rate,
+                                        self.rng, progress, save if self.on_checkpoint else None, self.last_walk)
+        self.last_walk = ext.final_step_size  # where TRLConfig.extension_walk 'carry' begins the next one
+        return ext
 
     def extension_or_task(self, ext: Extension):
         """The next phase's starts and source: the extension, or P^task itself when the extension was 'easy', the
