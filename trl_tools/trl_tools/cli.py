@@ -147,8 +147,8 @@ def build_parser() -> argparse.ArgumentParser:
                    'embedded: the same run in one process tree at in-process speed, simulated tasks only '
                    '(trl_tools.embedded); a run made under one resumes under the other')
     t.add_argument('--preset', help='paper: Alg. 2 as the paper writes it, whatever the task config chose (uniform '
-                   'random walks, SuccessRate over m whole episodes, Eq. 4 in its own form); trl_tools.launch_plan.'
-                   'PRESETS')
+                   'random walks, SuccessRate over m whole episodes, Eq. 4 in its own form, every extension from '
+                   'x_i); trl_tools.launch_plan.PRESETS')
     t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')
     t.add_argument('--runs', default='runs', help='folder for new run folders (default: runs)')
     t.add_argument('--max-minutes', type=float, help='time budget (default: the config\'s max_minutes)')
