@@ -32,6 +32,7 @@ def _only_run(root):
     return runs[0]
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(900)
 def test_an_embedded_run_writes_the_suites_run_folder_and_trains_from_the_curriculum(tmp_path):
     runs = tmp_path / 'runs'
