@@ -115,16 +115,22 @@ def make_tasks(sim, envs: int = 1) -> list:
 class LocalEnv:
     """A trl_sim task as a worker lane's environment: the driver calls sim_node serves (reset, set_state, step)
     as method calls. `progress`: (extra, value at the task start, value at the goal), PolicyNodeConfig's
-    progress measure; () = none."""
+    progress measure; () = none. A step the task raises on (sim_node would answer it refused) ends the episode
+    truncated, `driver_failures` in a row end the run: trl_learning.driver_faults, as in the suite."""
 
-    def __init__(self, task, progress: tuple = ()):
+    def __init__(self, task, progress: tuple = (), driver_failures: int = 3):
+        from trl_learning.driver_faults import StepFaults
         self.task, self._progress = task, tuple(progress)
+        self.faults = StepFaults(driver_failures, logging.getLogger('trl.embedded.worker').warning,
+                                 (ValueError, RuntimeError))
 
     def reset_to(self, start):
-        return self.task.reset() if start is None else self.task.set_state(start)
+        observation = self.task.reset() if start is None else self.task.set_state(start)
+        self.faults.seen(observation)
+        return observation
 
     def step(self, action: int):
-        return self.task.step(int(action))
+        return self.faults.take(lambda: self.task.step(int(action)))
 
     def progress(self) -> Optional[float]:
         if not self._progress:
@@ -150,6 +156,7 @@ class LocalEnvFactory:
     envs_per_worker: int
     worker_ends: list
     progress: tuple = ()
+    driver_failures: int = 3
 
     def __call__(self, lane: int) -> LocalEnv:
         from trl_learning.local_links import bind_worker
@@ -157,7 +164,7 @@ class LocalEnvFactory:
         if _PROCESS.get('worker') != worker:
             bind_worker(worker, self.worker_ends[worker])
             _PROCESS.update(worker=worker, tasks=make_tasks(self.sim, self.envs_per_worker))
-        return LocalEnv(_PROCESS['tasks'][k], self.progress)
+        return LocalEnv(_PROCESS['tasks'][k], self.progress, self.driver_failures)
 
 
 @dataclasses.dataclass
@@ -331,7 +338,8 @@ def _policy_parts(configs: EngineConfigs, desk, hints) -> dict:
     from trl_learning.local_links import LocalStartSource
     policy = configs.policy
     progress = (policy.progress_extra, policy.progress_from, policy.progress_to) if policy.progress_extra else ()
-    return dict(env_factory=LocalEnvFactory(configs.sim, configs.a3c.envs_per_worker, desk.worker_ends, progress),
+    return dict(env_factory=LocalEnvFactory(configs.sim, configs.a3c.envs_per_worker, desk.worker_ends, progress,
+                                            policy.driver_failures),
                 shaper_factory=LocalShaperFactory(policy.trl_config(), policy.max_episode_steps,
                                                   configs.a3c.observation_encoding, hints),
                 start_source=LocalStartSource(), hook_factory=LocalHookFactory(submit=hints is not None))

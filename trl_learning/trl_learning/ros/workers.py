@@ -64,9 +64,13 @@ class SimServiceEnv:
 
     def __init__(self, worker_link: WorkerLink, lane: Optional[int] = None):
         from trl_common.ros.driver_client import DriverClient
+        from trl_common.ros.driver_client import DriverRefused
+        from trl_learning.driver_faults import StepFaults
         self.link = worker_link
-        self.failures, self.last_observation = 0, None  # failed steps in a row (Endpoints.driver_failures)
         endpoints = worker_link.endpoints
+        # a step the driver refused or did not answer ends the episode truncated (Endpoints.driver_failures)
+        self.faults = StepFaults(endpoints.driver_failures, worker_link.node.get_logger().warning,
+                                 (DriverRefused, ServiceError))
         # lane None: the worker's first lane (E = 1: the worker itself)
         self.lane = worker_link.worker_id * endpoints.envs_per_worker if lane is None else lane
         self.prefix = endpoints.driver(self.lane)
@@ -104,8 +108,9 @@ class SimServiceEnv:
                     raise ServiceError(f'{exc} ({limit} failed calls in a row)') from exc
                 self.link.node.get_logger().warning(f'{exc}: calling it again ({call} of {limit} failed calls in a '
                                                     f'row before the run stops)')
-        self.last_observation = self._image(response.observation)
-        return self.last_observation
+        observation = self._image(response.observation)
+        self.faults.seen(observation)
+        return observation
 
     def progress(self) -> Optional[float]:
         """How far through the task the driver's state is, in [0, 1], as Endpoints.progress says to measure it;
@@ -129,23 +134,9 @@ class SimServiceEnv:
         return self._survive(lambda: self._as_step(self.driver.step(action)))
 
     def _survive(self, take) -> Step:
-        """A step the driver refused or did not answer (after the link's retries, within timeout_s) ends the
-        episode as truncated, with the last observation and no reward, so the run goes on; the
-        Endpoints.driver_failures-th failure in a row is raised, naming the driver (it is taken for down)."""
-        from trl_common.ros.driver_client import DriverRefused
-        try:
-            step = take()
-        except (DriverRefused, ServiceError) as exc:
-            self.failures += 1
-            limit = self.link.endpoints.driver_failures
-            if self.failures >= limit or self.last_observation is None:
-                raise type(exc)(f'{exc} ({self.failures} failed steps in a row)') from exc
-            self.link.node.get_logger().warning(f'{exc}: the episode ends truncated ({self.failures} of {limit} '
-                                                f'failed steps in a row before the run stops)')
-            return Step(self.last_observation, {'task': 0.0}, False, True)
-        self.failures = 0
-        self.last_observation = step.observation
-        return step
+        """A step the driver refused or did not answer (after the link's retries, within timeout_s): the core
+        policy of trl_learning.driver_faults, shared with the embedded engine."""
+        return self.faults.take(take)
 
     def step_async(self, action: int) -> None:
         """Send the step (a batched lane: record it for its node's next StepBatch); `step_wait` takes its answer
