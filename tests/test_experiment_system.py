@@ -75,7 +75,8 @@ def test_an_experiment_writes_every_file_its_table_agrees_with_the_run_folders_a
     for variant in ('trl', 'plain_a3c'):
         mine = [_recomputed(results / f'maze5-{variant}-seed{s}') for s in (0, 1)]
         reached = sum(m['steps_to_80'] is not None for m in mine)
-        line = (f'| maze5 | {variant} | 2 | {reached}/2 | {_cell([m["steps_to_80"] for m in mine], ",.0f")} | '
+        steps = _cell([m['steps_to_80'] for m in mine], ',.0f')
+        line = (f'| maze5 | {variant} | embedded | 2 | {reached}/2 | {steps} | '
                 f'{_cell([m["final_success"] for m in mine], ".2f")} | {_cell([m["wall_s"] for m in mine], ".0f")} |')
         assert line in summary, (line, summary)
     png = cv2.imread(str(results / 'maze5-task-start-success.png'))
