@@ -49,7 +49,8 @@ def test_an_embedded_run_writes_the_suites_run_folder_and_trains_from_the_curric
     metrics = rows(run / 'metrics.csv')
     phases = {int(r['phase_index']) for r in metrics}
     assert len(phases - {0}) >= 2  # episodes from the curriculum's tickets, counted for their phases
-    assert any(int(r['hinted_steps']) > 0 for r in metrics)  # hints computed in the workers, from tendency.pt's
+    # hints computed in the spawned workers from the weights published after phase 1's update: not zero
+    assert any(float(r['tendency_return']) != 0.0 for r in metrics if int(r['phase_index']) >= 2)
     assert len(rows(run / 'phases.csv')) >= 2 and status(run)['state'] == 'done'
     p, t, state, _ = consistent(run)
     assert state == 'done' and t >= 2

@@ -202,8 +202,10 @@ class CurriculumService:
         """(training, measuring): env steps of the reported episodes whose tickets carried `phase_index`: P_i's
         own, and the extension that built P_i (its candidates' SuccessRate episodes, and the idle starts
         trained meanwhile). Summed over every phase: all reported env steps (those of episodes still running, or
-        never reported, are not in it). A report is taken at its word: its ticket must have been handed out and
-        not be counted yet, but the steps it says are not checked."""
+        never reported, are not in it). A report is taken at its word: its ticket must have been handed out,
+        and a replay of a counted ticket is refused while its set is counted, but a replayed report of a set that
+        has moved on (stale) adds its steps again, and the steps a report says are not checked: the accounting
+        trusts the workers (the node suite's ReplyCache absorbs their retries), the mastery does not."""
         with self._cv:
             return (self._env_steps.get((phase_index, 'training'), 0),
                     self._env_steps.get((phase_index, 'measuring'), 0))

@@ -49,7 +49,10 @@ class TicketDesk:
 
     def close(self) -> None:
         self._stop.set()
-        self._thread.join(timeout=5)
+        if self._thread.ident is not None:
+            self._thread.join(timeout=5)
+        for conn in self._mine + self.worker_ends:
+            conn.close()
 
     def _serve(self) -> None:
         open_ends = list(self._mine)
@@ -74,6 +77,8 @@ class TicketDesk:
             conn.send(self._ticket(message[1]))
         elif kind == 'report':
             _, start_id, phase, success, steps = message
+            if self.service is None:  # no curriculum (a baseline's own starts): nobody counts outcomes
+                return
             try:
                 self.service.report(start_id, phase, success, steps)
             except ValueError:
@@ -154,12 +159,21 @@ class SharedTendencyWeights:
         self.trained = ctx.Value('b', 0)
         self.lock = ctx.Lock()
 
-    def publish(self, classifier: TendencyClassifier) -> None:
-        with self.lock, torch.no_grad():
-            for mine, theirs in zip(self.net.state_dict().values(), classifier.net.state_dict().values()):
-                mine.copy_(theirs)
+    def publish(self, classifier: TendencyClassifier, timeout_s: float = 10.0) -> bool:
+        """False (nothing published, the workers keep the weights they have) when the lock is not free within
+        `timeout_s`: a worker killed while copying (a stop, A3C's watch_worker) would hold it forever, and the
+        caller holds the tendency service's lock."""
+        if not self.lock.acquire(timeout=timeout_s):
+            return False
+        try:
+            with torch.no_grad():
+                for mine, theirs in zip(self.net.state_dict().values(), classifier.net.state_dict().values()):
+                    mine.copy_(theirs)
             self.trained.value = int(classifier.trained)
             self.version.value += 1
+            return True
+        finally:
+            self.lock.release()
 
     def read_into(self, model: HintModel, seen: int) -> int:
         """Install the weights in `model` if they changed since version `seen`; returns the version it holds."""

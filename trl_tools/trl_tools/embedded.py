@@ -309,7 +309,8 @@ class CurriculumSide:
 
     def close(self) -> None:
         self.service.close()
-        self.thread.join(timeout=10)
+        if self.thread.ident is not None:  # started (a run refused while starting never did)
+            self.thread.join(timeout=10)
 
 
 def _baseline_parts(policy, a3c_config, env: LocalEnv, log) -> dict:
@@ -337,8 +338,8 @@ def _spec_of(sim):
 def _policy_parts(configs: EngineConfigs, desk, hints) -> dict:
     from trl_learning.local_links import LocalStartSource
     policy = configs.policy
-    progress = (policy.progress_extra, policy.progress_from, policy.progress_to) if policy.progress_extra else ()
-    return dict(env_factory=LocalEnvFactory(configs.sim, configs.a3c.envs_per_worker, desk.worker_ends, progress,
+    return dict(env_factory=LocalEnvFactory(configs.sim, configs.a3c.envs_per_worker, desk.worker_ends,
+                                            _progress(policy),
                                             policy.driver_failures),
                 shaper_factory=LocalShaperFactory(policy.trl_config(), policy.max_episode_steps,
                                                   configs.a3c.observation_encoding, hints),
@@ -348,7 +349,15 @@ def _policy_parts(configs: EngineConfigs, desk, hints) -> dict:
 def train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s: float, eval_episodes: int,
                    resumed: bool) -> int:
     """A prepared run folder (trl_tools.train.prepare) trained on the embedded engine; the exit code of `trl
-    train`."""
+    train` (0 mastered, 1 not or failed, 2 refused input, 130 Ctrl-C)."""
+    try:
+        return _train_embedded(run_dir, cfg, budget_s, eval_episodes, resumed)
+    finally:
+        close_loggers(run_dir)
+
+
+def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s: float, eval_episodes: int,
+                    resumed: bool) -> int:
     import torch
     from trl_learning.a3c import A3C
     from trl_learning.networks import encode_observation
@@ -375,8 +384,9 @@ def train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s:
     with StopFlag() as stop:
         try:
             side = CurriculumSide(run_dir, configs, ctx, spec) if configs.curriculum is not None else None
-            probe = LocalEnv(task)
+            probe = LocalEnv(task, _progress(configs.policy))
             shape = encode_observation(probe.reset_to(None), configs.a3c.observation_encoding).shape
+            probe.progress()  # a progress_extra the task's states lack: refused now (exit 2), as the policy node
             a3c = A3C(configs.a3c, shape, configs.policy.num_actions)
             baseline = _baseline_parts(configs.policy, configs.a3c, probe, log) if configs.policy.baseline else {}
             desk = TicketDesk(ctx, configs.a3c.workers, side.service if side else None,
@@ -418,29 +428,43 @@ def train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s:
                   f'policy_node.log)', file=sys.stderr)
             return 1
         finally:
-            if side is not None:
-                side.close()
-            if desk is not None:
-                desk.close()
+            try:
+                if side is not None:
+                    side.close()
+            finally:
+                if desk is not None:
+                    desk.close()
         wall = watch.elapsed()
         if stop.event.is_set():
-            print(f'\ntrl train: stopped by Ctrl-C; continue with: trl train --resume {run_dir}', flush=True)
-            close_loggers(run_dir)
-            return 130
+            return _stopped(run_dir)
         if verdict and verdict[0][0] != 'ended':
             print(verdict[0][1], flush=True)
             if verdict[0][0] == 'out_of_time':
                 suite.finish_plots(run_dir)
-            close_loggers(run_dir)
             return 1
         ended = verdict[0][1] if verdict else f'the budget of {configs.policy.max_env_steps:,} env steps is spent'
         rows = suite.tail_metrics(run_dir / 'metrics.csv', 1)
         steps = int(rows[-1]['env_steps']) if rows else 0
         print(f'trl train: {ended}, after {wall:.0f} s ({steps:,} env steps in finished episodes); evaluating '
               f'from the task start', flush=True)
-        result = evaluate_run(run_dir, configs, eval_episodes, stop.event.is_set)
-    close_loggers(run_dir)
+        try:
+            result = evaluate_run(run_dir, configs, eval_episodes, stop.event.is_set)
+        except (ValueError, OSError, RuntimeError) as exc:  # a checkpoint that does not load, a task that fails
+            print(f'trl train: the final evaluation failed: {type(exc).__name__}: {exc}', file=sys.stderr)
+            return 1
+        if stop.event.is_set():  # Ctrl-C in the final evaluation: no verdict, as the suite
+            return _stopped(run_dir)
     return suite.judge(run_dir, cfg, wall, steps, ended, result, suite.mastery_threshold(cfg), 'embedded')
+
+
+def _stopped(run_dir: pathlib.Path) -> int:
+    print(f'\ntrl train: stopped by Ctrl-C; continue with: trl train --resume {run_dir}', flush=True)
+    return 130
+
+
+def _progress(policy) -> tuple:
+    """PolicyNodeConfig's progress measure as LocalEnv takes it: (extra, from, to), or () for none."""
+    return (policy.progress_extra, policy.progress_from, policy.progress_to) if policy.progress_extra else ()
 
 
 def _sim_config(session: launch_plan.TaskConfig):
@@ -458,9 +482,8 @@ def evaluate_run(run_dir: pathlib.Path, configs: EngineConfigs, episodes: int, s
     from trl_learning.networks import encode_observation
     from trl_learning.policy_run import evaluate_checkpoint
     policy = configs.policy
-    if progress is None:
-        progress = (policy.progress_extra, policy.progress_from, policy.progress_to) if policy.progress_extra else ()
-    env = LocalEnv(make_tasks(sim or configs.sim)[0], progress)
+    env = LocalEnv(make_tasks(sim or configs.sim)[0], _progress(policy) if progress is None else progress,
+                   policy.driver_failures)
     shape = encode_observation(env.reset_to(None), configs.a3c.observation_encoding).shape
     result = evaluate_checkpoint(A3C(configs.a3c, shape, policy.num_actions), env, run_dir, episodes, should_stop,
                                  out_name)
@@ -480,4 +503,7 @@ def evaluate_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, episod
         sim = dataclasses.replace(sim, task=task)
         progress = suite.progress_of(task)
     with StopFlag() as stop:
-        return evaluate_run(run_dir, configs, episodes, stop.event.is_set, suite.eval_file(task), sim, progress)
+        result = evaluate_run(run_dir, configs, episodes, stop.event.is_set, suite.eval_file(task), sim, progress)
+    if stop.event.is_set():
+        raise KeyboardInterrupt  # an evaluation cut short by Ctrl-C: `trl eval` exits 130, as the suite's
+    return result

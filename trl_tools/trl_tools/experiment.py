@@ -374,6 +374,8 @@ def transfer_evaluations(exp: Experiment, run_dir: pathlib.Path, eval_fn: Callab
             code = eval_fn(str(run_dir), None, other, engine)
         except KeyboardInterrupt:
             return 130
+        if code == 130:  # stopped by Ctrl-C (the embedded engine's evaluation says so by its exit code)
+            return 130
         if code != 0:
             say(f'trl experiment: {run_dir.name}: the evaluation on {other} failed (exit {code}); left out')
     return 0

@@ -669,6 +669,9 @@ def evaluate(run: str, episodes: Optional[int] = None, task: Optional[str] = Non
         except ValueError as exc:
             print(f'trl eval: {exc}', file=sys.stderr)
             return 2
+        except KeyboardInterrupt:
+            print('trl eval: stopped by Ctrl-C', file=sys.stderr)
+            return 130
         return said_eval(cfg, result, task)
     try:
         sup = Supervisor(run_dir, launch_plan.write_session_params(cfg, run_dir))
