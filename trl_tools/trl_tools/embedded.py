@@ -157,12 +157,20 @@ class LocalEnvFactory:
     worker_ends: list
     progress: tuple = ()
     driver_failures: int = 3
+    log_file: str = ''  # where the worker's warnings go (a failed step): the run's logs/policy_node.log
 
     def __call__(self, lane: int) -> LocalEnv:
         from trl_learning.local_links import bind_worker
         worker, k = divmod(lane, self.envs_per_worker)
         if _PROCESS.get('worker') != worker:
             bind_worker(worker, self.worker_ends[worker])
+            logger = logging.getLogger('trl.embedded.worker')
+            if self.log_file and not logger.handlers:  # appended to by every worker: one short line at a time
+                handler = logging.FileHandler(self.log_file)
+                handler.setFormatter(logging.Formatter(f'[%(levelname)s] [%(created).9f] [policy_worker{worker}]: '
+                                                       f'%(message)s'))
+                logger.addHandler(handler)
+                logger.propagate = False
             _PROCESS.update(worker=worker, tasks=make_tasks(self.sim, self.envs_per_worker))
         return LocalEnv(_PROCESS['tasks'][k], self.progress, self.driver_failures)
 
@@ -335,12 +343,11 @@ def _spec_of(sim):
     return task, spec
 
 
-def _policy_parts(configs: EngineConfigs, desk, hints) -> dict:
+def _policy_parts(configs: EngineConfigs, desk, hints, log_file: str) -> dict:
     from trl_learning.local_links import LocalStartSource
     policy = configs.policy
     return dict(env_factory=LocalEnvFactory(configs.sim, configs.a3c.envs_per_worker, desk.worker_ends,
-                                            _progress(policy),
-                                            policy.driver_failures),
+                                            _progress(policy), policy.driver_failures, log_file),
                 shaper_factory=LocalShaperFactory(policy.trl_config(), policy.max_episode_steps,
                                                   configs.a3c.observation_encoding, hints),
                 start_source=LocalStartSource(), hook_factory=LocalHookFactory(submit=hints is not None))
@@ -391,7 +398,8 @@ def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s
             baseline = _baseline_parts(configs.policy, configs.a3c, probe, log) if configs.policy.baseline else {}
             desk = TicketDesk(ctx, configs.a3c.workers, side.service if side else None,
                               (side.tendency, side.inputs) if side and side.tendency else None, log).start()
-            parts = _policy_parts(configs, desk, side.hints() if side else None)
+            parts = _policy_parts(configs, desk, side.hints() if side else None,
+                                  str(run_dir.resolve() / 'logs' / 'policy_node.log'))
             parts.update(baseline)
             run = PolicyRun(a3c, run_dir, configs.policy.variant, configs.policy.stats_window, log,
                             tensorboard=configs.policy.tensorboard)
