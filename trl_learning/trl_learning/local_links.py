@@ -87,8 +87,7 @@ class TicketDesk:
             _, phase, observations, success = message
             service, inputs = self.tendency
             try:
-                batch = service.classifier.check_batch(inputs.batch([(inputs.encoding, lambda o=o: o)
-                                                                     for o in observations]))
+                batch = service.classifier.check_batch(inputs.arrays(observations))
                 service.submit(phase, [(batch, success)])
             except ValueError:
                 self.stale_episodes += 1  # the gate refuses a phase that is not the curriculum's now

@@ -180,8 +180,11 @@ class PolicyNodeConfig(DriverTimeoutParameters):
                          retry_after_s=self.service_retry_s, envs_per_worker=envs_per_worker,
                          driver_failures=self.driver_failures,
                          driver_timeouts=self.driver_timeouts(self.service_retry_s),
-                         progress=(self.progress_extra, self.progress_from, self.progress_to)
-                         if self.progress_extra else (), hint_source=self.hint_source)
+                         progress=self.progress_measure(), hint_source=self.hint_source)
+
+    def progress_measure(self) -> tuple:
+        """(extra, value at the task start, value at the goal) of progress_extra, or () when it is off."""
+        return (self.progress_extra, self.progress_from, self.progress_to) if self.progress_extra else ()
 
     def serve(self, spec, a3c_config, source: str) -> None:
         """Take the driver's task (a TaskSpec read from `source`): the action count, step limit and observation

@@ -167,3 +167,17 @@ class TaskStartCurve:
             writer.writerow([values.get(name, '') for name in fields])
             f.flush()
             os.fsync(f.fileno())
+
+
+def progress_fraction(state, progress: tuple, where: str) -> Optional[float]:
+    """How far through the task a driver's state is, in [0, 1], by `progress` = (extra, value at the task start,
+    value at the goal) (PolicyNodeConfig.progress_measure); None for (). ValueError naming the extra when
+    `where`'s states lack it."""
+    if not progress:
+        return None
+    extra, start, goal = progress
+    if extra not in state.extra_names:
+        raise ValueError(f'parameter progress_extra = {extra!r}: not an extra of {where}\'s states '
+                         f'{list(state.extra_names)}')
+    value = state.extra_values[list(state.extra_names).index(extra)]
+    return float(np.clip((value - start) / (goal - start), 0.0, 1.0))

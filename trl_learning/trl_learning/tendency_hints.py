@@ -32,8 +32,7 @@ class HintModel:
         self.classifier.trained = bool(trained)
 
     def __call__(self, observations: np.ndarray) -> np.ndarray:
-        batch = self.inputs.batch([(self.inputs.encoding, lambda o=o: o) for o in observations])
-        return self.classifier.hints(self.classifier.check_batch(batch))
+        return self.classifier.hints(self.classifier.check_batch(self.inputs.arrays(observations)))
 
 
 def weights_payload(classifier: TendencyClassifier, obs_shape: Sequence[int], encoding: str,

@@ -26,6 +26,10 @@ class ClassifierInputs:
             raise ValueError(f'{frames} observations in one request: at most {self.max_frames} '
                              f'(max_request_observations)')
 
+    def arrays(self, observations) -> np.ndarray:
+        """`batch` of frames already decoded, in this node's own encoding (a worker's or the embedded engine's)."""
+        return self.batch([(self.encoding, lambda o=o: o) for o in observations])
+
     def batch(self, frames: Sequence[Tuple[str, Callable[[], np.ndarray]]]) -> np.ndarray:
         """`frames`: (image encoding, decode() -> array) per observation. One array in the classifier's layout."""
         self.check_count(len(frames))

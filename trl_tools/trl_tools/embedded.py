@@ -133,15 +133,8 @@ class LocalEnv:
         return self.faults.take(lambda: self.task.step(int(action)))
 
     def progress(self) -> Optional[float]:
-        if not self._progress:
-            return None
-        extra, start, goal = self._progress
-        state = self.task.get_state()
-        if extra not in state.extra_names:
-            raise ValueError(f'parameter progress_extra = {extra!r}: not an extra of {self.task.name}\'s states '
-                             f'{list(state.extra_names)}')
-        value = state.extra_values[list(state.extra_names).index(extra)]
-        return float(min(1.0, max(0.0, (value - start) / (goal - start))))
+        from trl_learning.task_start_eval import progress_fraction
+        return progress_fraction(self.task.get_state(), self._progress, self.task.name) if self._progress else None
 
 
 _PROCESS = {}  # a worker process's tasks (one sim node's worth: its E lanes)
@@ -347,7 +340,7 @@ def _policy_parts(configs: EngineConfigs, desk, hints, log_file: str) -> dict:
     from trl_learning.local_links import LocalStartSource
     policy = configs.policy
     return dict(env_factory=LocalEnvFactory(configs.sim, configs.a3c.envs_per_worker, desk.worker_ends,
-                                            _progress(policy), policy.driver_failures, log_file),
+                                            policy.progress_measure(), policy.driver_failures, log_file),
                 shaper_factory=LocalShaperFactory(policy.trl_config(), policy.max_episode_steps,
                                                   configs.a3c.observation_encoding, hints),
                 start_source=LocalStartSource(), hook_factory=LocalHookFactory(submit=hints is not None))
@@ -391,7 +384,7 @@ def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s
     with StopFlag() as stop:
         try:
             side = CurriculumSide(run_dir, configs, ctx, spec) if configs.curriculum is not None else None
-            probe = LocalEnv(task, _progress(configs.policy))
+            probe = LocalEnv(task, configs.policy.progress_measure())
             shape = encode_observation(probe.reset_to(None), configs.a3c.observation_encoding).shape
             probe.progress()  # a progress_extra the task's states lack: refused now (exit 2), as the policy node
             a3c = A3C(configs.a3c, shape, configs.policy.num_actions)
@@ -470,11 +463,6 @@ def _stopped(run_dir: pathlib.Path) -> int:
     return 130
 
 
-def _progress(policy) -> tuple:
-    """PolicyNodeConfig's progress measure as LocalEnv takes it: (extra, from, to), or () for none."""
-    return (policy.progress_extra, policy.progress_from, policy.progress_to) if policy.progress_extra else ()
-
-
 def _sim_config(session: launch_plan.TaskConfig):
     from trl_sim.sim_config import SimNodeConfig
     params = session.params('sim_node')
@@ -490,7 +478,7 @@ def evaluate_run(run_dir: pathlib.Path, configs: EngineConfigs, episodes: int, s
     from trl_learning.networks import encode_observation
     from trl_learning.policy_run import evaluate_checkpoint
     policy = configs.policy
-    env = LocalEnv(make_tasks(sim or configs.sim)[0], _progress(policy) if progress is None else progress,
+    env = LocalEnv(make_tasks(sim or configs.sim)[0], policy.progress_measure() if progress is None else progress,
                    policy.driver_failures)
     shape = encode_observation(env.reset_to(None), configs.a3c.observation_encoding).shape
     result = evaluate_checkpoint(A3C(configs.a3c, shape, policy.num_actions), env, run_dir, episodes, should_stop,

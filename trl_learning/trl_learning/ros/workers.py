@@ -115,15 +115,10 @@ class SimServiceEnv:
     def progress(self) -> Optional[float]:
         """How far through the task the driver's state is, in [0, 1], as Endpoints.progress says to measure it;
         None when it says nothing. One get_state; ValueError naming the extra when the driver's states lack it."""
+        from trl_learning.task_start_eval import progress_fraction
         if not self.link.endpoints.progress:
             return None
-        extra, start, goal = self.link.endpoints.progress
-        state = self.driver.get_state().state
-        if extra not in state.extra_names:
-            raise ValueError(f'parameter progress_extra = {extra!r}: not an extra of {self.prefix}\'s states '
-                             f'{list(state.extra_names)}')
-        value = state.extra_values[list(state.extra_names).index(extra)]
-        return float(np.clip((value - start) / (goal - start), 0.0, 1.0))
+        return progress_fraction(self.driver.get_state().state, self.link.endpoints.progress, self.prefix)
 
     def _as_step(self, r) -> Step:
         terms = dict(zip(r.reward.names, r.reward.values)) or {'task': r.reward.total}
