@@ -321,7 +321,7 @@ def test_a_candidate_ticket_never_reported_is_written_off_and_replaced():
     service.report(kept.start_id, kept.phase_index, True)
     now[0] = 61.0  # the lost ticket's worker died
     deadline = time.monotonic() + 5
-    while service._counted.cap < 3 and time.monotonic() < deadline:
+    while not service._counted.pending and time.monotonic() < deadline:
         time.sleep(0.05)
     replacement = service.sample()
     assert replacement.state == 'cand' and replacement.start_id != lost.start_id
@@ -397,3 +397,40 @@ def test_every_reported_env_step_is_accounted_to_its_phase_as_training_or_measur
     assert service.env_steps(1) == (21 + 11, 0) and service.env_steps(2) == (4, 70)
     assert sum(sum(service.env_steps(i)) for i in range(4)) == spent
     assert 'env steps measuring 70, training 4' in service.status().message
+
+
+def test_success_rates_hands_each_candidate_exactly_m_tickets_interleaved_then_idle_starts():
+    service = CurriculumService(0.8)
+    service.resume_at(3, ['a'])
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rates', service.success_rates(['x', 'y'], 2)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    tickets = [service.sample() for _ in range(4)]
+    assert [x.state for x in tickets] == ['x', 'y', 'x', 'y']
+    assert service.sample().state == 'a'  # both candidates' tickets out: an idle start
+    for ticket, success in zip(tickets, (True, False, True, True)):
+        service.report(ticket.start_id, ticket.phase_index, success)
+    t.join(5)
+    assert out['rates'] == [1.0, 0.5] and service.status().refused_outcomes == 0
+
+
+def test_a_lost_ticket_of_a_batch_is_handed_out_again_for_the_same_candidate():
+    now = [0.0]
+    service = CurriculumService(0.8, ticket_timeout_s=60.0, clock=lambda: now[0])
+    service.resume_at(1, ['a'])
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rates', service.success_rates(['x', 'y'], 1)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    x, y = service.sample(), service.sample()
+    service.report(y.start_id, y.phase_index, True)
+    now[0] = 61.0  # x's worker died
+    deadline = time.monotonic() + 5
+    while not service._counted.pending and time.monotonic() < deadline:
+        time.sleep(0.05)
+    again = service.sample()
+    assert again.state == 'x' and again.start_id != x.start_id
+    service.report(again.start_id, again.phase_index, False)
+    t.join(5)
+    assert out['rates'] == [0.0, 1.0]

@@ -292,3 +292,48 @@ def test_extension_walk_carry_begins_where_the_previous_extension_ended(rule, pr
 def test_an_unknown_extension_walk_is_refused_naming_the_choices():
     with pytest.raises(ValueError, match="extension_walk = 'far': must be one of \\('restart', 'carry'\\)"):
         TRLConfig(extension_walk='far').validate()
+
+
+def _batched(calls, rates):
+    """success_rates for the administrator: records each batch, answers from `rates`."""
+    def success_rates(states, m):
+        calls.append(list(states))
+        return [rates[s] for s in states]
+    return success_rates
+
+
+def test_candidate_batch_measures_candidates_side_by_side_and_judges_them_in_the_order_drawn():
+    rates = {1: 0.0, 2: 0.5, 3: 1.0, 4: 0.5, 5: 0.5, 6: 0.5}
+    calls = []
+    ext = _admin(phase_size=3, candidate_batch=3).extend(
+        [0], 5, [], ScriptedEnv([1, 2, 3, 4, 5, 6]), None, np.random.default_rng(0),
+        success_rates=_batched(calls, rates))
+    assert calls == [[1, 2, 3], [4, 5, 6]]
+    # 5 accepted K = 3 with 6 still measured: it is dropped and not counted
+    assert ext.states == [2, 4, 5] and (ext.candidates, ext.too_hard, ext.too_easy) == (5, 1, 1)
+
+
+def test_a_batch_holds_no_duplicate_and_one_candidate_at_a_time_is_alg_2():
+    calls = []
+    ext = _admin(phase_size=2, candidate_batch=3).extend(
+        [0], 5, [], ScriptedEnv([1, 1, 2, 3]), None, np.random.default_rng(0),
+        success_rates=_batched(calls, {1: 0.5, 2: 0.5, 3: 0.5}))
+    assert calls == [[1, 2, 3]] and ext.duplicates == 1 and ext.states == [1, 2]
+    one = []
+    sequential = _admin(phase_size=2).extend(
+        [0], 5, [], ScriptedEnv([1, 2, 3]), None, np.random.default_rng(0),
+        success_rates=_batched(one, {1: 0.0, 2: 0.5, 3: 0.5}))
+    assert one == [[1], [2], [3]] and sequential.states == [2, 3]
+
+
+def test_a_batch_is_walked_with_the_walk_length_in_force_when_it_was_drawn():
+    """K = 2 too easy in a row double the walk; the batch drawn before that keeps its walks' length."""
+    env = ScriptedEnv(range(1, 100))
+    _admin(phase_size=2, candidate_batch=3, candidate_budget=3, max_walk_steps=10, easy_walk_limit=4).extend(
+        [0], 1, [1], env, None, np.random.default_rng(0), success_rates=lambda states, m: [1.0] * len(states))
+    assert env.walks == [5, 5, 5, 10, 10, 10]
+
+
+def test_candidate_batch_must_be_a_positive_integer():
+    with pytest.raises(ValueError, match='candidate_batch = 0: must be an integer >= 1'):
+        TRLConfig(candidate_batch=0).validate()

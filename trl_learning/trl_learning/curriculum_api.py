@@ -54,6 +54,9 @@ class Trainer(Protocol):
     def success_rate(self, state: State, rollouts: int) -> float:
         """SuccessRate(s): fraction of `rollouts` episodes of the current policy from `state` that succeed."""
 
+    # Optional: success_rates(states, rollouts) -> List[float], the SuccessRate of several candidates measured
+    # side by side (TRLConfig.candidate_batch); a trainer without it measures them one after another.
+
 
 class Tendency(Protocol):
     def add_episode(self, observations, success: bool) -> None: ...

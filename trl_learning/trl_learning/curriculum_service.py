@@ -84,9 +84,11 @@ class _StartSet:
     window: Optional[Deque[bool]] = None
     next_slot: int = 0
     issued: Dict[int, int] = dataclasses.field(default_factory=dict)  # serial -> slot of tickets not yet reported
-    # a candidate's: at most `cap` tickets (then `overflow`, the idle set, is handed out); when each was issued
-    cap: Optional[int] = None
+    # candidates': the slots still to hand out (m per candidate, then `overflow`, the idle set, is handed out),
+    # each slot's outcomes, and when each ticket was issued
+    pending: Optional[Deque[int]] = None
     overflow: Optional['_StartSet'] = None
+    slot_outcomes: Dict[int, List[bool]] = dataclasses.field(default_factory=dict)
     issued_at: Dict[int, float] = dataclasses.field(default_factory=dict)
     written_off: Set[int] = dataclasses.field(default_factory=set)
 
@@ -135,16 +137,19 @@ class CurriculumService:
             s = self._active
             if s is None:
                 raise ValueError(f'no start state: the curriculum is {self._state} ({self._message})')
-            if s.cap is not None and self._handed[s.generation] >= s.cap:
-                s = s.overflow  # the candidate's m tickets are out: the other lanes train on P_i meanwhile
-            slot = s.next_slot % len(s.states)
-            s.next_slot += 1
+            if s.pending is not None and not s.pending:
+                s = s.overflow  # the candidates' m tickets each are out: the other lanes train on P_i meanwhile
+            if s.pending is not None:
+                slot = s.pending.popleft()
+            else:
+                slot = s.next_slot % len(s.states)
+                s.next_slot += 1
             serial = self._handed[s.generation]
             if serial >= 1 << SERIAL_BITS:
                 raise ValueError(f'start set {s.generation}: {serial} tickets, no more ids')
             self._handed[s.generation] = serial + 1
             s.issued[serial] = slot
-            if s.cap is not None:
+            if s.pending is not None:
                 s.issued_at[serial] = self._clock()
             # max_steps: set on a candidate's tickets only (candidate_max_steps; 0 = the task's limit)
             return StartTicket((s.generation << SERIAL_BITS) | serial, s.states[slot], s.phase_index,
@@ -223,7 +228,8 @@ class CurriculumService:
         if s.kind in ('final', 'task'):
             s.window.append(success)
             return s.kind == 'final' and self._window_mastered(s)
-        return False  # candidate: the loop counts its m outcomes
+        s.slot_outcomes.setdefault(slot, []).append(success)
+        return False  # candidates: the loop counts their m outcomes each
 
     def _window_mastered(self, s: _StartSet) -> bool:
         return len(s.window) == self.final_window and float(np.mean(s.window)) >= self.mastery_threshold
@@ -305,35 +311,46 @@ class CurriculumService:
         self._active, self._counted = idle, None
 
     def success_rate(self, state: State, rollouts: int) -> float:
+        return self.success_rates([state], rollouts)[0]
+
+    def success_rates(self, states: Sequence[State], rollouts: int) -> List[float]:
+        """SuccessRate of each candidate, measured side by side: exactly `rollouts` tickets each, handed out
+        interleaved (candidate 0, 1, .., 0, 1, ..) to whichever lanes ask, P_i's idle starts to the rest; blocks
+        until all have been reported (TRLConfig.candidate_batch says why more than one)."""
         if rollouts < 1:
             raise ValueError(f'rollouts = {rollouts}: must be >= 1')
+        if not len(states):
+            raise ValueError('success_rates: no candidates')
         with self._cv:
             previous = self._active
-            s = self._publish([state], 'candidate', self._phase_index + 1)
-            if previous is not None:  # m tickets, then P_i's idle starts (with none, every lane measures)
-                s.cap, s.overflow = rollouts, previous
-            self._wait(lambda: self._write_off_lost(s) or len(s.outcomes) >= rollouts)
-            rate = float(np.mean(s.outcomes[:rollouts]))
+            s = self._publish(list(states), 'candidate', self._phase_index + 1)
+            s.pending = collections.deque(j for _ in range(rollouts) for j in range(len(states)))
+            s.overflow = previous  # None (no phase yet): the candidates' tickets only, every lane measures
+            if previous is None:
+                s.pending = None   # then handed out round robin, as many as asked: the first m of each count
+            self._wait(lambda: self._write_off_lost(s) or all(
+                len(s.slot_outcomes.get(j, ())) >= rollouts for j in range(len(states))))
+            rates = [float(np.mean(s.slot_outcomes[j][:rollouts])) for j in range(len(states))]
             self._active, self._counted = previous, None  # back to idle starts
             # what an extension has done so far, for the status (an extension of a long task runs for minutes)
-            self._candidates += 1
+            self._candidates += len(states)
             key = self._phase_index + 1  # the phase being built: its candidates' and idle starts' tickets
             training, measuring = (self._env_steps.get((key, k), 0) for k in ('training', 'measuring'))
             self._message = (f'extending P_{self._phase_index}: {self._candidates} candidate'
-                             f'{"s" if self._candidates != 1 else ""} measured, the last SuccessRate {rate:.2f}; '
+                             f'{"s" if self._candidates != 1 else ""} measured, the last SuccessRate {rates[-1]:.2f}; '
                              f'env steps measuring {measuring:,}, training {training:,}')
         self._changed()
-        return rate
+        return rates
 
     def _write_off_lost(self, s: _StartSet) -> bool:
         """Tickets of candidate `s` unreported after ticket_timeout_s are written off, one new ticket each (so a
         worker that died cannot stop the extension). Always False: a predicate helper of _wait."""
-        if s.cap is not None:
+        if s.pending is not None:
             now = self._clock()
             for serial in [n for n, at in s.issued_at.items() if now - at > self.ticket_timeout_s]:
-                del s.issued_at[serial], s.issued[serial]
+                del s.issued_at[serial]
+                s.pending.append(s.issued.pop(serial))
                 s.written_off.add(serial)
-                s.cap += 1
         return False
 
     def train_final(self, task_states: Sequence[State]) -> bool:

@@ -90,15 +90,21 @@ class PhaseAdministrator:
                success_rate: Callable[[State, int], float], rng: np.random.Generator,
                progress: Optional['ExtensionProgress'] = None,
                on_candidate: Optional[Callable[['ExtensionProgress'], None]] = None,
-               previous_walk: int = 0) -> Extension:
-        """Alg. 2 with the bounded retry policy of TRLConfig.candidate_budget. `progress`: an extension of this
-        phase begun before a stop (ExtensionProgress, from the resume file), continued where it was;
+               previous_walk: int = 0,
+               success_rates: Optional[Callable[[List[State], int], List[float]]] = None) -> Extension:
+        """Alg. 2 with the bounded retry policy of TRLConfig.candidate_budget. `success_rate(s, m)`: SuccessRate
+        of one candidate; `success_rates(states, m)`, where the trainer has one: of several, measured side by side
+        (TRLConfig.candidate_batch; None: one success_rate after another). `progress`: an extension of this phase
+        begun before a stop (ExtensionProgress, from the resume file), continued where it was;
         `on_candidate(progress)` after every measured candidate (what the resume file saves); `previous_walk`:
         the walk length the previous extension ended with (TRLConfig.extension_walk 'carry' begins there when it
         is longer than x_i; 0: none)."""
         cfg = self.config
         if not len(phase):
             raise ValueError('phase administrator: the current phase is empty')
+        if success_rates is None:
+            def success_rates(states, m):
+                return [success_rate(s, m) for s in states]
         k = cfg.phase_size
         x_i = self.step_size_for(n_i, earlier_n)
         longest = max(x_i, cfg.easy_walk_limit * cfg.max_walk_steps)
@@ -106,37 +112,27 @@ class PhaseAdministrator:
         p = progress.copy() if progress is not None else ExtensionProgress(x_i, first)  # the caller's stays as is
         new_vectors = [np.asarray(env.state_vector(v), dtype=np.float64) for v in p.new_states]
         easy_vectors = [np.asarray(env.state_vector(v), dtype=np.float64) for v in p.easy_states]
-        while len(p.new_states) < k and p.candidates + p.duplicates < cfg.candidate_budget * k:
-            s_old = phase[int(rng.integers(len(phase)))]
-            s_new = env.random_walk(s_old, p.x, rng)
-            vec = np.asarray(env.state_vector(s_new), dtype=np.float64)
-            if any(np.array_equal(vec, v) for v in new_vectors):
-                p.duplicates += 1  # no rollouts spent, but it uses up budget: a walk that only ever finds
-                continue           # accepted states must not loop forever
-            p.candidates += 1
-            rate = success_rate(s_new, cfg.success_rollouts)
-            if cfg.success_lower < rate < cfg.success_upper:
-                p.new_states.append(s_new)
-                new_vectors.append(vec)
-                p.run_hard = p.run_easy = 0
-            else:
-                if rate <= cfg.success_lower:
-                    p.too_hard, p.run_hard = p.too_hard + 1, p.run_hard + 1
-                else:
-                    p.too_easy, p.run_easy = p.too_easy + 1, p.run_easy + 1
-                    if not any(np.array_equal(vec, v) for v in easy_vectors):
-                        p.easy_states.append(s_new)
-                        p.easy_rates.append(rate)
-                        easy_vectors.append(vec)
-                if p.run_hard + p.run_easy >= k:  # K rejections in a row: adapt the walk length
-                    if (cfg.accept_easy_extension and p.run_hard == 0 and p.x == longest
-                            and len(p.easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
-                        break  # K too easy in a row at the longest walk: none will find a harder start (see below)
-                    # too easy: walk farther, past x_max up to easy_walk_limit x x_max (see TRLConfig.easy_walk_limit)
-                    p.x = max(1, p.x // 2) if p.run_hard >= p.run_easy else min(longest, 2 * p.x)
-                    p.run_hard = p.run_easy = 0
-            if on_candidate is not None:
-                on_candidate(p)
+        stop = False  # K too easy in a row at the longest walk: none will find a harder start (see below)
+        while not stop and len(p.new_states) < k and p.candidates + p.duplicates < cfg.candidate_budget * k:
+            batch = []  # (state, vector): up to candidate_batch walks, measured side by side
+            while (len(batch) < cfg.candidate_batch
+                   and p.candidates + len(batch) + p.duplicates < cfg.candidate_budget * k):
+                s_new = env.random_walk(phase[int(rng.integers(len(phase)))], p.x, rng)
+                vec = np.asarray(env.state_vector(s_new), dtype=np.float64)
+                if any(np.array_equal(vec, v) for v in new_vectors + [b for _, b in batch]):
+                    p.duplicates += 1  # no rollouts spent, but it uses up budget: a walk that only ever finds
+                    continue           # accepted states must not loop forever
+                batch.append((s_new, vec))
+            if not batch:
+                break
+            rates = success_rates([b for b, _ in batch], cfg.success_rollouts)
+            for (s_new, vec), rate in zip(batch, rates):
+                if stop or len(p.new_states) >= k:
+                    break  # measured side by side, but the extension was already decided
+                p.candidates += 1
+                stop = self.judge(p, s_new, vec, rate, new_vectors, easy_vectors, longest)
+                if on_candidate is not None:
+                    on_candidate(p)
         x, new_states = p.x, list(p.new_states)
         summary = (f'{len(new_states)}/{k} states from {p.candidates} candidates (x_i = {x_i}, ended at {x}; '
                    f'{p.too_hard} too hard, {p.too_easy} too easy, {p.duplicates} duplicates)')
@@ -152,6 +148,33 @@ class PhaseAdministrator:
         else:
             status = 'failed'
         return Extension(new_states, x_i, x, p.candidates, p.too_hard, p.too_easy, p.duplicates, status, summary)
+
+    def judge(self, p: 'ExtensionProgress', s_new: State, vec: np.ndarray, rate: float,
+              new_vectors: List[np.ndarray], easy_vectors: List[np.ndarray], longest: int) -> bool:
+        """Alg. 2's filter on one measured candidate, and the walk length's adaptation (TRLConfig.candidate_budget).
+        True: K too easy in a row at the longest walk, so the extension stops (TRLConfig.accept_easy_extension)."""
+        cfg, k = self.config, self.config.phase_size
+        if cfg.success_lower < rate < cfg.success_upper:
+            p.new_states.append(s_new)
+            new_vectors.append(vec)
+            p.run_hard = p.run_easy = 0
+            return False
+        if rate <= cfg.success_lower:
+            p.too_hard, p.run_hard = p.too_hard + 1, p.run_hard + 1
+        else:
+            p.too_easy, p.run_easy = p.too_easy + 1, p.run_easy + 1
+            if not any(np.array_equal(vec, v) for v in easy_vectors):
+                p.easy_states.append(s_new)
+                p.easy_rates.append(rate)
+                easy_vectors.append(vec)
+        if p.run_hard + p.run_easy >= k:  # K rejections in a row: adapt the walk length
+            if (cfg.accept_easy_extension and p.run_hard == 0 and p.x == longest
+                    and len(p.easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
+                return True
+            # too easy: walk farther, past x_max up to easy_walk_limit x x_max (see TRLConfig.easy_walk_limit)
+            p.x = max(1, p.x // 2) if p.run_hard >= p.run_easy else min(longest, 2 * p.x)
+            p.run_hard = p.run_easy = 0
+        return False
 
     def easy_frontier(self, phase: Sequence[State], easy_states: List[State], easy_vectors: List[np.ndarray],
                       easy_rates: List[float], env: CurriculumEnv) -> List[State]:

@@ -64,6 +64,16 @@ class TRLConfig:
     on P_i again and retries)."""
     min_phase_fraction: float = 0.25
     """See candidate_budget."""
+    candidate_batch: int = 1
+    """Our option (not the paper's; 1, the default, is Alg. 2 as written: one candidate measured at a time):
+    candidates walked and measured together, their m rollouts each handed out side by side across the workers'
+    lanes, then judged in the order drawn, as one at a time would be (accepted until K; rejections counted and
+    the walk length adapted). Why: with one candidate at a time, the lanes its m tickets do not fill train on
+    P_i's idle starts, and the lanes of its quick successes wait for its slowest rollout (maze40, 16 lanes, m =
+    10: an extension took 400-700k env steps, 30-53 % measuring, the rest idle training). A batch's walks all use
+    the walk length in force when it was drawn; its candidates after the K-th accepted one are measured and
+    dropped; one equal to an accepted state or to another of the batch is a duplicate and not measured. Choose it
+    so that candidate_batch x m is at least the lanes (2 x 8 = 16: 2 at m = 10)."""
     accept_easy_extension: bool = True
     """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at its
     longest (easy_walk_limit * x_max; and the extension has too few states in (alpha, beta)), the policy masters
@@ -161,6 +171,8 @@ class TRLConfig:
         need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
              'an integer >= 1')
         need(0 < self.min_phase_fraction <= 1, 'min_phase_fraction', 'in (0, 1]')
+        need(isinstance(self.candidate_batch, int) and self.candidate_batch >= 1, 'candidate_batch',
+             'an integer >= 1 (1: one candidate at a time, Alg. 2 as written)')
         need(0 < self.keyframe_coverage <= 1, 'keyframe_coverage', 'in (0, 1]')
         need(self.variant in VARIANTS, 'variant', f'one of {VARIANTS}')
         need(0 <= self.rcg_replay_fraction < 1, 'rcg_replay_fraction', 'in [0, 1)')

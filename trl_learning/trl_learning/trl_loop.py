@@ -239,8 +239,10 @@ class _CurriculumRun:
             if time.monotonic() - saved_at[0] >= EXTENSION_SAVE_S:
                 saved_at[0] = time.monotonic()
                 self.checkpoint(extension=p.copy())
+        # a trainer that can measure candidates side by side (CurriculumService) says so with success_rates
         ext = self.administrator.extend(self.current, self.n_i, self.earlier_n, self.env, self.trainer.success_rate,
-                                        self.rng, progress, save if self.on_checkpoint else None, self.last_walk)
+                                        self.rng, progress, save if self.on_checkpoint else None, self.last_walk,
+                                        getattr(self.trainer, 'success_rates', None))
         self.last_walk = ext.final_step_size  # where TRLConfig.extension_walk 'carry' begins the next one
         return ext
 

@@ -25,10 +25,10 @@ LAUNCHER_KEYS = {'task', 'workers', 'variant', 'keyframes', 'record_topics', 're
 # Named sets of node parameters laid over a task config (trl_train.preset, `trl train --preset`). 'paper': Alg. 2 as
 # the paper writes it, whatever options the task's config chose: uniform random walks (walk_rule), SuccessRate
 # over m whole episodes (candidate_max_steps 0: the task's limit), Eq. 4 in its own form (eq4_scaling), every
-# extension from x_i (extension_walk); it fits every task. A shipped config may hold other measured options;
+# extension from x_i (extension_walk), one candidate measured at a time (candidate_batch); it fits every task. A shipped config may hold other measured options;
 # this one flag brings the paper's rule back.
 PRESETS = {'paper': {'curriculum_node': {'walk_rule': 'uniform', 'candidate_max_steps': 0, 'eq4_scaling': 'paper',
-                                         'extension_walk': 'restart'}}}
+                                         'extension_walk': 'restart', 'candidate_batch': 1}}}
 RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES)
 # who serves the drivers: 'sim' (the launcher starts a sim_node per worker and one for the curriculum) or
 # 'external' (robot drivers, or simulators of your own, already running at the drivers' namespaces; the goal and
