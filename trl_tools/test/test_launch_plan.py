@@ -105,14 +105,14 @@ def test_the_paper_preset_brings_alg_2_back_over_a_configs_options_and_a_resume_
     cfg = launch_plan.resolve(launch_plan.task_config(str(config)), tmp_path / 'b', preset='paper')
     curriculum = cfg.params('curriculum_node')
     assert [curriculum[k] for k in options] == ['uniform', 0, 'paper', 'restart', 1]
-    assert cfg.launcher['preset'] == 'paper'
+    assert cfg.launch.preset == 'paper'
     for name in ('maze7', 'grasp', 'mario'):  # it fits every task
         launch_plan.resolve(launch_plan.task_config(name), tmp_path / name, preset='paper')
     with pytest.raises(ValueError, match='--preset fast: one of paper'):
         launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'c', preset='fast')
     assert train.train('maze7', runs_root=str(tmp_path / 'runs'), dry_run=True, preset='paper') == 0
     [run] = list((tmp_path / 'runs').iterdir())
-    assert launch_plan.read_run_config(run).launcher['preset'] == 'paper'
+    assert launch_plan.read_run_config(run).launch.preset == 'paper'
     assert train.train(None, resume=str(run), dry_run=True, preset='other') == 2
     assert '--preset other: the run was made with paper' in capsys.readouterr().err
 
@@ -127,7 +127,7 @@ def test_dry_run_writes_a_run_folder_that_reads_back(tmp_path, capsys):
     goal = yaml.safe_load((run / 'goal.yaml').read_text())
     assert goal[0]['extras']['row'] == 6.0  # the exit of the 7 x 7 maze
     cfg = train.check_resumable(run)
-    assert cfg.name == 'maze7' and cfg.launcher['workers'] == 2
+    assert cfg.name == 'maze7' and cfg.launch.workers == 2
 
 
 def _dry_run(root, task='maze7'):
@@ -354,7 +354,7 @@ def test_plain_a3c_starts_no_curriculum_and_a_budget_and_until_reach_the_policy_
                        budget_steps=3000) == 0
     [run] = (tmp_path / 'runs').iterdir()
     saved = launch_plan.read_run_config(run)  # no curriculum section needed to read it back
-    assert saved.launcher['variant'] == 'plain_a3c' and saved.launcher['max_env_steps'] == 3000
+    assert saved.launch.variant == 'plain_a3c' and saved.launch.max_env_steps == 3000
     with pytest.raises(ValueError, match='--budget-steps 10: the run was made with 3000'):
         train.prepare(None, budget_steps=10, resume=str(run))
     with pytest.raises(ValueError, match='--until curriculum: the run was made with task_start'):
@@ -364,13 +364,13 @@ def test_plain_a3c_starts_no_curriculum_and_a_budget_and_until_reach_the_policy_
 def test_record_storage_reaches_the_recorder_and_bad_storage_is_refused(tmp_path, capsys):
     cfg = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'a', record=True, storage='mcap')
     [recorder] = [n for n in launch_plan.plan(cfg) if n.executable == 'recorder']
-    assert recorder.extra[-2:] == ['-p', 'storage:=mcap'] and cfg.launcher['record_storage'] == 'mcap'
+    assert recorder.extra[-2:] == ['-p', 'storage:=mcap'] and cfg.launch.record_storage == 'mcap'
     plain = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'b', record=True)
     assert [n for n in launch_plan.plan(plain) if n.executable == 'recorder'][0].extra[-1] == 'storage:=sqlite3'
     with pytest.raises(ValueError, match='--storage mcap: only with --record'):
         launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'c', storage='mcap')
     own = launch_plan.task_config('maze7')
-    own.launcher['record_storage'] = 'zip'  # trl_train.record_storage of a config of one's own
+    own.launch.record_storage = 'zip'  # trl_train.record_storage of a config of one's own
     with pytest.raises(ValueError, match='--storage zip: one of sqlite3, mcap'):
         launch_plan.resolve(own, tmp_path / 'd', record=True)
     assert train.train('maze7', runs_root=str(tmp_path / 'runs'), dry_run=True, record=True, storage='mcap') == 0
@@ -454,12 +454,12 @@ def test_the_shipped_mario_config_measures_1_1_over_its_span():
 def test_an_evaluation_on_another_task_is_refused_for_a_run_on_external_drivers(tmp_path, capsys):
     run = tmp_path / 'run'
     cfg = launch_plan.resolve(launch_plan.task_config('maze7'), run)
-    cfg.launcher['drivers'] = 'external'
+    cfg.launch.drivers = 'external'
     launch_plan.write_params(cfg, run / 'params.yaml')
     (run / 'policy.pt').write_bytes(b'x')
     assert train.evaluate(str(run), None, 'maze11') == 2
     assert '--task maze11: the run trained on external drivers' in capsys.readouterr().err
-    cfg.launcher['drivers'] = 'sim'
+    cfg.launch.drivers = 'sim'
     launch_plan.write_params(cfg, run / 'params.yaml')
     assert train.evaluate(str(run), None, 'mario1-4') == 2  # refused before any node starts
     assert 'level 1-4: its length is not measured' in capsys.readouterr().err

@@ -69,13 +69,13 @@ def _train(args) -> int:
     task = args.task or (None if args.resume else DEFAULT_TASK)
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
                        args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker,
-                       args.budget_steps, args.until, drivers=args.drivers, storage=args.storage,
+                       args.max_env_steps, args.until, drivers=args.drivers, storage=args.record_storage,
                        demonstrations=args.demonstrations, engine=args.engine, preset=args.preset)
 
 
 def _experiment(args) -> int:
     from trl_tools import experiment
-    return experiment.experiment(args.name, args.seeds, args.tasks, args.budget_steps, args.variants, args.resume,
+    return experiment.experiment(args.name, args.seeds, args.tasks, args.max_env_steps, args.variants, args.resume,
                                  args.workers, args.envs_per_worker, args.max_minutes, args.results, args.engine)
 
 
@@ -113,7 +113,10 @@ def _eval(args) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from trl_tools.launch_plan import RUN_VARIANTS
+    from trl_tools import run_spec
+    # not a LaunchSpec field: the policy node's a3c.envs_per_worker (trl_learning.a3c imports torch, too slow here)
+    envs_help = ("Environments each worker acts for: the policy node's a3c.envs_per_worker; each worker's sim node "
+                 "then hosts E (-p envs:=E); default: the config's, else 1.")
     parser = argparse.ArgumentParser(prog='trl', description='trl-ros: Tendency RL as a ROS 2 Jazzy node suite.')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     p = sub.add_parser('health', help='print a health report of the stack (ROS, trl packages, MuJoCo, torch)')
@@ -121,38 +124,13 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser('train', help='train a TRL agent with the node suite (sim, tendency, curriculum, policy)')
     t.add_argument('task', nargs='?', help='task config name (trl_tools/config/<task>.yaml), e.g. maze7 (the '
                    'default), maze40, grasp, or the path of a config file of your own (*.yaml)')
-    t.add_argument('--workers', type=int, help='A3C workers, each with its own sim node (default: the config)')
-    t.add_argument('--envs-per-worker', type=int, metavar='E',
-                   help='environments each worker acts for (the policy node\'s a3c.envs_per_worker; each worker\'s '
-                   'sim node then hosts E, -p envs:=E; default: the config\'s, else 1)')
-    t.add_argument('--variant', choices=list(RUN_VARIANTS),
-                   help='curriculum variant (default: the config): trl (tendency, no history), rcg (history, no '
-                   'tendency), plain (neither), plain_a3c (no curriculum: every episode from the task start); '
-                   'the baselines of Fig. 6, with no curriculum: data_efficient (episodes start on the '
-                   'demonstration, Popov et al.), pbrs_demo (potential-based shaping from it, Brys et al.); '
-                   'curiosity (A3C from the task start with ICM\'s intrinsic reward, Pathak et al.)')
-    t.add_argument('--demonstrations', nargs='+', metavar='FILE', help='state files, one trajectory each, in '
-                   'order (trl_train.demonstrations): what data_efficient and pbrs_demo learn from')
-    t.add_argument('--budget-steps', type=int, metavar='S', help='stop after S env steps in all (default: the '
-                   "config's max_env_steps, else none); the final evaluation then judges the run")
-    t.add_argument('--until', choices=['curriculum', 'task_start'], help='end when the curriculum is done (the '
-                   'default), or when the task-start curve (task_start_eval.csv) reaches the mastery threshold')
-    t.add_argument('--drivers', choices=['sim', 'external'], help='sim: start a sim_node per worker and one for '
-                   'the curriculum (default); external: start none, wait for drivers already serving at the '
-                   'configured namespaces (robots); the goal and keyframes from trl_train.goal / keyframes files')
-    t.add_argument('--record', action='store_true', help='record the config\'s record_topics to <run>/bag')
-    t.add_argument('--storage', choices=['sqlite3', 'mcap'], help='the bag\'s storage with --record (default: '
-                   'the config\'s trl_train.record_storage, else sqlite3)')
+    run_spec.add_flags(t)  # --workers, --variant, --budget-steps, ...: LaunchSpec's fields (default: the config's)
+    t.add_argument('--envs-per-worker', type=int, metavar='E', help=envs_help)
     t.add_argument('--engine', default='suite', help='suite: the ROS 2 node suite (the default; robots too); '
                    'embedded: the same run in one process tree at in-process speed, simulated tasks only '
                    '(trl_tools.embedded); a run made under one resumes under the other')
-    t.add_argument('--preset', help='paper: Alg. 2 as the paper writes it, whatever the task config chose (uniform '
-                   'random walks, SuccessRate over m whole episodes, Eq. 4 in its own form, every extension from '
-                   'x_i); trl_tools.launch_plan.PRESETS')
     t.add_argument('--resume', metavar='RUN', help='continue the run in this folder from its checkpoints')
     t.add_argument('--runs', default='runs', help='folder for new run folders (default: runs)')
-    t.add_argument('--max-minutes', type=float, help='time budget (default: the config\'s max_minutes)')
-    t.add_argument('--eval-episodes', type=int, help='episodes of the final evaluation (default: the config)')
     t.add_argument('--dry-run', action='store_true', help='write the run folder and print the node commands; '
                    'start nothing (for ros2 launch trl_tools trl_train.launch.py '
                    'params_file:=<run>/params.session.yaml); with --resume RUN: check RUN, start nothing')
@@ -165,12 +143,11 @@ def build_parser() -> argparse.ArgumentParser:
     x.add_argument('--tasks', nargs='+', metavar='TASK', help='task configs to run it on (default: the '
                    'experiment\'s; a name or a config file)')
     x.add_argument('--variants', nargs='+', metavar='V', help='only these of the experiment\'s variants')
-    x.add_argument('--budget-steps', type=int, metavar='S', help='env steps per run (default: the experiment\'s)')
-    x.add_argument('--workers', type=int, help='A3C workers per run (default: the task config\'s)')
-    x.add_argument('--envs-per-worker', type=int, metavar='E', help='environments per worker (default: the '
-                   'task config\'s)')
-    x.add_argument('--max-minutes', type=float, help='time budget of each run (default: the task config\'s; '
-                   'with --resume: of the runs still to make)')
+    run_spec.add_flags(x, ('workers', 'max_env_steps', 'max_minutes'),
+                       {n: "Each run's (default: the experiment's, else the task config's; with --resume: of the runs "
+                        'still to make).' for n in ('workers', 'max_env_steps', 'max_minutes')})
+    x.add_argument('--envs-per-worker', type=int, metavar='E', help=envs_help + " Each run's (default: the task "
+                   "config's).")
     x.add_argument('--resume', metavar='RESULTS', help='go on with the experiment in this folder; finished runs '
                    'are kept')
     x.add_argument('--results', default='results', help='folder for new experiments (default: results)')

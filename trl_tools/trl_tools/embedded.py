@@ -66,7 +66,7 @@ def _fields(cls):
     return [f.name for f in dataclasses.fields(cls)]
 
 
-def read_configs(session: launch_plan.TaskConfig, spec, variant: str) -> EngineConfigs:
+def read_configs(session: launch_plan.RunSpec, spec, variant: str) -> EngineConfigs:
     """The configs of the nodes a run of `variant` starts, from `session` (run-folder paths absolute); each filled
     from the task's spec where the node would take it from its driver's task_spec, and refused, naming the key and
     the nearest parameter, for a key no node parameter is."""
@@ -346,7 +346,7 @@ def _policy_parts(configs: EngineConfigs, desk, hints, log_file: str) -> dict:
                 start_source=LocalStartSource(), hook_factory=LocalHookFactory(submit=hints is not None))
 
 
-def train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s: float, eval_episodes: int,
+def train_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: float, eval_episodes: int,
                    resumed: bool) -> int:
     """A prepared run folder (trl_tools.train.prepare) trained on the embedded engine; the exit code of `trl
     train` (0 mastered, 1 not or failed, 2 refused input, 130 Ctrl-C)."""
@@ -356,7 +356,7 @@ def train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s:
         close_loggers(run_dir)
 
 
-def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s: float, eval_episodes: int,
+def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: float, eval_episodes: int,
                     resumed: bool) -> int:
     import torch
     from trl_learning.a3c import A3C
@@ -365,7 +365,7 @@ def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s
     from trl_learning.task_start_eval import CURVE_FILE, TaskStartCurve
     from trl_learning.local_links import TicketDesk
     from trl_tools import train as suite
-    variant = str(cfg.launcher.get('variant', 'trl'))
+    variant = cfg.launch.variant
     session = launch_plan.session_config(cfg, run_dir)
     try:
         sim = _sim_config(session)
@@ -463,7 +463,7 @@ def _stopped(run_dir: pathlib.Path) -> int:
     return 130
 
 
-def _sim_config(session: launch_plan.TaskConfig):
+def _sim_config(session: launch_plan.RunSpec):
     from trl_sim.sim_config import SimNodeConfig
     params = session.params('sim_node')
     refuse_unknown(params, _fields(SimNodeConfig), '/**/sim_node')
@@ -486,7 +486,7 @@ def evaluate_run(run_dir: pathlib.Path, configs: EngineConfigs, episodes: int, s
     return result if result.get('complete', True) else None
 
 
-def evaluate_embedded(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, episodes: int,
+def evaluate_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, episodes: int,
                       task: Optional[str] = None) -> Optional[dict]:
     """`trl eval RUN --engine embedded [--task T]`: as the suite's run_eval, in this process."""
     from trl_tools import train as suite

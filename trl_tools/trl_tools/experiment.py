@@ -34,7 +34,7 @@ from trl_tools import launch_plan
 @dataclasses.dataclass
 class Variant:
     name: str                          # runs.csv's variant
-    launcher: Dict                     # trl_train overrides
+    launcher: Dict                     # LaunchSpec fields replaced (run_config)
     params: Dict = dataclasses.field(default_factory=dict)  # node -> {parameter: value}
     about: str = ''
 
@@ -170,7 +170,7 @@ def minimum_budget(task: str) -> int:
     """The smallest step budget that evaluates from the task start at least once: the task's eval_every_steps."""
     cfg = launch_plan.task_config(task)
     from trl_learning.policy_config import PolicyNodeConfig
-    every = int(cfg.params('policy_node').get('eval_every_steps', PolicyNodeConfig().eval_every_steps))
+    every = cfg.typed(PolicyNodeConfig, 'policy_node').eval_every_steps
     if every < 1:
         raise ValueError(f'task {task}: eval_every_steps = {every} (off); an experiment needs the task-start curve')
     return every
@@ -207,31 +207,27 @@ def make_plan(name: str, seeds: Optional[int] = None, tasks: Optional[List[str]]
 
 
 def run_config(plan: Plan, task: str, variant: Variant, seed: int, results: pathlib.Path) -> Dict:
-    """The run's task config (a mapping, as the YAML file holds it): the task's with the variant's overrides, the
-    seed in every node that draws, the step budget, and `until: task_start`."""
-    cfg = launch_plan.task_config(task)
-    launcher = dict(cfg.launcher)
-    launcher.update(copy.deepcopy(variant.launcher))
-    if launcher.get('keyframes') == 'experiment':
-        launcher['keyframes'] = str(keyframe_set_file(task, results).resolve())
-    elif launcher.get('keyframes') == 'misleading':
-        launcher['keyframes'] = str(misleading_keyframes_file(task, results).resolve())
-    elif launcher.get('keyframes') == 'detour':
-        launcher['keyframes'] = str(detour_keyframes_file(task, results).resolve())
-    if launcher.get('demonstrations') in ('experiment', 'detour'):
-        detour = launcher['demonstrations'] == 'detour'
-        launcher['demonstrations'] = [str(demonstration_file(task, results, detour).resolve())]
-    launcher.update(until='task_start', max_env_steps=plan.budget_steps)
+    """The run's task config (a mapping, as the YAML file holds it): the task's spec with the variant's launcher
+    fields replaced (its keyframes and demonstrations made into the experiment's files), the variant's node
+    parameters, the seed in every node that draws, the step budget, and `until: task_start`."""
+    base = launch_plan.task_config(task)
+    launch = dict(variant.launcher, until='task_start', max_env_steps=plan.budget_steps)
+    files = {'experiment': keyframe_set_file, 'misleading': misleading_keyframes_file,
+             'detour': detour_keyframes_file}
+    if launch.get('keyframes') in files:
+        launch['keyframes'] = str(files[launch['keyframes']](task, results).resolve())
+    if launch.get('demonstrations') in ('experiment', 'detour'):
+        detour = launch['demonstrations'] == 'detour'
+        launch['demonstrations'] = [str(demonstration_file(task, results, detour).resolve())]
     if plan.max_minutes is not None:
-        launcher['max_minutes'] = plan.max_minutes
-    sections = copy.deepcopy(cfg.sections)
-    out = launch_plan.TaskConfig(cfg.name, launcher, sections)
+        launch['max_minutes'] = plan.max_minutes
+    out = base.replace(**launch)
     for node, values in variant.params.items():
         out.params(node).update(copy.deepcopy(values))
     for node, (group, key) in SEED_PARAMS.items():
         target = out.params(node).setdefault(group, {}) if group else out.params(node)
         target[key] = seed
-    return {'trl_train': launcher, **out.sections}
+    return out.to_mapping()
 
 
 def _experiment_keyframes(maze) -> list:

@@ -46,7 +46,7 @@ def eval_every(run_dir: pathlib.Path) -> int:
     from trl_tools import launch_plan
     cfg = launch_plan.read_run_config(run_dir)
     from trl_learning.policy_config import PolicyNodeConfig
-    return int(cfg.params('policy_node').get('eval_every_steps', PolicyNodeConfig().eval_every_steps))
+    return cfg.typed(PolicyNodeConfig, 'policy_node').eval_every_steps
 
 
 def run_row(run_dir: pathlib.Path) -> Dict:

@@ -170,10 +170,10 @@ def _run_task(run_dir: pathlib.Path):
         cfg = launch_plan.read_run_config(run_dir)
         if launch_plan.external(cfg):
             return None
+        from trl_sim.sim_config import SimNodeConfig
         from trl_sim.tasks import make_task
-        sim = cfg.params('sim_node')
-        seed = int(sim.get('seed', -1))
-        return make_task(str(sim.get('task', cfg.name)), seed=None if seed < 0 else seed)
+        sim = cfg.typed(SimNodeConfig, 'sim_node')
+        return make_task(sim.task, seed=None if sim.seed < 0 else sim.seed)
     except Exception:  # noqa: B902 (figures never fail a run: without the task, plain axes)
         return None
 

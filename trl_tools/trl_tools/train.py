@@ -32,13 +32,12 @@ def _print(msg: str) -> None:
 
 
 # ---------------------------------------------------------------------------------------------- run folder
-def _make_task(cfg: launch_plan.TaskConfig):
+def _make_task(cfg: launch_plan.RunSpec):
     """The task the sim nodes will run (their parameters in the config)."""
+    from trl_sim.sim_config import SimNodeConfig
     from trl_sim.tasks import make_task
-    sim = cfg.params('sim_node')
-    seed = int(sim.get('seed', -1))
-    return make_task(str(sim.get('task', cfg.name)), seed=None if seed < 0 else seed,
-                     max_steps=int(sim.get('max_steps', 0)) or None)
+    sim = cfg.typed(SimNodeConfig, 'sim_node')
+    return make_task(sim.task, seed=None if sim.seed < 0 else sim.seed, max_steps=sim.max_steps or None)
 
 
 def _save_states(path: pathlib.Path, named, comment: str) -> None:
@@ -62,7 +61,7 @@ def _copy_state_file(source, target: pathlib.Path, what: str) -> None:
     atomic_text_save(pathlib.Path(source).read_text(), target)
 
 
-def write_demonstrations(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
+def write_demonstrations(cfg: launch_plan.RunSpec, run_dir: pathlib.Path) -> None:
     """<run>/demonstrations/<k>.yaml: trajectory k of trl_train.demonstrations, read as state files (against the
     task's state; an external driver's are copied after a format check). The policy node places every state
     on its driver at its start and refuses one the driver refuses, naming it."""
@@ -78,21 +77,21 @@ def write_demonstrations(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> 
         _save_states(folder / f'{k}.yaml', named, comment=f'demonstration trajectory {k} ({source}), in order')
 
 
-def write_task_files(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path) -> None:
+def write_task_files(cfg: launch_plan.RunSpec, run_dir: pathlib.Path) -> None:
     """goal.yaml (and keyframes.yaml) from the task the sim nodes will run; with external drivers, copies of
     the files recorded on them (trl_train.goal, trl_train.keyframes); the demonstrations of the variants that
     use them (write_demonstrations)."""
     write_demonstrations(cfg, run_dir)
     if launch_plan.external(cfg):
-        _copy_state_file(cfg.launcher['goal'], run_dir / 'goal.yaml', 'goal')
-        if cfg.launcher.get('keyframes'):
-            _copy_state_file(cfg.launcher['keyframes'], run_dir / 'keyframes.yaml', 'keyframe')
+        _copy_state_file(cfg.launch.goal, run_dir / 'goal.yaml', 'goal')
+        if cfg.launch.keyframes:
+            _copy_state_file(cfg.launch.keyframes, run_dir / 'keyframes.yaml', 'keyframe')
         return
     from trl_common.state_files import load_states
     from trl_sim.tasks import goal_of, shipped_keyframes
     task = _make_task(cfg)
     _save_states(run_dir / 'goal.yaml', [('goal', goal_of(task))], comment=f'goal state of {task.name}')
-    keyframes = cfg.launcher.get('keyframes')
+    keyframes = cfg.launch.keyframes
     if not keyframes:
         return
     if keyframes == 'shipped':
@@ -110,7 +109,7 @@ def _first_line(exc: BaseException, path=None) -> str:
     return f'{type(exc).__name__}: {text}' if text else type(exc).__name__
 
 
-def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
+def check_resumable(run_dir: pathlib.Path) -> launch_plan.RunSpec:
     """Every file a resume reads (the launcher or a node at its start), checked before anything starts: params.yaml
     and launcher.yaml, goal.yaml and keyframes.yaml, policy.pt, tendency.pt, curriculum.json, metrics.csv. The
     error is one line naming the file."""
@@ -179,7 +178,7 @@ def check_resumable(run_dir: pathlib.Path) -> launch_plan.TaskConfig:
 def prepare(task: Optional[str], workers=None, variant=None, record=False, resume=None,
             runs_root='runs', envs=None, budget_steps=None, until=None,
             run_dir=None, drivers=None, storage=None, demonstrations=None,
-            preset=None) -> (pathlib.Path, launch_plan.TaskConfig):
+            preset=None) -> (pathlib.Path, launch_plan.RunSpec):
     """The run folder and its config: a resumed one checked, or a new one made (`run_dir`: its place; default:
     a new folder under runs_root)."""
     if resume:
@@ -187,15 +186,15 @@ def prepare(task: Optional[str], workers=None, variant=None, record=False, resum
         cfg = check_resumable(run_dir)
         if task and task != cfg.name:
             raise ValueError(f'--resume {run_dir}: that run is of task {cfg.name}, not {task}')
-        for flag, value, saved in (('--workers', workers, cfg.launcher.get('workers')),
-                                   ('--variant', variant, cfg.launcher.get('variant')),
+        for flag, value, saved in (('--workers', workers, cfg.launch.workers),
+                                   ('--variant', variant, cfg.launch.variant),
                                    ('--envs-per-worker', envs, launch_plan.envs_per_worker(cfg)),
-                                   ('--budget-steps', budget_steps, cfg.launcher.get('max_env_steps', 0)),
+                                   ('--budget-steps', budget_steps, cfg.launch.max_env_steps),
                                    ('--until', until, launch_plan.until(cfg)),
-                                   ('--drivers', drivers, cfg.launcher.get('drivers', 'sim')),
+                                   ('--drivers', drivers, cfg.launch.drivers),
                                    ('--demonstrations', demonstrations and launch_plan.absolute_paths(demonstrations),
-                                    cfg.launcher.get('demonstrations')),
-                                   ('--preset', preset, cfg.launcher.get('preset'))):
+                                    cfg.launch.demonstrations),
+                                   ('--preset', preset, cfg.launch.preset)):
             if value is not None and value != saved:
                 raise ValueError(f'{flag} {value}: the run was made with {saved}; a resume keeps its config')
         launch_plan.set_record(cfg, record, storage)
@@ -360,11 +359,11 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
         return 1
 
 
-def mastery_threshold(cfg: launch_plan.TaskConfig) -> float:
+def mastery_threshold(cfg: launch_plan.RunSpec) -> float:
     """The curriculum's mastery threshold (TRLConfig's default when the config leaves it out): also the bar of
     the task-start curve and of the final evaluation."""
     from trl_learning.trl_config import TRLConfig
-    return float(cfg.params('curriculum_node').get('mastery_threshold', TRLConfig().mastery_threshold))
+    return cfg.typed(TRLConfig, 'curriculum_node').mastery_threshold
 
 
 def curve_reached(run_dir: pathlib.Path, threshold: float):
@@ -373,16 +372,16 @@ def curve_reached(run_dir: pathlib.Path, threshold: float):
     return next((p for p in read_curve(run_dir / CURVE_FILE) if p.success_rate >= threshold), None)
 
 
-def time_budget_s(cfg: launch_plan.TaskConfig, max_minutes: Optional[float]) -> float:
+def time_budget_s(cfg: launch_plan.RunSpec, max_minutes: Optional[float]) -> float:
     """--max-minutes, else trl_train.max_minutes, else 15 minutes: when a run stops unfinished."""
-    return 60.0 * float(max_minutes if max_minutes is not None else cfg.launcher.get('max_minutes', 15.0))
+    return 60.0 * float(max_minutes if max_minutes is not None else cfg.launch.max_minutes)
 
 
-def announce(cfg: launch_plan.TaskConfig, run_dir: pathlib.Path, resumed: bool, engine: str) -> None:
+def announce(cfg: launch_plan.RunSpec, run_dir: pathlib.Path, resumed: bool, engine: str) -> None:
     """The first line of a run: the task, variant, workers, engine, run folder and what ends it."""
     envs = launch_plan.envs_per_worker(cfg)
-    budget_steps, threshold = int(cfg.launcher.get('max_env_steps', 0)), mastery_threshold(cfg)
-    _print(f'trl train: {cfg.name}, variant {cfg.launcher.get("variant")}, {cfg.launcher.get("workers")} workers'
+    budget_steps, threshold = cfg.launch.max_env_steps, mastery_threshold(cfg)
+    _print(f'trl train: {cfg.name}, variant {cfg.launch.variant}, {cfg.launch.workers} workers'
            f'{f" x {envs} environments" if envs > 1 else ""}, engine {engine}; run folder {run_dir}'
            f'{" (resumed)" if resumed else ""}'
            + (f'; until the task-start curve reaches {threshold:.0%}' if launch_plan.until(cfg) == 'task_start'
@@ -395,7 +394,7 @@ class RunWatch:
     PROGRESS_EVERY_S, then the curriculum done (trl_train.until curriculum) or failed, the task-start curve at
     the mastery threshold (until task_start), the time budget. The step budget is the policy's own end."""
 
-    def __init__(self, run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, budget_s: float):
+    def __init__(self, run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: float):
         self.run_dir, self.cfg, self.budget_s = run_dir, cfg, budget_s
         self.end_on, self.threshold = launch_plan.until(cfg), mastery_threshold(cfg)
         self.start, self.launched_at = time.monotonic(), time.time()
@@ -413,7 +412,7 @@ class RunWatch:
         if time.monotonic() - self.last_progress >= PROGRESS_EVERY_S:
             self.last_progress = time.monotonic()
             _print(progress_line(run_dir, elapsed, self.budget_s, launch_plan.uses_curriculum(cfg), self.recent,
-                                 cfg.launcher.get('variant', 'trl')))
+                                 cfg.launch.variant))
         if status.get('state') == 'done':
             if self.end_on == 'curriculum':
                 return 'ended', 'the curriculum is done'
@@ -441,7 +440,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
         check_engine(engine, record=record)
         if engine == 'embedded':
             saved = launch_plan.read_run_config(pathlib.Path(resume)) if resume else launch_plan.task_config(task)
-            check_engine(engine, external=(drivers or saved.launcher.get('drivers', 'sim')) == 'external')
+            check_engine(engine, external=(drivers or saved.launch.drivers) == 'external')
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
@@ -457,18 +456,18 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     except ValueError as exc:
         print(f'trl train: {exc}', file=sys.stderr)
         return 2
-    if cfg.launcher.get('record'):
+    if cfg.launch.record:
         bag = run_dir.resolve() / 'bag'
         n = 1
         while bag.exists():  # a resumed run records a second bag next to the first
             n += 1
             bag = run_dir.resolve() / f'bag-{n}'
-        cfg.launcher['bag'] = str(bag)
+        cfg.launch.bag = str(bag)
     params = launch_plan.write_session_params(cfg, run_dir)  # absolute paths into the run folder where it is now
     nodes = launch_plan.plan(cfg)
     if engine == 'embedded' and not dry_run:
         return train_embedded(run_dir, cfg, time_budget_s(cfg, max_minutes),
-                              int(eval_episodes or cfg.launcher.get('eval_episodes', 50)), bool(resume))
+                              int(eval_episodes or cfg.launch.eval_episodes), bool(resume))
     if dry_run:
         _print(f'trl train: wrote {run_dir}/params.yaml, launcher.yaml, goal.yaml and {params.name} (what the '
                f'nodes get); the nodes would be:')
@@ -476,7 +475,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
             _print('  ' + ' '.join(spec.command(params)))
         return 0
     budget_s = time_budget_s(cfg, max_minutes)
-    budget_steps = int(cfg.launcher.get('max_env_steps', 0))
+    budget_steps = cfg.launch.max_env_steps
     threshold = mastery_threshold(cfg)
     sup = Supervisor(run_dir, params)
     announce(cfg, run_dir, bool(resume), 'suite')
@@ -520,7 +519,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
         # metrics.csv counts finished episodes only; the checkpoint's own count comes with the evaluation
         _print(f'trl train: {ended}, after {wall:.0f} s ({steps:,} env steps in finished episodes); evaluating '
                f'from the task start')
-        episodes = int(eval_episodes or cfg.launcher.get('eval_episodes', 50))
+        episodes = int(eval_episodes or cfg.launch.eval_episodes)
         result = run_eval(sup, run_dir, episodes)
     except KeyboardInterrupt:
         sup.stop_all()
@@ -531,7 +530,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     return judge(run_dir, cfg, wall, steps, ended, result, threshold, 'suite')
 
 
-def judge(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, wall: float, steps: int, ended: str,
+def judge(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, wall: float, steps: int, ended: str,
           result: Optional[dict], threshold: float, engine: str) -> int:
     """The end of a run under either engine: the plots, summary.json and the last line from the final evaluation
     (`result`, eval.json's content; None: it failed). Exit 0 only when it reaches the mastery threshold."""
@@ -542,7 +541,7 @@ def judge(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, wall: float, steps
     # the checkpoint's count: metrics.csv's last row is the last *finished* episode's, short by the steps of the
     # episodes still running when the policy stopped
     steps = max(steps, int(result.get('env_steps_trained', 0)))
-    summary = {'task': cfg.name, 'variant': cfg.launcher.get('variant'), 'workers': cfg.launcher.get('workers'),
+    summary = {'task': cfg.name, 'variant': cfg.launch.variant, 'workers': cfg.launch.workers,
                'engine': engine, 'wall_s': round(wall, 1), 'env_steps': steps, 'ended': ended,
                'eval_success_rate': result['success_rate'], 'eval_episodes': result['episodes'],
                'mastery_threshold': threshold, 'mastered': mastered,
@@ -560,12 +559,13 @@ def judge(run_dir: pathlib.Path, cfg: launch_plan.TaskConfig, wall: float, steps
     return 0
 
 
-def wait_for_drivers(cfg: launch_plan.TaskConfig) -> bool:
+def wait_for_drivers(cfg: launch_plan.RunSpec) -> bool:
     """External drivers: wait, with a progress line, until every driver the nodes will call serves the four
     services (up to the policy node's service_timeout_s); False (and one line naming what is missing) if not."""
     from trl_tools.ros.driver_wait import wait_for_drivers as wait
     prefixes = launch_plan.driver_prefixes(cfg)
-    timeout_s = float(cfg.params('policy_node').get('service_timeout_s', 30.0))
+    from trl_learning.policy_config import PolicyNodeConfig
+    timeout_s = cfg.typed(PolicyNodeConfig, 'policy_node').service_timeout_s
     _print(f'trl train: waiting for {len(prefixes)} external drivers: {", ".join(prefixes)}')
     missing = wait(prefixes, timeout_s, _print)
     if missing:
@@ -662,7 +662,7 @@ def evaluate(run: str, episodes: Optional[int] = None, task: Optional[str] = Non
     except ValueError as exc:
         print(f'trl eval: {exc}', file=sys.stderr)
         return 2
-    episodes = int(episodes or cfg.launcher.get('eval_episodes', 50))
+    episodes = int(episodes or cfg.launch.eval_episodes)
     if engine == 'embedded':
         try:
             result = evaluate_embedded(run_dir, cfg, episodes, task)
@@ -685,7 +685,7 @@ def evaluate(run: str, episodes: Optional[int] = None, task: Optional[str] = Non
     return said_eval(cfg, result, task)
 
 
-def said_eval(cfg: launch_plan.TaskConfig, result: Optional[dict], task: Optional[str]) -> int:
+def said_eval(cfg: launch_plan.RunSpec, result: Optional[dict], task: Optional[str]) -> int:
     """The line `trl eval` prints about an evaluation (None: it failed, exit 1)."""
     if result is None:
         return 1
