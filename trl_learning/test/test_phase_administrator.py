@@ -337,3 +337,23 @@ def test_a_batch_is_walked_with_the_walk_length_in_force_when_it_was_drawn():
 def test_candidate_batch_must_be_a_positive_integer():
     with pytest.raises(ValueError, match='candidate_batch = 0: must be an integer >= 1'):
         TRLConfig(candidate_batch=0).validate()
+
+
+@pytest.mark.parametrize('rule,walks', [('run', [5] * 8), ('share', [5, 5, 5, 5, 10, 10, 10, 10])])
+def test_walk_adaptation_share_doubles_when_most_of_k_candidates_were_too_easy(rule, walks):
+    """K = 4; three of every four candidates too easy, one accepted among them: 'run' (K rejections in a row)
+    never adapts, 'share' doubles the walk after the first four."""
+    rates = dict(enumerate([1.0, 0.5, 1.0, 1.0] * 2, start=1))
+    env = ScriptedEnv(range(1, 9))
+    _admin(phase_size=4, candidate_budget=2, max_walk_steps=10, walk_adaptation=rule).extend(
+        [0], 1, [1], env, lambda s, m: rates[s], np.random.default_rng(0))
+    assert env.walks == walks
+
+
+def test_walk_adaptation_share_halves_when_most_were_too_hard_and_an_unknown_rule_is_refused():
+    env = ScriptedEnv(range(1, 9))
+    _admin(phase_size=4, candidate_budget=2, max_walk_steps=10, walk_adaptation='share').extend(
+        [0], 1, [1], env, lambda s, m: 0.0 if s % 4 else 0.5, np.random.default_rng(0))
+    assert env.walks == [5, 5, 5, 5, 2, 2, 2, 2]
+    with pytest.raises(ValueError, match="walk_adaptation = 'window': must be one of \\('run', 'share'\\)"):
+        TRLConfig(walk_adaptation='window').validate()

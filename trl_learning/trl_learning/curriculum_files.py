@@ -73,7 +73,8 @@ def resume_point(data: dict, template: TaskState, fresh: Callable[[TaskState], T
             extension = ExtensionProgress(
                 int(e['step_size']), int(e['x']), states(e['new_states']), states(e['easy_states']),
                 [float(v) for v in e['easy_rates']],
-                *(int(e[k]) for k in ('candidates', 'too_hard', 'too_easy', 'duplicates', 'run_hard', 'run_easy')))
+                *(int(e[k]) for k in ('candidates', 'too_hard', 'too_easy', 'duplicates', 'run_hard', 'run_easy')),
+                int(e.get('since_adapt', 0)))  # absent from a file written before walk_adaptation
         except (KeyError, TypeError, ValueError) as exc:
             raise ValueError(f'curriculum.json: its extension under way is corrupt ({exc})') from exc
         if len(extension.easy_rates) != len(extension.easy_states):

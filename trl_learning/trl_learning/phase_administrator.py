@@ -56,6 +56,7 @@ class ExtensionProgress:
     duplicates: int = 0
     run_hard: int = 0         # rejections since the last accepted state or adaptation
     run_easy: int = 0
+    since_adapt: int = 0      # candidates judged since the last adaptation (TRLConfig.walk_adaptation 'share')
 
     def copy(self) -> 'ExtensionProgress':
         """A copy that the running extension does not change (what a resume point holds)."""
@@ -151,15 +152,15 @@ class PhaseAdministrator:
 
     def judge(self, p: 'ExtensionProgress', s_new: State, vec: np.ndarray, rate: float,
               new_vectors: List[np.ndarray], easy_vectors: List[np.ndarray], longest: int) -> bool:
-        """Alg. 2's filter on one measured candidate, and the walk length's adaptation (TRLConfig.candidate_budget).
-        True: K too easy in a row at the longest walk, so the extension stops (TRLConfig.accept_easy_extension)."""
+        """Alg. 2's filter on one measured candidate, and the walk length's adaptation (TRLConfig.candidate_budget,
+        walk_adaptation). True: K too easy in a row at the longest walk, so the extension stops
+        (TRLConfig.accept_easy_extension)."""
         cfg, k = self.config, self.config.phase_size
-        if cfg.success_lower < rate < cfg.success_upper:
+        accepted = cfg.success_lower < rate < cfg.success_upper
+        if accepted:
             p.new_states.append(s_new)
             new_vectors.append(vec)
-            p.run_hard = p.run_easy = 0
-            return False
-        if rate <= cfg.success_lower:
+        elif rate <= cfg.success_lower:
             p.too_hard, p.run_hard = p.too_hard + 1, p.run_hard + 1
         else:
             p.too_easy, p.run_easy = p.too_easy + 1, p.run_easy + 1
@@ -167,13 +168,27 @@ class PhaseAdministrator:
                 p.easy_states.append(s_new)
                 p.easy_rates.append(rate)
                 easy_vectors.append(vec)
-        if p.run_hard + p.run_easy >= k:  # K rejections in a row: adapt the walk length
-            if (cfg.accept_easy_extension and p.run_hard == 0 and p.x == longest
-                    and len(p.easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
-                return True
-            # too easy: walk farther, past x_max up to easy_walk_limit x x_max (see TRLConfig.easy_walk_limit)
+        if cfg.walk_adaptation == 'run':  # K rejections in a row; an accepted state begins the count again
+            if accepted:
+                p.run_hard = p.run_easy = 0
+                return False
+            if p.run_hard + p.run_easy < k:
+                return False
+        else:  # 'share': every K candidates judged, by the share of them too easy or too hard
+            p.since_adapt += 1
+            if p.since_adapt < k:
+                return False
+        if (cfg.accept_easy_extension and p.run_easy == k and p.x == longest
+                and len(p.easy_states) >= math.ceil(cfg.min_phase_fraction * k)):
+            return True
+        # too easy: walk farther, past x_max up to easy_walk_limit x x_max (see TRLConfig.easy_walk_limit)
+        if cfg.walk_adaptation == 'run':
             p.x = max(1, p.x // 2) if p.run_hard >= p.run_easy else min(longest, 2 * p.x)
-            p.run_hard = p.run_easy = 0
+        elif 2 * p.run_easy > k:
+            p.x = min(longest, 2 * p.x)
+        elif 2 * p.run_hard > k:
+            p.x = max(1, p.x // 2)
+        p.run_hard = p.run_easy = p.since_adapt = 0
         return False
 
     def easy_frontier(self, phase: Sequence[State], easy_states: List[State], easy_vectors: List[np.ndarray],

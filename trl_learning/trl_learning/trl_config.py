@@ -9,6 +9,7 @@ import math
 VARIANTS = ('trl', 'rcg', 'plain')
 STEP_SIZE_MODES = ('administrator', 'fixed')
 EASY_FRONTIERS = ('hardest', 'phase', 'goal')
+WALK_ADAPTATIONS = ('run', 'share')
 EXTENSION_WALKS = ('restart', 'carry')
 HINT_MAPPINGS = ('centered', 'sign')
 
@@ -64,6 +65,13 @@ class TRLConfig:
     on P_i again and retries)."""
     min_phase_fraction: float = 0.25
     """See candidate_budget."""
+    walk_adaptation: str = 'run'
+    """When the walk length of an extension changes (our choice, the paper is silent; see candidate_budget):
+    'run' (the default): after K rejections in a row, halved when most were too hard, doubled when most were
+    too easy (an accepted candidate begins the count again). 'share' (our option): after every K candidates
+    judged, doubled when more than half of them were too easy, halved when more than half too hard. Why: on
+    maze40 65-75 % of the candidates were too easy at every phase, yet an accepted one every few candidates
+    kept the run from reaching K, so the walk stayed at Eq. 4's x_i."""
     candidate_batch: int = 1
     """Our option (not the paper's; 1, the default, is Alg. 2 as written: one candidate measured at a time):
     candidates walked and measured together, their m rollouts each handed out side by side across the workers'
@@ -171,6 +179,7 @@ class TRLConfig:
         need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
              'an integer >= 1')
         need(0 < self.min_phase_fraction <= 1, 'min_phase_fraction', 'in (0, 1]')
+        need(self.walk_adaptation in WALK_ADAPTATIONS, 'walk_adaptation', f'one of {WALK_ADAPTATIONS}')
         need(isinstance(self.candidate_batch, int) and self.candidate_batch >= 1, 'candidate_batch',
              'an integer >= 1 (1: one candidate at a time, Alg. 2 as written)')
         need(0 < self.keyframe_coverage <= 1, 'keyframe_coverage', 'in (0, 1]')
