@@ -9,7 +9,7 @@ import pytest
 from trl_learning import local_links
 from trl_learning.a3c import EpisodeOutcome
 from trl_learning.curriculum_service import CurriculumClosed, CurriculumService
-from trl_learning.local_links import (LocalHints, LocalOutcomeHook, LocalStartSource, SharedTendencyWeights,
+from trl_learning.local_links import (LocalHints, LocalOutcomeSink, LocalStartSource, SharedTendencyWeights,
                                       TicketDesk, bind_worker, follow_status)
 from trl_learning.tendency import TendencyClassifier
 from trl_learning.tendency_inputs import ClassifierInputs
@@ -64,7 +64,7 @@ def test_a_ticket_comes_over_the_pipe_and_its_report_is_counted_once(desk_and_se
     _wait(lambda: service.status().state == 'training', 'phase 1 published')
     ticket = LocalStartSource().sample(None)
     assert ticket.state in ('a', 'b') and ticket.phase_index == 1 and ticket.max_steps == 0
-    hook = LocalOutcomeHook(submit=False)
+    hook = LocalOutcomeSink(submit=False)
     outcome = EpisodeOutcome(0, ticket.start_id, True, 3, 1.0, 1.0, 0, phase_index=ticket.phase_index)
     hook.on_episode(outcome, None)
     _wait(lambda: service.status().iterations == 1, 'the report counted')
@@ -144,7 +144,7 @@ def test_a_submitted_episode_reaches_the_gate_and_a_stale_one_is_counted():
         _wait(lambda: curriculum.status().state == 'training', 'phase 1 published')
         bind_worker(0, desk.worker_ends[0])
         ticket = LocalStartSource().sample(None)
-        hook = LocalOutcomeHook(submit=True)
+        hook = LocalOutcomeSink(submit=True)
         frames = _frames(rng, 7)
         hook.on_episode(EpisodeOutcome(0, ticket.start_id, True, 6, 1.0, 1.0, 0, phase_index=1), frames)
         _wait(lambda: service.classifier.held_observations == 7, 'the episode held')

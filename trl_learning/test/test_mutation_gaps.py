@@ -83,9 +83,9 @@ def test_the_rollout_counts_steps_and_keeps_the_episodes_observations_for_a_hook
     """A hook that needs observations gets the reset frame, then every observation a step produced; total_steps
     counts every step of every rollout. Kills a3c Worker.rollout mutants 49 (None kept instead of the
     observation), 54, 55, 56 (total_steps set to 1 / counted down / by 2)."""
-    from trl_learning.a3c import EpisodeHook
+    from trl_learning.start_tickets import EpisodeSink
 
-    class Keep(EpisodeHook):
+    class Keep(EpisodeSink):
         needs_observations = True
 
     w = make_worker(monkeypatch, TermsEnv([{'task': 0.0}] * 7), config(t_max=3), TableNet(LOGITS, VALUES))

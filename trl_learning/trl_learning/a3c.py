@@ -9,10 +9,11 @@ One torch thread per worker, so workers do not serialise each other on the cores
 What comes in through interfaces, not ROS: the environment (`env_factory(worker_id)` -> an object with
 `reset_to(start) -> obs` and `step(action) -> trl_sim.task_api.Step`), the reward shaper
 (`shaper_factory()` -> a trl_learning.hybrid_reward.HybridReward, or None for the task reward alone), the start
-states (`start_source.sample(rng) -> StartTicket`: trl_learning.start_tickets), the episode hook
-(`episode_hook.on_episode(outcome, observations)`, called in the worker process when an episode ends: the
-engines report outcomes and labelled episodes from there), and the outcome sink (`outcome_sink(EpisodeOutcome)`,
-called in the main process).
+states (`start_source.sample(rng) -> StartTicket`: trl_learning.start_tickets), the episode sink
+(`episode_hook.on_episode(outcome, observations)`, a start_tickets.EpisodeSink, called in the worker process
+when an episode ends: the engines report outcomes to the curriculum and labelled episodes to the tendency
+classifier from there), and the outcome sink (`outcome_sink(EpisodeOutcome)`, called in the main process: the
+run's logs and metrics).
 """
 import dataclasses
 import math
@@ -30,7 +31,7 @@ from trl_learning.a3c_loss import lanes_loss
 from trl_learning.curiosity import icm_loss, intrinsic_rewards
 from trl_learning.lane_eval import evaluate_lanes
 from trl_learning.networks import ActorCritic, build_network, encode_observation, encode_observations
-from trl_learning.start_tickets import TASK_START, StartTicket
+from trl_learning.start_tickets import TASK_START, EpisodeSink, StartTicket
 from trl_learning.task_start_eval import EpisodePolicy, TaskStartCurve, evaluate_policy
 
 
@@ -236,21 +237,11 @@ class Rollout:
     next_inputs: List[torch.Tensor] = dataclasses.field(default_factory=list)  # next_observations encoded
 
 
-class EpisodeHook:
-    """Told about every finished episode, in the worker process. `needs_observations`: keep the episode's
-    observations (first = after reset) for it; False spares the memory."""
-
-    needs_observations = False
-
-    def on_episode(self, outcome: EpisodeOutcome, observations: Optional[List[np.ndarray]]) -> None:
-        pass
-
-
 class Worker:
     """One environment, one local network; `run_update()` = one rollout + one update of the shared model."""
 
     def __init__(self, worker_id: int, config: A3CConfig, shared_model: ActorCritic, optimizer, env,
-                 shaper=None, start_source=None, episode_hook: Optional[EpisodeHook] = None):
+                 shaper=None, start_source=None, episode_hook: Optional[EpisodeSink] = None):
         self.id, self.config, self.shared, self.optimizer = worker_id, config, shared_model, optimizer
         self.env, self.shaper = env, shaper
         self.start_source = start_source or TaskStartSource()
@@ -618,7 +609,7 @@ class A3C:
 
     def train(self, env_factory: Callable[[int], Any], steps: int, shaper_factory: Optional[Callable] = None,
               start_source=None, outcome_sink: Optional[Callable[[EpisodeOutcome], None]] = None,
-              timeout_s: float = 3600.0, hook_factory: Optional[Callable[[int], EpisodeHook]] = None,
+              timeout_s: float = 3600.0, hook_factory: Optional[Callable[[int], EpisodeSink]] = None,
               should_stop: Optional[Callable[[], bool]] = None,
               curve: Optional[TaskStartCurve] = None,
               checkpoint: Optional[Tuple[int, Callable[[], None]]] = None) -> List[EpisodeOutcome]:

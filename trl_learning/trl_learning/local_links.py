@@ -19,8 +19,8 @@ from typing import Callable, Optional
 import numpy as np
 import torch
 
-from trl_learning.a3c import EpisodeHook, EpisodeOutcome
-from trl_learning.start_tickets import TASK_START, StartTicket
+from trl_learning.a3c import EpisodeOutcome
+from trl_learning.start_tickets import TASK_START, EpisodeSink, StartTicket
 from trl_learning.tendency import TendencyClassifier, TendencyNet
 from trl_learning.tendency_hints import HintModel
 
@@ -130,9 +130,9 @@ class LocalStartSource:
             time.sleep(SAMPLE_RETRY_S)
 
 
-class LocalOutcomeHook(EpisodeHook):
+class LocalOutcomeSink(EpisodeSink):
     """ReportOutcome for episodes from a curriculum ticket, and (variant trl) the labelled episode for the
-    tendency classifier, sent without waiting, as OutcomeHook does over ROS."""
+    tendency classifier, sent without waiting, as OutcomeSink does over ROS."""
 
     def __init__(self, submit: bool):
         self.needs_observations = bool(submit)

@@ -187,8 +187,8 @@ class LocalHookFactory:
     submit: bool
 
     def __call__(self, lane: int):
-        from trl_learning.local_links import LocalOutcomeHook
-        return LocalOutcomeHook(self.submit)
+        from trl_learning.local_links import LocalOutcomeSink
+        return LocalOutcomeSink(self.submit)
 
 
 # ---------------------------------------------------------------------------------------------- logs

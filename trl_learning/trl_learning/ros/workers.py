@@ -9,7 +9,7 @@ Each worker process opens one rclpy context and one node (`WorkerLink`) and, thr
 - asks the curriculum node for start states: `CurriculumStartSource` (SampleStart);
 - computes its tendency hints from the tendency node's latched ~/weights: `TopicHints` (hint_source 'weights'),
   or fetches them once per rollout: `ServiceHints` (EvaluateTendency, hint_source 'evaluate');
-- reports each episode: `OutcomeHook` (ReportOutcome to the curriculum, SubmitEpisodes to the tendency node).
+- reports each episode: `OutcomeSink` (ReportOutcome to the curriculum, SubmitEpisodes to the tendency node).
 All calls use call_async + spin_once (about 0.35 ms a call here; spin_until_future_complete costs 6-19 ms).
 Objects handed to A3C.train are small picklable descriptions; the link is opened in the worker process.
 """
@@ -23,8 +23,8 @@ from trl_common.ros.driver_client import BatchStepper
 from trl_common.ros.service_link import ServiceError, ServiceLink, new_request_id  # noqa: F401 (re-exported)
 from trl_common.task_types import Step, TaskState
 from trl_learning.endpoints import Endpoints  # noqa: F401 (re-exported: the workers' endpoints)
-from trl_learning.a3c import EpisodeHook, EpisodeOutcome
-from trl_learning.start_tickets import TASK_START, StartTicket
+from trl_learning.a3c import EpisodeOutcome
+from trl_learning.start_tickets import TASK_START, EpisodeSink, StartTicket
 
 
 class WorkerLink(ServiceLink):
@@ -319,7 +319,7 @@ class ShaperFactory:
         return HybridReward(self.trl_config, self.max_episode_steps, hints, self.observation_encoding)
 
 
-class OutcomeHook(EpisodeHook):
+class OutcomeSink(EpisodeSink):
     """ReportOutcome for episodes from a curriculum start; SubmitEpisodes (labelled) to the tendency node.
     Stale answers (the phase moved on while the episode ran) are expected and only counted (link.refused)."""
 
@@ -350,8 +350,8 @@ class HookFactory:
     endpoints: Endpoints
     encoding: str
 
-    def __call__(self, worker_id: int) -> OutcomeHook:
-        return OutcomeHook(self.endpoints, self.encoding)
+    def __call__(self, worker_id: int) -> OutcomeSink:
+        return OutcomeSink(self.endpoints, self.encoding)
 
 
 def worker_parts(endpoints: Endpoints, trl_config, max_episode_steps: int, wire_encoding: str,
