@@ -246,3 +246,41 @@ def test_the_kernel_gets_the_networks_frames_only_when_it_takes_the_same_encodin
     assert len(given) == 1 and (given[0] is not None) == shared
     if shared:
         assert given[0].shape == (5, 5, 9, 9)  # t_max frames, one-hot
+
+
+class MeasureOnly:
+    """Task starts whose tickets say measure_only for the lanes in `measured` (a candidate's SuccessRate
+    rollouts with candidate_rollouts_train off)."""
+
+    def __init__(self, k, measured):
+        self.k, self.measured = k, measured
+
+    def sample(self, rng):
+        return StartTicket(self.k + 1, None, measure_only=self.k in self.measured)
+
+
+def _params(model):
+    return [p.detach().clone() for p in model.parameters()]
+
+
+@pytest.mark.parametrize('measured,changes', [((0, 1), False), ((0,), True), ((), True)])
+def test_lanes_measuring_a_candidate_act_and_report_but_no_update_learns_from_them(measured, changes):
+    """measure_only lanes leave the shared model as it was; a learning lane beside them still updates it."""
+    lanes = _lanes(2, config=A3CConfig(workers=1, t_max=5, seed=0))
+    for k, lane in enumerate(lanes):
+        lane.start_source = MeasureOnly(k, measured)
+    worker = BatchedWorker(lanes)
+    before = _params(worker.shared)
+    outcomes = worker.run_update()
+    moved = any(not torch.equal(a, b) for a, b in zip(before, worker.shared.parameters()))
+    assert moved == changes and outcomes == [] and [lane.episode_steps for lane in lanes] == [5, 5]
+    assert [lane.measure_only for lane in lanes] == [k in measured for k in range(2)]
+
+
+def test_a_plain_worker_makes_no_update_from_a_measure_only_episode():
+    lanes = _lanes(1)
+    lane = lanes[0]
+    lane.start_source = MeasureOnly(0, (0,))
+    before = _params(lane.shared)
+    lane.run_update()
+    assert all(torch.equal(a, b) for a, b in zip(before, lane.shared.parameters()))

@@ -434,3 +434,16 @@ def test_a_lost_ticket_of_a_batch_is_handed_out_again_for_the_same_candidate():
     service.report(again.start_id, again.phase_index, False)
     t.join(5)
     assert out['rates'] == [0.0, 1.0]
+
+
+@pytest.mark.parametrize('train', [True, False])
+def test_only_a_candidates_tickets_are_measure_only_when_candidate_rollouts_do_not_train(train):
+    service = CurriculumService(0.8, candidate_rollouts_train=train)
+    service.resume_at(2, ['a'])
+    assert not service.sample().measure_only  # P_i's idle start
+    t, out = _measure(service, 1)
+    candidate, idle = service.sample(), service.sample()
+    assert (candidate.state, candidate.measure_only) == ('cand', not train) and not idle.measure_only
+    service.report(candidate.start_id, candidate.phase_index, True)
+    t.join(5)
+    assert out['rate'] == 1.0

@@ -255,6 +255,7 @@ class Worker:
         self.x = None  # self.obs encoded: each frame is encoded once, for the network and the revisit kernel
         self.start_id = self.phase_index = 0  # the episode's ticket (trl_learning.start_tickets)
         self.episode_limit = 0  # this episode's own step limit from its ticket, 0 = the env's alone
+        self.measure_only = False  # this episode's ticket says: no update learns from it
         self.episode_steps = 0
         self.total_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
@@ -272,6 +273,7 @@ class Worker:
     def begin_episode(self) -> None:
         ticket = self.start_source.sample(self.rng)
         self.start_id, self.phase_index, self.episode_limit = ticket.start_id, ticket.phase_index, ticket.max_steps
+        self.measure_only = ticket.measure_only  # act and report, learn nothing (StartTicket.measure_only)
         self.obs = self.env.reset_to(ticket.state)
         self.x = self.encode(self.obs)
         self.lstm_state = tuple(s.to(self.device) for s in self.local.initial_state())  # reset per episode
@@ -394,7 +396,8 @@ class Worker:
         pull(self.local, self.shared)
         r = self.rollout()
         rewards = self.rewards(r)
-        self.apply(self.loss(r, rewards))
+        if not self.measure_only:
+            self.apply(self.loss(r, rewards))
         return self.finish_rollout(r, rewards)
 
     def finish_rollout(self, r: Rollout, rewards: np.ndarray) -> Optional[EpisodeOutcome]:
@@ -509,10 +512,13 @@ class BatchedWorker:
             return []
         hints = self.hints(rs)
         rewards = [lane.rewards(r, h) for lane, r, h in zip(lanes, rs, hints)]
-        terms = {}
-        self.lanes[0].apply(update_loss(self.local, rs, rewards, self.config, terms))  # one replay for all E lanes
-        for lane in lanes:  # each lane's episode logs the batch's terms (one update for all of them)
-            lane.note_loss(terms)
+        learn = [k for k, lane in enumerate(lanes) if not lane.measure_only]  # measure_only lanes act, learn nothing
+        if learn:
+            terms = {}
+            self.lanes[0].apply(update_loss(self.local, [rs[k] for k in learn], [rewards[k] for k in learn],
+                                            self.config, terms))  # one replay for all the learning lanes
+            for k in learn:  # each lane's episode logs the batch's terms (one update for all of them)
+                lanes[k].note_loss(terms)
         return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(lanes, rs, rewards)) if o]
 
 

@@ -51,6 +51,13 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     it well above the steps a success from the frontier takes. A limit at or above the task's changes nothing.
     A capped episode is an ordinary failure everywhere else too: variant trl hands it to the tendency node as a
     failed episode (its states labelled as such), as it does an episode that runs out the task's limit."""
+    candidate_rollouts_train: bool = True
+    """Whether the episodes that measure a candidate's SuccessRate (Alg. 2) also train the policy. True (the
+    default; the paper does not say): they are ordinary A3C episodes. False (our option): their tickets say
+    measure_only and the workers act but make no update from them. Why: on maze40 with candidates measured side
+    by side (candidate_batch) up to 65 % of the env steps were candidates' episodes, most of them failing, and in
+    4 of 8 runs of 3 M env steps the policy drifted to uniform (entropy ln 4) after a stretch with nearly every
+    episode a failure: with no reward, the entropy bonus alone moved it."""
     service_timeout_s: float = 30.0
     """A call to the tendency node without an answer to any attempt after this long fails the curriculum, naming
     it; the driver's services have their own deadlines (reset_timeout_s, set_state_timeout_s, step_timeout_s,

@@ -17,7 +17,8 @@ curriculum_node only turns SampleStart / ReportOutcome requests into `sample()` 
   handed out, so the extension cannot hang; its late report is stale, no offence. With `candidate_max_steps`
   (not the paper's: 0, the default, leaves the task's limit) a candidate's tickets carry that step limit, so a
   failing measurement costs that many steps, not a whole episode (1,600 on maze40); a success that would have
-  come later counts as a failure.
+  come later counts as a failure. With `candidate_rollouts_train` off (not the paper's either) they are
+  `measure_only`: the workers act on them and report them, and learn nothing from them.
 
 Start ids: (generation << 32) | serial, one per ticket: every published start set (a phase, a candidate, the
 idle set between phases) is a new generation, and every ticket of it a new serial. The service trusts only what
@@ -94,10 +95,17 @@ class _StartSet:
 
 
 class CurriculumService:
+    @classmethod
+    def for_node(cls, mastery_threshold: float, config, on_change=None) -> 'CurriculumService':
+        """The service of a curriculum_node config (curriculum_config.CurriculumNodeConfig): both engines' way."""
+        return cls(mastery_threshold, config.phase_episode_budget, config.final_window, on_change=on_change,
+                   ticket_timeout_s=config.candidate_ticket_timeout_s, candidate_max_steps=config.candidate_max_steps,
+                   candidate_rollouts_train=config.candidate_rollouts_train)
+
     def __init__(self, mastery_threshold: float, phase_episode_budget: int = 5000, final_window: int = 20,
                  on_change: Optional[Callable[[Status], None]] = None, first_generation: Optional[int] = None,
                  ticket_timeout_s: float = 600.0, clock: Callable[[], float] = time.monotonic,
-                 candidate_max_steps: int = 0):
+                 candidate_max_steps: int = 0, candidate_rollouts_train: bool = True):
         if phase_episode_budget < 1:
             raise ValueError(f'phase_episode_budget = {phase_episode_budget}: must be >= 1')
         if final_window < 1:
@@ -108,6 +116,7 @@ class CurriculumService:
             raise ValueError(f'candidate_max_steps = {candidate_max_steps}: must be >= 0 (0: the task\'s limit) '
                              f'and <= 4294967295')
         self.candidate_max_steps = int(candidate_max_steps)
+        self.candidate_rollouts_train = bool(candidate_rollouts_train)
         self.ticket_timeout_s, self._clock = float(ticket_timeout_s), clock
         self.mastery_threshold = mastery_threshold
         self.phase_episode_budget = phase_episode_budget
@@ -151,9 +160,12 @@ class CurriculumService:
             s.issued[serial] = slot
             if s.pending is not None:
                 s.issued_at[serial] = self._clock()
-            # max_steps: set on a candidate's tickets only (candidate_max_steps; 0 = the task's limit)
+            # max_steps and measure_only: set on a candidate's tickets only (candidate_max_steps, 0 = the task's
+            # limit; candidate_rollouts_train)
+            candidate = s.kind == 'candidate'
             return StartTicket((s.generation << SERIAL_BITS) | serial, s.states[slot], s.phase_index,
-                               self.candidate_max_steps if s.kind == 'candidate' else 0)
+                               self.candidate_max_steps if candidate else 0,
+                               candidate and not self.candidate_rollouts_train)
 
     def report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:
         """Count one outcome. Returns True when it completed what the loop waited for (the phase advanced).

@@ -3,8 +3,8 @@ how each episode ended (no rclpy).
 
 A `StartTicket` is one start handed out: the curriculum's (trl_learning.curriculum_service), the task start, a
 demonstration's state. The worker begins its episode from `state`, truncates it at `max_steps` when that is set
-(a candidate being measured, Alg. 2), and its outcome carries `start_id` and `phase_index` back to whoever
-counts it: an `EpisodeSink`. Both engines hand the same tickets to the same workers and take their outcomes the
+(a candidate being measured, Alg. 2), learns nothing from it when it is `measure_only`, and its outcome carries
+`start_id` and `phase_index` back to whoever counts it: an `EpisodeSink`. Both engines hand the same tickets to the same workers and take their outcomes the
 same way: the node suite over SampleStart / ReportOutcome (trl_learning.ros.workers), the embedded engine over a
 pipe (trl_learning.local_links).
 """
@@ -20,6 +20,8 @@ class StartTicket:
     state: Any = None      # what the environment's reset_to takes; None: the task start
     phase_index: int = 0   # the curriculum phase the episode counts for (0: none)
     max_steps: int = 0     # the episode's own step limit; 0: the task's alone
+    measure_only: bool = False  # True: the episode measures the policy, no update learns from it (Alg. 2's
+    #                             SuccessRate rollouts with CurriculumNodeConfig.candidate_rollouts_train off)
 
 
 TASK_START = StartTicket(0)

@@ -1,6 +1,6 @@
 # trl train maze40: the paper's 40 x 40 maze (App. C; shipped layout trl_sim/models/maze/maze40.txt).
 # Hours on 2 cores, not minutes: the paper trained it with 8-12 A3C threads on a GPU; the embedded engine
-# (--engine embedded) runs 3 M env steps in ~21 minutes here. The curriculum's options below are not the paper's:
+# (--engine embedded) runs 3 M env steps in ~11 minutes here. The curriculum's options below are not the paper's:
 # the ones that went farthest in the measured runs (docs/results.md, maze40 on the embedded engine);
 # --preset paper sets them back to Alg. 2 as the paper writes it.
 trl_train:
@@ -24,6 +24,7 @@ trl_train:
     walk_rule: self_avoiding   # walks that travel along corridors (default uniform, the paper's)
     candidate_max_steps: 400   # SuccessRate episodes stop after 400 steps (default 0: the task's 1,600)
     eq4_scaling: relative      # Eq. 4's sigmoid on (N_i - mean N) / mean N (default paper: x_i fell to 1 after phase 3)
+    candidate_batch: 8         # 8 candidates measured side by side across the 16 lanes (default 1: one at a time)
 /**/policy_node:
   ros__parameters:
     eval_every_steps: 100000    # the task-start curve (task_start_eval.csv); failing episodes run their 1,600 steps

@@ -261,9 +261,7 @@ class CurriculumSide:
                 self.run_log.status(status)
                 if follow is not None:
                     follow(status)
-        self.service = CurriculumService(configs.trl.mastery_threshold, cur.phase_episode_budget, cur.final_window,
-                                         on_change=on_change, ticket_timeout_s=cur.candidate_ticket_timeout_s,
-                                         candidate_max_steps=cur.candidate_max_steps)
+        self.service = CurriculumService.for_node(configs.trl.mastery_threshold, cur, on_change)
         on_change(self.service.status())
         self.thread = threading.Thread(target=self._loop, name='trl_loop', daemon=True)
 

@@ -35,11 +35,12 @@ RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES
 # the paper writes it, whatever options the task's config chose: uniform random walks (walk_rule), SuccessRate
 # over m whole episodes (candidate_max_steps 0: the task's limit), Eq. 4 in its own form (eq4_scaling), every
 # extension from x_i (extension_walk), one candidate measured at a time (candidate_batch), the walk adapted after K
-# rejections in a row (walk_adaptation, our default: the paper is silent); it fits every task.
+# rejections in a row (walk_adaptation, our default: the paper is silent), candidates' episodes trained on as any
+# (candidate_rollouts_train); it fits every task.
 # A shipped config may hold other measured options; this one flag brings the paper's rule back.
 PRESETS = {'paper': {'curriculum_node': {'walk_rule': 'uniform', 'candidate_max_steps': 0, 'eq4_scaling': 'paper',
                                          'extension_walk': 'restart', 'candidate_batch': 1,
-                                         'walk_adaptation': 'run'}}}
+                                         'walk_adaptation': 'run', 'candidate_rollouts_train': True}}}
 
 
 def _flag(name: str, **argparse_kwargs):

@@ -51,10 +51,7 @@ class CurriculumNode:
         self.PhaseStatus = PhaseStatus
         self.status_pub = node.create_publisher(PhaseStatus, '~/phase_status', latched_qos())
         self._status_lock = threading.Lock()
-        self.service = CurriculumService(self.trl.mastery_threshold, self.config.phase_episode_budget,
-                                         self.config.final_window, on_change=self._publish,
-                                         ticket_timeout_s=self.config.candidate_ticket_timeout_s,
-                                         candidate_max_steps=self.config.candidate_max_steps)
+        self.service = CurriculumService.for_node(self.trl.mastery_threshold, self.config, self._publish)
         self.keyframes = KeyframeMailbox(self.config.max_keyframes)  # ~/set_keyframes -> the loop
         self._keyframe_link = None
         log = node.get_logger()
@@ -84,6 +81,7 @@ class CurriculumNode:
         ticket = self.service.sample(request.worker_id)
         response.start_id, response.phase_index = ticket.start_id, ticket.phase_index
         response.max_steps = ticket.max_steps
+        response.measure_only = ticket.measure_only
         response.state = state_to_msg(ticket.state, frame_id=self.frame_id)  # the driver's frame
         response.success = True
         return response

@@ -231,7 +231,8 @@ class CurriculumStartSource:
         while True:  # no start yet (before phase 1) or the curriculum failed: wait, keep asking
             r = worker_link.call(SampleStart, f'{self.endpoints.curriculum}/sample_start', request)
             if r.success:
-                return StartTicket(int(r.start_id), r.state, int(r.phase_index), int(r.max_steps))
+                return StartTicket(int(r.start_id), r.state, int(r.phase_index), int(r.max_steps),
+                                   bool(r.measure_only))
             time.sleep(self.endpoints.sample_retry_s)
 
 
