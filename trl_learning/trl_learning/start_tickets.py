@@ -4,9 +4,9 @@ how each episode ended (no rclpy).
 A `StartTicket` is one start handed out: the curriculum's (trl_learning.curriculum_service), the task start, a
 demonstration's state. The worker begins its episode from `state`, truncates it at `max_steps` when that is set
 (a candidate being measured, Alg. 2), learns nothing from it when it is `measure_only`, and its outcome carries
-`start_id` and `phase_index` back to whoever counts it: an `EpisodeSink`. Both engines hand the same tickets to the same workers and take their outcomes the
-same way: the node suite over SampleStart / ReportOutcome (trl_learning.ros.workers), the embedded engine over a
-pipe (trl_learning.local_links).
+`start_id` and `phase_index` back to whoever counts it: an `EpisodeSink`. Both engines hand the same tickets to
+the same workers and take their outcomes the same way: the node suite over SampleStart / ReportOutcome
+(trl_learning.ros.workers), the embedded engine over a pipe (trl_learning.local_links).
 """
 import dataclasses
 from typing import Any, List, Optional, Protocol
