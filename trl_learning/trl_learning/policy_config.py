@@ -98,11 +98,17 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     pbrs_sigma: float = 1.0
     """pbrs_demo: width of Phi's Gaussian on the observation as the network sees it (one maze cell that differs
     adds 2 to ||x - x_d||^2); 1 is Brys et al.'s Sigma = I."""
-    tendency_scale: float = 1e-3
-    revisit_threshold: float = 0.9
-    revisit_window_fraction: float = 0.2
-    kernel_sigma: float = 1.0
-    kernel_delta: float = 0.0
+    # Eq. 1-3's parameters, which the workers' hybrid reward uses: their defaults and meaning are TRLConfig's
+    tendency_scale: float = TRLConfig.tendency_scale
+    """TRLConfig.tendency_scale: lambda of Eq. 3, r(s) = lambda T(s) + r_f(s)."""
+    revisit_threshold: float = TRLConfig.revisit_threshold
+    """TRLConfig.revisit_threshold: rho of Eq. 2 above which a state is revisited and earns no tendency reward."""
+    revisit_window_fraction: float = TRLConfig.revisit_window_fraction
+    """TRLConfig.revisit_window_fraction: d of Eq. 2 as a fraction of the episode step limit."""
+    kernel_sigma: float = TRLConfig.kernel_sigma
+    """TRLConfig.kernel_sigma: sigma of the revisit kernel, Eq. 1."""
+    kernel_delta: float = TRLConfig.kernel_delta
+    """TRLConfig.kernel_delta: delta of the revisit kernel, Eq. 1."""
 
     def validate(self) -> 'PolicyNodeConfig':
         if self.mode not in ('train', 'eval'):
