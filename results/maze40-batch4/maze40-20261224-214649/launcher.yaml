@@ -1,0 +1,14 @@
+# written by trl train; run-folder paths are relative to this folder (see trl_tools.launch_plan)
+trl_train:
+  task: maze40
+  workers: 2
+  variant: trl
+  keyframes: ''
+  record_topics:
+  - /trl/curriculum_node/phase_status
+  - /trl/policy_node/stats
+  max_minutes: 600.0
+  eval_episodes: 50
+  max_env_steps: 3000000
+  record: false
+# end of launcher.yaml
