@@ -31,5 +31,5 @@ trl_train:
     eval_episodes: 10
     a3c:
       network: maze
-      envs_per_worker: 8        # the suite: 520-740 env steps/s at 8, 221 at 1 (README, Benchmarks)
+      envs_per_worker: 8        # the suite: 1,321 env steps/s at 8 (221 at 1, one candidate at a time; README, Benchmarks)
       learning_rate: 0.0005
