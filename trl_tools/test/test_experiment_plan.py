@@ -184,3 +184,24 @@ def test_an_experiment_without_transfer_tasks_writes_no_transfer_table(tmp_path)
     from trl_tools import experiment_report
     (tmp_path / 'experiment.json').write_text(json.dumps({'experiment': 'grasp', 'budget_steps': plan.budget_steps}))
     assert experiment_report.write_transfer(tmp_path, [{'task': 'grasp', 'variant': 'trl', 'seed': '0'}]) == []
+
+
+def test_a_resumed_experiment_makes_its_runs_from_the_task_spec_it_began_with(tmp_path, monkeypatch):
+    """results/base/<task>.yaml holds the task's spec from the experiment's first run config: a shipped config
+    changed since (a new option measured to help) does not reach the runs still to make."""
+    from trl_tools import launch_plan
+    plan = experiment.make_plan('ablation', seeds=1, tasks=['maze7'], budget_steps=4000)
+    trl = experiment.EXPERIMENTS['ablation'].variant('trl')
+    first = experiment.run_config(plan, 'maze7', trl, 0, tmp_path)
+    assert (tmp_path / 'base' / 'maze7.yaml').is_file()
+    shipped = launch_plan.task_config
+
+    def changed(task):
+        spec = shipped(task)
+        spec.params('curriculum_node')['candidate_batch'] = 4
+        return spec
+    monkeypatch.setattr(launch_plan, 'task_config', changed)
+    again = experiment.run_config(plan, 'maze7', trl, 0, tmp_path)
+    assert again == first and 'candidate_batch' not in again['/**/curriculum_node']['ros__parameters']
+    fresh = experiment.run_config(plan, 'maze7', trl, 0, tmp_path / 'new')  # a new experiment takes the change
+    assert fresh['/**/curriculum_node']['ros__parameters']['candidate_batch'] == 4

@@ -5,8 +5,9 @@ its report (trl_tools.experiment_report).
     trl experiment --resume results/ablation
 
 results/<name>/ holds experiment.json (the plan: tasks, variants, seeds, budget; a resume keeps it),
-configs/<run>.yaml (each run's task config: the shipped one with the variant's and the seed's overrides, what
-`trl train` was given), one run folder per run (<task>-<variant>-seed<k>, a `trl train` run folder plus
+base/<task>.yaml (each task's spec as the experiment first ran it: a resume makes its runs from it, not from a
+shipped config changed since), configs/<run>.yaml (each run's task config: that spec with the variant's and the
+seed's overrides, what `trl train` was given), one run folder per run (<task>-<variant>-seed<k>, a `trl train` run folder plus
 experiment_run.json: its exit code and wall time), runs.csv (one row per finished run, made from its folder
 alone: experiment_report.run_row), summary.md and the figures.
 
@@ -206,11 +207,28 @@ def make_plan(name: str, seeds: Optional[int] = None, tasks: Optional[List[str]]
     return Plan(name, tasks, names, list(range(n)), budget, workers, envs, max_minutes)
 
 
+BASE_DIR = 'base'  # in the results folder: <task>.yaml, each task's spec as the experiment began
+
+
+def base_spec(task: str, results: pathlib.Path) -> launch_plan.RunSpec:
+    """The task's spec as it was when the experiment first ran it (results/base/<task>.yaml, written then): a
+    resume makes its remaining runs from the same options as the finished ones, whatever the shipped config has
+    become since."""
+    from trl_tools.experiment_report import task_name
+    path = results / BASE_DIR / f'{task_name(task)}.yaml'
+    if not path.is_file():
+        from trl_learning.checkpoint import atomic_text_save
+        path.parent.mkdir(parents=True, exist_ok=True)
+        atomic_text_save(yaml.safe_dump(launch_plan.task_config(task).to_mapping(), sort_keys=False,
+                                        width=1 << 20), path)
+    return launch_plan.load_task_config(path)
+
+
 def run_config(plan: Plan, task: str, variant: Variant, seed: int, results: pathlib.Path) -> Dict:
-    """The run's task config (a mapping, as the YAML file holds it): the task's spec with the variant's launcher
-    fields replaced (its keyframes and demonstrations made into the experiment's files), the variant's node
-    parameters, the seed in every node that draws, the step budget, and `until: task_start`."""
-    base = launch_plan.task_config(task)
+    """The run's task config (a mapping, as the YAML file holds it): the task's spec (base_spec) with the
+    variant's launcher fields replaced (its keyframes and demonstrations made into the experiment's files), the
+    variant's node parameters, the seed in every node that draws, the step budget, and `until: task_start`."""
+    base = base_spec(task, results)
     launch = dict(variant.launcher, until='task_start', max_env_steps=plan.budget_steps)
     files = {'experiment': keyframe_set_file, 'misleading': misleading_keyframes_file,
              'detour': detour_keyframes_file}
