@@ -7,9 +7,9 @@ its report (trl_tools.experiment_report).
 results/<name>/ holds experiment.json (the plan: tasks, variants, seeds, budget; a resume keeps it),
 base/<task>.yaml (each task's spec as the experiment first ran it: a resume makes its runs from it, not from a
 shipped config changed since), configs/<run>.yaml (each run's task config: that spec with the variant's and the
-seed's overrides, what `trl train` was given), one run folder per run (<task>-<variant>-seed<k>, a `trl train` run folder plus
-experiment_run.json: its exit code and wall time), runs.csv (one row per finished run, made from its folder
-alone: experiment_report.run_row), summary.md and the figures.
+seed's overrides, what `trl train` was given), one run folder per run (<task>-<variant>-seed<k>, a `trl train`
+run folder plus experiment_run.json: its exit code and wall time), runs.csv (one row per finished run, made from
+its folder alone: experiment_report.run_row), summary.md and the figures.
 
 Every run ends when its task-start curve (task_start_eval.csv) reaches the mastery threshold or when the step
 budget is spent (`trl train --until task_start --budget-steps S`); a curriculum that is done before then keeps
