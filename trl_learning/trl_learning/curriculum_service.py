@@ -336,10 +336,10 @@ class CurriculumService:
         with self._cv:
             previous = self._active
             s = self._publish(list(states), 'candidate', self._phase_index + 1)
-            s.pending = collections.deque(j for _ in range(rollouts) for j in range(len(states)))
-            s.overflow = previous  # None (no phase yet): the candidates' tickets only, every lane measures
-            if previous is None:
-                s.pending = None   # then handed out round robin, as many as asked: the first m of each count
+            if previous is not None:  # m tickets each, then P_i's idle starts
+                s.pending = collections.deque(j for _ in range(rollouts) for j in range(len(states)))
+                s.overflow = previous
+            # else (no phase yet): round robin, as many tickets as asked; the first m outcomes of each count
             self._wait(lambda: self._write_off_lost(s) or all(
                 len(s.slot_outcomes.get(j, ())) >= rollouts for j in range(len(states))))
             rates = [float(np.mean(s.slot_outcomes[j][:rollouts])) for j in range(len(states))]

@@ -220,7 +220,7 @@ def resolve(cfg: RunSpec, run_dir: pathlib.Path, workers: Optional[int] = None,
     if 'envs' in out.params('sim_node'):
         raise ValueError("/**/sim_node: envs is set by the launcher (a3c.envs_per_worker of the policy_node, or "
                          "--envs-per-worker), not in the config")
-    if 'workers' in (cfg.params('policy_node').get('a3c') or {}):
+    if 'workers' in (out.params('policy_node').get('a3c') or {}):  # before the launcher sets it below
         raise ValueError('/**/policy_node a3c.workers: set by the launcher from trl_train.workers (--workers), '
                          'not in the config')
     set_record(out, record, storage)
