@@ -85,3 +85,16 @@ def test_task_state_reuses_joint_state_and_keeps_terminated_apart_from_truncated
     fields = Step.Response.get_fields_and_field_types()
     assert fields['terminated'] == 'boolean' and fields['truncated'] == 'boolean'
     assert fields['observation'] == 'trl_msgs/Observation'
+
+
+def test_sample_starts_learn_constants_are_the_cores_learnings_in_order():
+    """SampleStart's LEARN_* constants and trl_learning.start_tickets.LEARNINGS say the same (the nodes translate
+    one into the other by position)."""
+    from trl_learning.ros.workers import learning_of
+    from trl_learning.start_tickets import LEARNINGS
+    from trl_msgs.srv import SampleStart
+    response = SampleStart.Response
+    assert [getattr(response, 'LEARN_' + name.upper()) for name in LEARNINGS] == list(range(len(LEARNINGS)))
+    assert [learning_of(k) for k in range(len(LEARNINGS))] == list(LEARNINGS)
+    with pytest.raises(ValueError, match='LEARN_'):
+        learning_of(len(LEARNINGS))

@@ -248,15 +248,15 @@ def test_the_kernel_gets_the_networks_frames_only_when_it_takes_the_same_encodin
         assert given[0].shape == (5, 5, 9, 9)  # t_max frames, one-hot
 
 
-class MeasureOnly:
-    """Task starts whose tickets say measure_only for the lanes in `measured` (a candidate's SuccessRate
-    rollouts with candidate_rollouts_train off)."""
+class Learning:
+    """Task starts whose tickets say `learning` for the lanes in `measured` (a candidate's SuccessRate rollouts
+    under curriculum_node's candidate_learning), 'all' for the rest."""
 
-    def __init__(self, k, measured):
-        self.k, self.measured = k, measured
+    def __init__(self, k, measured, learning='none'):
+        self.k, self.measured, self.learning = k, measured, learning
 
     def sample(self, rng):
-        return StartTicket(self.k + 1, None, measure_only=self.k in self.measured)
+        return StartTicket(self.k + 1, None, learning=self.learning if self.k in self.measured else 'all')
 
 
 def _params(model):
@@ -265,22 +265,49 @@ def _params(model):
 
 @pytest.mark.parametrize('measured,changes', [((0, 1), False), ((0,), True), ((), True)])
 def test_lanes_measuring_a_candidate_act_and_report_but_no_update_learns_from_them(measured, changes):
-    """measure_only lanes leave the shared model as it was; a learning lane beside them still updates it."""
+    """Lanes whose tickets say learning none leave the shared model as it was; a learning lane beside them still
+    updates it."""
     lanes = _lanes(2, config=A3CConfig(workers=1, t_max=5, seed=0))
     for k, lane in enumerate(lanes):
-        lane.start_source = MeasureOnly(k, measured)
+        lane.start_source = Learning(k, measured)
     worker = BatchedWorker(lanes)
     before = _params(worker.shared)
     outcomes = worker.run_update()
     moved = any(not torch.equal(a, b) for a, b in zip(before, worker.shared.parameters()))
     assert moved == changes and outcomes == [] and [lane.episode_steps for lane in lanes] == [5, 5]
-    assert [lane.measure_only for lane in lanes] == [k in measured for k in range(2)]
+    expected = ['none' if k in measured else 'all' for k in range(2)]
+    assert [lane.learning for lane in lanes] == expected
 
 
-def test_a_plain_worker_makes_no_update_from_a_measure_only_episode():
+def test_a_plain_worker_makes_no_update_from_an_episode_it_learns_nothing_from():
     lanes = _lanes(1)
     lane = lanes[0]
-    lane.start_source = MeasureOnly(0, (0,))
+    lane.start_source = Learning(0, (0,))
     before = _params(lane.shared)
     lane.run_update()
     assert all(torch.equal(a, b) for a, b in zip(before, lane.shared.parameters()))
+
+
+def test_a_gains_rollout_trains_the_policy_on_its_positive_advantages_only_and_gets_no_entropy_bonus():
+    """learning 'gains' (a candidate's SuccessRate episode under candidate_learning gains): the loss is
+    -sum over steps of log pi(a|s) * max(A, 0) plus the critic's term, against the definition computed here."""
+    lanes = _lanes(1, config=A3CConfig(workers=1, t_max=8, seed=0, entropy_coef=0.5))
+    r = BatchedWorker(lanes).rollouts()[0]
+    rewards = np.array([0.0, 1.0, -1.0, 0.0, 0.5, 0.0, -0.5, 0.0])[:len(r.actions)]
+    config, model = lanes[0].config, lanes[0].local
+    r.learning = 'gains'
+    got = lanes_loss(model, [r], [rewards], config)
+    logits, values, _ = model.forward_lanes(torch.cat(r.inputs).unsqueeze(1), r.initial_state)
+    log_p = torch.log_softmax(logits[:, 0], -1).gather(-1, torch.as_tensor(r.actions).unsqueeze(-1)).squeeze(-1)
+    v = values[:, 0]
+    returns, running = np.zeros(len(rewards)), r.bootstrap
+    for t in reversed(range(len(rewards))):
+        running = rewards[t] + config.gamma * running
+        returns[t] = running
+    advantages = returns - v.detach().numpy()
+    assert (advantages > 0).any() and (advantages < 0).any()  # both kinds of step are in the test
+    expected = (-(log_p * torch.as_tensor(np.maximum(advantages, 0), dtype=torch.float32)).sum()
+                + config.value_loss_coef * 0.5 * ((torch.as_tensor(returns, dtype=torch.float32) - v) ** 2).sum())
+    assert torch.isclose(got, expected, atol=1e-5)
+    r.learning = 'all'
+    assert not torch.isclose(lanes_loss(model, [r], [rewards], config), got)

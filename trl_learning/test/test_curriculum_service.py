@@ -436,14 +436,44 @@ def test_a_lost_ticket_of_a_batch_is_handed_out_again_for_the_same_candidate():
     assert out['rates'] == [0.0, 1.0]
 
 
-@pytest.mark.parametrize('train', [True, False])
-def test_only_a_candidates_tickets_are_measure_only_when_candidate_rollouts_do_not_train(train):
-    service = CurriculumService(0.8, candidate_rollouts_train=train)
+@pytest.mark.parametrize('learning', ['all', 'none', 'gains'])
+def test_only_a_candidates_tickets_carry_candidate_learning(learning):
+    service = CurriculumService(0.8, candidate_learning=learning)
     service.resume_at(2, ['a'])
-    assert not service.sample().measure_only  # P_i's idle start
+    assert service.sample().learning == 'all'  # P_i's idle start
     t, out = _measure(service, 1)
     candidate, idle = service.sample(), service.sample()
-    assert (candidate.state, candidate.measure_only) == ('cand', not train) and not idle.measure_only
+    assert (candidate.state, candidate.learning) == ('cand', learning) and idle.learning == 'all'
     service.report(candidate.start_id, candidate.phase_index, True)
     t.join(5)
     assert out['rate'] == 1.0
+
+
+def test_candidate_lanes_bounds_the_candidates_tickets_out_at_once_the_other_lanes_train_on_p_i():
+    service = CurriculumService(0.8, candidate_lanes=2)
+    service.resume_at(1, ['a'])
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rates', service.success_rates(['x', 'y'], 2)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    first = [service.sample() for _ in range(3)]
+    assert [x.state for x in first] == ['x', 'y', 'a']  # two out: the third lane gets an idle start
+    service.report(first[0].start_id, first[0].phase_index, True)
+    second = [service.sample() for _ in range(2)]
+    assert [x.state for x in second] == ['x', 'a']  # one came back: one more candidate ticket, no more
+    for ticket, success in ((first[1], False), (second[0], True)):
+        service.report(ticket.start_id, ticket.phase_index, success)
+    y = service.sample()
+    assert y.state == 'y'
+    t.join(0.2)
+    assert t.is_alive()  # y's second ticket is out, unreported
+    service.report(y.start_id, y.phase_index, True)
+    t.join(5)
+    assert out['rates'] == [1.0, 0.5] and service.status().refused_outcomes == 0
+
+
+@pytest.mark.parametrize('bad,match', [({'candidate_learning': 'some'}, 'all, none, gains'),
+                                       ({'candidate_lanes': -1}, '>= 0')])
+def test_candidate_options_out_of_range_are_refused_naming_the_range(bad, match):
+    with pytest.raises(ValueError, match=match):
+        CurriculumService(0.8, **bad)

@@ -235,6 +235,7 @@ class Rollout:
     truncated: bool
     bootstrap: float                     # V of the last next observation (0 when terminated)
     next_inputs: List[torch.Tensor] = dataclasses.field(default_factory=list)  # next_observations encoded
+    learning: str = 'all'                # what the update takes from it (start_tickets.LEARNINGS)
 
 
 class Worker:
@@ -255,7 +256,7 @@ class Worker:
         self.x = None  # self.obs encoded: each frame is encoded once, for the network and the revisit kernel
         self.start_id = self.phase_index = 0  # the episode's ticket (trl_learning.start_tickets)
         self.episode_limit = 0  # this episode's own step limit from its ticket, 0 = the env's alone
-        self.measure_only = False  # this episode's ticket says: no update learns from it
+        self.learning = 'all'  # what updates take from this episode, from its ticket (start_tickets.LEARNINGS)
         self.episode_steps = 0
         self.total_steps = 0
         self.episode_task_return = self.episode_total_return = 0.0
@@ -273,7 +274,7 @@ class Worker:
     def begin_episode(self) -> None:
         ticket = self.start_source.sample(self.rng)
         self.start_id, self.phase_index, self.episode_limit = ticket.start_id, ticket.phase_index, ticket.max_steps
-        self.measure_only = ticket.measure_only  # act and report, learn nothing (StartTicket.measure_only)
+        self.learning = ticket.learning
         self.obs = self.env.reset_to(ticket.state)
         self.x = self.encode(self.obs)
         self.lstm_state = tuple(s.to(self.device) for s in self.local.initial_state())  # reset per episode
@@ -294,7 +295,7 @@ class Worker:
             self.begin_episode()
         # Truncated backprop through time: the LSTM state carries over, its gradient does not.
         self.lstm_state = tuple(s.detach() for s in self.lstm_state)
-        r = Rollout([], [], self.lstm_state, [], [], False, False, 0.0)
+        r = Rollout([], [], self.lstm_state, [], [], False, False, 0.0, learning=self.learning)
         device = self.device  # looked up once per rollout, not per step
         with torch.no_grad():
             for _ in range(self.config.t_max):
@@ -396,7 +397,7 @@ class Worker:
         pull(self.local, self.shared)
         r = self.rollout()
         rewards = self.rewards(r)
-        if not self.measure_only:
+        if self.learning != 'none':
             self.apply(self.loss(r, rewards))
         return self.finish_rollout(r, rewards)
 
@@ -454,7 +455,7 @@ class BatchedWorker:
             if lane.obs is None and not self.draining:
                 lane.begin_episode()
         out = [None if lane.obs is None else Rollout([], [], tuple(s.detach() for s in lane.lstm_state), [], [],
-                                                     False, False, 0.0) for lane in lanes]
+                                                     False, False, 0.0, learning=lane.learning) for lane in lanes]
         active = [i for i in range(len(lanes)) if out[i] is not None]
         for i in active:
             lanes[i].lstm_state = out[i].initial_state
@@ -512,7 +513,7 @@ class BatchedWorker:
             return []
         hints = self.hints(rs)
         rewards = [lane.rewards(r, h) for lane, r, h in zip(lanes, rs, hints)]
-        learn = [k for k, lane in enumerate(lanes) if not lane.measure_only]  # measure_only lanes act, learn nothing
+        learn = [k for k, r in enumerate(rs) if r.learning != 'none']  # lanes measuring only act, learn nothing
         if learn:
             terms = {}
             self.lanes[0].apply(update_loss(self.local, [rs[k] for k in learn], [rewards[k] for k in learn],

@@ -4,6 +4,8 @@ Each rollout (trl_learning.a3c.Rollout) is up to t_max steps of one episode of o
 replayed together: padded to the longest, (T, E, ...) through ActorCritic.forward_lanes, and every sum below
 runs over a mask of the real steps. The loss is the sum of the lanes' own A3C losses, each exactly the paper's
 per-worker loss: policy gradient with the n-step (or GAE) advantage, critic squared error, entropy bonus.
+A rollout whose `learning` is 'gains' (start_tickets.LEARNINGS) enters the policy gradient only at its steps of
+positive advantage, and the entropy bonus not at all; the critic learns from every step.
 Returns and advantages come from trl_learning.returns, per lane (they are short numpy loops).
 """
 from typing import Optional, Sequence
@@ -49,10 +51,12 @@ def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config,
 
     def tensor(a):
         return torch.as_tensor(a, dtype=torch.float32, device=h0.device)
+    gains = np.array([r.learning == 'gains' for r in rollouts])
+    policy_advantages = np.where(gains[None, :], np.maximum(advantages, 0.0), advantages)
     m = tensor(mask)
-    policy_loss = -(log_probs * tensor(advantages) * m).sum()
+    policy_loss = -(log_probs * tensor(policy_advantages) * m).sum()
     value_loss = 0.5 * (((tensor(returns) - values) ** 2) * m).sum()
-    entropy_sum = (entropy * m).sum()
+    entropy_sum = (entropy * tensor(mask & ~gains[None, :])).sum()
     if terms is not None:
         n = float(mask.sum())
         terms.update(policy_loss=float(policy_loss.detach()) / n, value_loss=float(value_loss.detach()) / n,

@@ -5,6 +5,7 @@ from typing import List
 
 from trl_common.driver_timeouts import DriverTimeoutParameters
 from trl_learning.driver_env import WALK_RULES
+from trl_learning.start_tickets import LEARNINGS
 
 # TRLConfig fields the curriculum does not use, and the node that does
 REWARD_PARAMETERS = {'tendency_scale': 'policy_node', 'revisit_threshold': 'policy_node',
@@ -51,13 +52,20 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     it well above the steps a success from the frontier takes. A limit at or above the task's changes nothing.
     A capped episode is an ordinary failure everywhere else too: variant trl hands it to the tendency node as a
     failed episode (its states labelled as such), as it does an episode that runs out the task's limit."""
-    candidate_rollouts_train: bool = True
-    """Whether the episodes that measure a candidate's SuccessRate (Alg. 2) also train the policy. True (the
-    default; the paper does not say): they are ordinary A3C episodes. False (our option): their tickets say
-    measure_only and the workers act but make no update from them. Why: on maze40 with candidates measured side
-    by side (candidate_batch) up to 65 % of the env steps were candidates' episodes, most of them failing, and in
-    4 of 8 runs of 3 M env steps the policy drifted to uniform (entropy ln 4) after a stretch with nearly every
-    episode a failure: with no reward, the entropy bonus alone moved it."""
+    candidate_learning: str = 'all'
+    """What the updates take from the episodes that measure a candidate's SuccessRate (Alg. 2); one of
+    start_tickets.LEARNINGS. 'all' (the default; the paper does not say): they are ordinary A3C episodes.
+    'none' (our option): the workers act on them and report them, and no update learns from them. 'gains' (our
+    option): their steps train the critic, and the policy only where their advantage is positive (a success the
+    critic did not expect); no entropy bonus. Why: on maze40 with candidates measured side by side
+    (candidate_batch) up to 65 % of the env steps were candidates' episodes, most of them failing, and in 4 of 8
+    runs of 3 M env steps the policy drifted to uniform (entropy ln 4) after a stretch with nearly every episode
+    a failure; 'none' kept it off uniform but came two thirds as far (docs/results.md)."""
+    candidate_lanes: int = 0
+    """Our option: at most this many of a candidate batch's SuccessRate tickets out at once; the lanes beyond
+    them train on P_i's idle starts meanwhile. 0 (the default): no bound, every lane that asks gets a
+    candidate's ticket while any is left. Why: so that P_i's successes stay in every update while candidates,
+    most of them failing, are measured (see candidate_learning)."""
     service_timeout_s: float = 30.0
     """A call to the tendency node without an answer to any attempt after this long fails the curriculum, naming
     it; the driver's services have their own deadlines (reset_timeout_s, set_state_timeout_s, step_timeout_s,
@@ -85,6 +93,12 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
         if not 0 <= self.candidate_max_steps < 1 << 32:  # SampleStart's max_steps is a uint32
             raise ValueError(f"parameter candidate_max_steps = {self.candidate_max_steps}: must be >= 0 (0: the "
                              f"task's own step limit) and <= 4294967295 (SampleStart's uint32)")
+        if self.candidate_learning not in LEARNINGS:
+            raise ValueError(f'parameter candidate_learning = {self.candidate_learning!r}: one of '
+                             f'{", ".join(LEARNINGS)}')
+        if not 0 <= self.candidate_lanes < 1 << 16:
+            raise ValueError(f'parameter candidate_lanes = {self.candidate_lanes}: must be >= 0 (0: no bound) and '
+                             f'< 65536')
         if not self.candidate_ticket_timeout_s > 0:
             raise ValueError(f'parameter candidate_ticket_timeout_s = {self.candidate_ticket_timeout_s}: must be > 0')
         if not 0 < self.service_retry_s <= self.service_timeout_s:

@@ -17,8 +17,10 @@ curriculum_node only turns SampleStart / ReportOutcome requests into `sample()` 
   handed out, so the extension cannot hang; its late report is stale, no offence. With `candidate_max_steps`
   (not the paper's: 0, the default, leaves the task's limit) a candidate's tickets carry that step limit, so a
   failing measurement costs that many steps, not a whole episode (1,600 on maze40); a success that would have
-  come later counts as a failure. With `candidate_rollouts_train` off (not the paper's either) they are
-  `measure_only`: the workers act on them and report them, and learn nothing from them.
+  come later counts as a failure. `candidate_learning` (not the paper's either) sets their tickets' `learning`
+  ('none': acted on and reported, learned nothing from; 'gains': only their better-than-expected steps train
+  the policy), and `candidate_lanes` bounds how many of a batch's tickets are out at once (the other lanes get
+  P_i's idle starts).
 
 Start ids: (generation << 32) | serial, one per ticket: every published start set (a phase, a candidate, the
 idle set between phases) is a new generation, and every ticket of it a new serial. The service trusts only what
@@ -48,7 +50,7 @@ from typing import Callable, Deque, Dict, List, Optional, Sequence, Set, Tuple
 import numpy as np
 
 from trl_learning.curriculum_api import MasteryTracker, PhaseTraining, State
-from trl_learning.start_tickets import StartTicket
+from trl_learning.start_tickets import LEARNINGS, StartTicket
 
 SLOT_BITS = 16      # at most 2^16 - 1 start states in a set
 SERIAL_BITS = 32    # tickets per start set
@@ -100,12 +102,12 @@ class CurriculumService:
         """The service of a curriculum_node config (curriculum_config.CurriculumNodeConfig): both engines' way."""
         return cls(mastery_threshold, config.phase_episode_budget, config.final_window, on_change=on_change,
                    ticket_timeout_s=config.candidate_ticket_timeout_s, candidate_max_steps=config.candidate_max_steps,
-                   candidate_rollouts_train=config.candidate_rollouts_train)
+                   candidate_learning=config.candidate_learning, candidate_lanes=config.candidate_lanes)
 
     def __init__(self, mastery_threshold: float, phase_episode_budget: int = 5000, final_window: int = 20,
                  on_change: Optional[Callable[[Status], None]] = None, first_generation: Optional[int] = None,
                  ticket_timeout_s: float = 600.0, clock: Callable[[], float] = time.monotonic,
-                 candidate_max_steps: int = 0, candidate_rollouts_train: bool = True):
+                 candidate_max_steps: int = 0, candidate_learning: str = 'all', candidate_lanes: int = 0):
         if phase_episode_budget < 1:
             raise ValueError(f'phase_episode_budget = {phase_episode_budget}: must be >= 1')
         if final_window < 1:
@@ -116,7 +118,11 @@ class CurriculumService:
             raise ValueError(f'candidate_max_steps = {candidate_max_steps}: must be >= 0 (0: the task\'s limit) '
                              f'and <= 4294967295')
         self.candidate_max_steps = int(candidate_max_steps)
-        self.candidate_rollouts_train = bool(candidate_rollouts_train)
+        if candidate_learning not in LEARNINGS:
+            raise ValueError(f'candidate_learning = {candidate_learning!r}: one of {", ".join(LEARNINGS)}')
+        if candidate_lanes < 0:
+            raise ValueError(f'candidate_lanes = {candidate_lanes}: must be >= 0 (0: no bound)')
+        self.candidate_learning, self.candidate_lanes = candidate_learning, int(candidate_lanes)
         self.ticket_timeout_s, self._clock = float(ticket_timeout_s), clock
         self.mastery_threshold = mastery_threshold
         self.phase_episode_budget = phase_episode_budget
@@ -146,8 +152,8 @@ class CurriculumService:
             s = self._active
             if s is None:
                 raise ValueError(f'no start state: the curriculum is {self._state} ({self._message})')
-            if s.pending is not None and not s.pending:
-                s = s.overflow  # the candidates' m tickets each are out: the other lanes train on P_i meanwhile
+            if s.pending is not None and (not s.pending or 0 < self.candidate_lanes <= len(s.issued)):
+                s = s.overflow  # the candidates' tickets are out (or as many as may be): the rest train on P_i
             if s.pending is not None:
                 slot = s.pending.popleft()
             else:
@@ -160,12 +166,12 @@ class CurriculumService:
             s.issued[serial] = slot
             if s.pending is not None:
                 s.issued_at[serial] = self._clock()
-            # max_steps and measure_only: set on a candidate's tickets only (candidate_max_steps, 0 = the task's
-            # limit; candidate_rollouts_train)
+            # max_steps and learning: set on a candidate's tickets only (candidate_max_steps, 0 = the task's
+            # limit; candidate_learning)
             candidate = s.kind == 'candidate'
             return StartTicket((s.generation << SERIAL_BITS) | serial, s.states[slot], s.phase_index,
                                self.candidate_max_steps if candidate else 0,
-                               candidate and not self.candidate_rollouts_train)
+                               self.candidate_learning if candidate else 'all')
 
     def report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:
         """Count one outcome. Returns True when it completed what the loop waited for (the phase advanced).

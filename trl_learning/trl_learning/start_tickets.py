@@ -3,7 +3,7 @@ how each episode ended (no rclpy).
 
 A `StartTicket` is one start handed out: the curriculum's (trl_learning.curriculum_service), the task start, a
 demonstration's state. The worker begins its episode from `state`, truncates it at `max_steps` when that is set
-(a candidate being measured, Alg. 2), learns nothing from it when it is `measure_only`, and its outcome carries
+(a candidate being measured, Alg. 2), learns from it as its `learning` says (LEARNINGS), and its outcome carries
 `start_id` and `phase_index` back to whoever counts it: an `EpisodeSink`. Both engines hand the same tickets to
 the same workers and take their outcomes the same way: the node suite over SampleStart / ReportOutcome
 (trl_learning.ros.workers), the embedded engine over a pipe (trl_learning.local_links).
@@ -13,6 +13,13 @@ from typing import Any, List, Optional, Protocol
 
 import numpy as np
 
+LEARNINGS = ('all', 'none', 'gains')
+"""What an update takes from an episode (StartTicket.learning; SampleStart.srv's LEARN_* constants, in this
+order). 'all': an ordinary A3C episode. 'none': no update learns from it (it only measures the policy). 'gains':
+its steps enter the policy-gradient term only where their advantage is positive (self-imitation, Oh et al.
+2018), and not the entropy bonus; the critic learns from all of them. The curriculum sets 'none' and 'gains'
+on a candidate's SuccessRate episodes only (CurriculumNodeConfig.candidate_learning)."""
+
 
 @dataclasses.dataclass(frozen=True)
 class StartTicket:
@@ -20,8 +27,11 @@ class StartTicket:
     state: Any = None      # what the environment's reset_to takes; None: the task start
     phase_index: int = 0   # the curriculum phase the episode counts for (0: none)
     max_steps: int = 0     # the episode's own step limit; 0: the task's alone
-    measure_only: bool = False  # True: the episode measures the policy, no update learns from it (Alg. 2's
-    #                             SuccessRate rollouts with CurriculumNodeConfig.candidate_rollouts_train off)
+    learning: str = 'all'  # what an update takes from the episode: one of LEARNINGS
+
+    def __post_init__(self):
+        if self.learning not in LEARNINGS:
+            raise ValueError(f'StartTicket.learning = {self.learning!r}: one of {", ".join(LEARNINGS)}')
 
 
 TASK_START = StartTicket(0)

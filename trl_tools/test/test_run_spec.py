@@ -39,6 +39,8 @@ def test_a_resolved_spec_written_to_the_run_folder_reads_back_equal(tmp_path, ta
     (lambda d: d.update({'/**/policy_nod': {'ros__parameters': {}}}),
      "node section: unknown parameter 'policy_nod'; did you mean policy_node?"),
     (lambda d: d['trl_train'].update(workers='two'), 'parameter trl_train.workers = .two.: must be int'),
+    (lambda d: d['/**/curriculum_node']['ros__parameters'].update(candidate_rollouts_train=False),
+     'candidate_rollouts_train is now candidate_learning \\(True -> all, False -> none\\)'),
 ])
 def test_a_key_no_field_knows_is_refused_naming_the_nearest(tmp_path, change, message):
     with pytest.raises(ValueError, match=message):
@@ -87,3 +89,17 @@ def test_an_experiments_variant_is_a_replace_of_the_tasks_spec(tmp_path):
                                    max_env_steps=20000)
     assert config['trl_train'] == expected.to_mapping()
     assert config['/**/curriculum_node']['ros__parameters']['seed'] == 0
+
+
+@pytest.mark.parametrize('old,new', [(False, 'none'), (True, 'all')])
+def test_a_run_folder_of_before_a_rename_reads_back_with_the_new_name(tmp_path, old, new):
+    run = tmp_path / 'run'
+    spec = launch_plan.resolve(launch_plan.task_config('maze40'), run)
+    launch_plan.write_params(spec, run / 'params.yaml')
+    params = yaml.safe_load((run / 'params.yaml').read_text())
+    curriculum = params['/**/curriculum_node']['ros__parameters']
+    curriculum.pop('candidate_learning', None)
+    curriculum['candidate_rollouts_train'] = old
+    (run / 'params.yaml').write_text(yaml.safe_dump(params) + '# end of params.yaml\n')
+    back = launch_plan.read_run_config(run).params('curriculum_node')
+    assert back['candidate_learning'] == new and 'candidate_rollouts_train' not in back

@@ -22,7 +22,8 @@ import yaml
 
 from trl_tools import run_spec
 from trl_tools.run_spec import (DEMONSTRATION_VARIANTS, DRIVERS, NO_CURRICULUM, NODE_SECTIONS, PRESETS,  # noqa: F401
-                                RECORD_STORAGES, RUN_VARIANTS, UNTIL, LaunchSpec, RunSpec, check_sections)
+                                RECORD_STORAGES, RUN_VARIANTS, UNTIL, LaunchSpec, RunSpec, check_sections,
+                                upgrade_sections)
 
 DEMONSTRATION_DIR = 'demonstrations'  # in the run folder: <k>.yaml, trajectory k (trl train writes them)
 # node parameters that name a place in the run folder: relative to it in params.yaml, absolute for the nodes
@@ -346,6 +347,7 @@ def read_run_config(run_dir: pathlib.Path) -> RunSpec:
     if not isinstance(sections, dict) or not all(isinstance(s, dict) and isinstance(s.get('ros__parameters'), dict)
                                                  for s in sections.values()):
         raise ValueError(f'{params}: corrupt (not a ROS 2 parameter file)')
+    upgrade_sections(sections)
     if not isinstance(launch, dict) or not isinstance(launch.get('trl_train'), dict):
         raise ValueError(f'{launcher}: corrupt (no trl_train section)')
     try:

@@ -36,11 +36,12 @@ RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES
 # over m whole episodes (candidate_max_steps 0: the task's limit), Eq. 4 in its own form (eq4_scaling), every
 # extension from x_i (extension_walk), one candidate measured at a time (candidate_batch), the walk adapted after K
 # rejections in a row (walk_adaptation, our default: the paper is silent), candidates' episodes trained on as any
-# (candidate_rollouts_train); it fits every task.
+# (candidate_learning), as many of them out at once as lanes ask (candidate_lanes); it fits every task.
 # A shipped config may hold other measured options; this one flag brings the paper's rule back.
 PRESETS = {'paper': {'curriculum_node': {'walk_rule': 'uniform', 'candidate_max_steps': 0, 'eq4_scaling': 'paper',
                                          'extension_walk': 'restart', 'candidate_batch': 1,
-                                         'walk_adaptation': 'run', 'candidate_rollouts_train': True}}}
+                                         'walk_adaptation': 'run', 'candidate_learning': 'all',
+                                         'candidate_lanes': 0}}}
 
 
 def _flag(name: str, **argparse_kwargs):
@@ -240,9 +241,28 @@ def node_fields() -> Dict[str, List[str]]:
             'policy_node': names(PolicyNodeConfig) + ['a3c'], 'a3c': names(A3CConfig)}
 
 
+# Parameters that a run folder of an earlier version may hold: (node, old name) -> (new name, old value -> new)
+RENAMED = {('curriculum_node', 'candidate_rollouts_train'): ('candidate_learning', {True: 'all', False: 'none'})}
+
+
+def upgrade_sections(sections: Dict) -> Dict:
+    """A run folder's node sections with RENAMED parameters under their new names (so that --resume, trl eval
+    and the reports read runs made before a rename); the sections of a config are not upgraded: check_sections
+    names the new parameter instead."""
+    for (node, old), (new, values) in RENAMED.items():
+        params = sections.get(f'/**/{node}', {}).get('ros__parameters', {})
+        if old in params and new not in params:
+            params[new] = values[params.pop(old)]
+    return sections
+
+
 def check_sections(sections: Dict, where: str) -> None:
     """ValueError for a node section no node of the suite has, or a parameter its node does not declare, naming
     the nearest one (the nodes refuse it too, but only once started)."""
+    for (node, old), (new, values) in RENAMED.items():
+        if old in sections.get(f'/**/{node}', {}).get('ros__parameters', {}):
+            raise ValueError(f'{where}: /**/{node}: {old} is now {new} ('
+                             + ', '.join(f'{k} -> {v}' for k, v in values.items()) + ')')
     known = node_fields()
     refuse_unknown([k.replace('/**/', '', 1) for k in sections], NODE_SECTIONS, f'{where}: node section')
     for key, section in sections.items():

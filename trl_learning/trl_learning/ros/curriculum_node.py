@@ -30,6 +30,7 @@ from trl_learning.keyframe_mailbox import KeyframeMailbox
 from trl_learning.ros.remote_tendency import RemoteTendency
 from trl_learning.ros.state_driver import RosStateDriver, keyframe_check_link
 from trl_learning.ros.workers import Endpoints, WorkerLink
+from trl_learning.start_tickets import LEARNINGS
 from trl_learning.trl_config import TRLConfig
 
 
@@ -81,7 +82,7 @@ class CurriculumNode:
         ticket = self.service.sample(request.worker_id)
         response.start_id, response.phase_index = ticket.start_id, ticket.phase_index
         response.max_steps = ticket.max_steps
-        response.measure_only = ticket.measure_only
+        response.learning = LEARNINGS.index(ticket.learning)
         response.state = state_to_msg(ticket.state, frame_id=self.frame_id)  # the driver's frame
         response.success = True
         return response

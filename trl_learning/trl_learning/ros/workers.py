@@ -24,7 +24,7 @@ from trl_common.ros.service_link import ServiceError, ServiceLink, new_request_i
 from trl_common.task_types import Step, TaskState
 from trl_learning.endpoints import Endpoints  # noqa: F401 (re-exported: the workers' endpoints)
 from trl_learning.a3c import EpisodeOutcome
-from trl_learning.start_tickets import TASK_START, EpisodeSink, StartTicket
+from trl_learning.start_tickets import LEARNINGS, TASK_START, EpisodeSink, StartTicket
 
 
 class WorkerLink(ServiceLink):
@@ -232,8 +232,16 @@ class CurriculumStartSource:
             r = worker_link.call(SampleStart, f'{self.endpoints.curriculum}/sample_start', request)
             if r.success:
                 return StartTicket(int(r.start_id), r.state, int(r.phase_index), int(r.max_steps),
-                                   bool(r.measure_only))
+                                   learning_of(r.learning))
             time.sleep(self.endpoints.sample_retry_s)
+
+
+def learning_of(code: int) -> str:
+    """SampleStart's `learning` (its LEARN_* constants) as a start_tickets.LEARNINGS name; ValueError when unknown
+    (a curriculum of another version), rather than learning from the episode what it should not."""
+    if not 0 <= code < len(LEARNINGS):
+        raise ValueError(f'SampleStart: learning = {code}, not one of LEARN_* 0..{len(LEARNINGS) - 1}')
+    return LEARNINGS[code]
 
 
 class ServiceHints:
