@@ -477,3 +477,25 @@ def test_candidate_lanes_bounds_the_candidates_tickets_out_at_once_the_other_lan
 def test_candidate_options_out_of_range_are_refused_naming_the_range(bad, match):
     with pytest.raises(ValueError, match=match):
         CurriculumService(0.8, **bad)
+
+
+def test_a_settled_candidates_tickets_left_are_not_handed_out_and_its_rate_is_its_counted_mean():
+    """success_rates(..., decided): x settles after 2 outcomes (its other 2 tickets stay in the drawer), y needs
+    its 4; the measurement ends without x's ticket still out."""
+    service = CurriculumService(0.8)
+    service.resume_at(1, ['a'])
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rates', service.success_rates(
+        ['x', 'y'], 4, decided=lambda successes, n: n >= 2 and successes == 0)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    first = [service.sample() for _ in range(4)]
+    assert [x.state for x in first] == ['x', 'y', 'x', 'y']
+    service.report(first[0].start_id, first[0].phase_index, False)
+    service.report(first[2].start_id, first[2].phase_index, False)  # x settled: 0 of 2
+    rest = [service.sample() for _ in range(3)]
+    assert [x.state for x in rest] == ['y', 'y', 'a']  # x's third and fourth are not handed out
+    for ticket in [first[1], first[3]] + rest[:2]:
+        service.report(ticket.start_id, ticket.phase_index, True)
+    t.join(5)
+    assert out['rates'] == [0.0, 1.0] and service.status().refused_outcomes == 0

@@ -357,3 +357,55 @@ def test_walk_adaptation_share_halves_when_most_were_too_hard_and_an_unknown_rul
     assert env.walks == [5, 5, 5, 5, 2, 2, 2, 2]
     with pytest.raises(ValueError, match="walk_adaptation = 'window': must be one of \\('run', 'share'\\)"):
         TRLConfig(walk_adaptation='window').validate()
+
+
+def _curtailed(admin, outcomes):
+    """The verdict and the rollouts spent when candidate_stop 'decided' stops at the first settled count."""
+    for n in range(1, len(outcomes) + 1):
+        s = sum(outcomes[:n])
+        if admin.settled(s, n):
+            return admin.verdict(s / n), n
+    raise AssertionError('not settled after all m rollouts')
+
+
+@pytest.mark.parametrize('m', [1, 5, 10, 12])
+def test_a_stopped_candidates_verdict_is_the_m_rollouts_verdict_for_every_sequence_of_outcomes(m):
+    """candidate_stop 'decided' has an error rate of 0 against Alg. 2's m rollouts: all 2^m sequences."""
+    admin = _admin(success_rollouts=m)
+    for bits in range(1 << m):
+        outcomes = [bool(bits >> k & 1) for k in range(m)]
+        verdict, _ = _curtailed(admin, outcomes)
+        assert verdict == admin.verdict(sum(outcomes) / m), outcomes
+    if m == 10:  # accepted at 2 successes and 2 failures (2/10 > alpha, 8/10 < beta), not at 1 and 3
+        assert admin.settled(2, 4) and not admin.settled(1, 4) and admin.settled(0, 9) and admin.settled(9, 9)
+
+
+@pytest.mark.parametrize('p', [0.03, 0.3, 0.6, 0.97])
+def test_bernoulli_candidates_of_known_p_are_judged_at_the_binomial_rates_with_fewer_rollouts(p):
+    """Seeded Bernoulli(p) candidates, m = 10: accepted as often as P(2 <= Binomial(10, p) <= 8) says (within
+    4 standard errors), each verdict the full m's, and fewer rollouts spent where p is inside (alpha, beta)."""
+    admin, rng, n = _admin(success_rollouts=10), np.random.default_rng(7), 4000
+    accepted, spent = 0, 0
+    for _ in range(n):
+        outcomes = list(rng.random(10) < p)
+        verdict, used = _curtailed(admin, outcomes)
+        assert verdict == admin.verdict(sum(outcomes) / 10)
+        accepted += verdict == 'accepted'
+        spent += used
+    expected = sum(math.comb(10, k) * p ** k * (1 - p) ** (10 - k) for k in range(2, 9))
+    assert abs(accepted / n - expected) < 4 * math.sqrt(expected * (1 - expected) / n) + 1e-9
+    assert spent / n <= 10 and (spent / n < 7 if 0.1 < p < 0.9 else True)
+
+
+def test_candidate_stop_decided_hands_the_administrators_settled_test_to_the_trainer():
+    asked = []
+
+    def rates(states, m, decided=None):
+        asked.append(decided)
+        return [0.5] * len(states)
+    for stop in ('full', 'decided'):
+        admin = _admin(phase_size=1, candidate_stop=stop)
+        admin.extend([0], 1, [], ScriptedEnv([1]), None, np.random.default_rng(0), success_rates=rates)
+    assert asked[0] is None and asked[1] is not None and asked[1](2, 4) and not asked[1](1, 4)
+    with pytest.raises(ValueError, match='candidate_stop'):
+        TRLConfig(candidate_stop='early').validate()

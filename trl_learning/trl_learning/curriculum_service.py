@@ -94,6 +94,8 @@ class _StartSet:
     slot_outcomes: Dict[int, List[bool]] = dataclasses.field(default_factory=dict)
     issued_at: Dict[int, float] = dataclasses.field(default_factory=dict)
     written_off: Set[int] = dataclasses.field(default_factory=set)
+    decided: Optional[Callable[[int, int], bool]] = None  # candidates': (successes, outcomes) -> verdict settled
+    settled: Set[int] = dataclasses.field(default_factory=set)  # candidates whose verdict no more outcome changes
 
 
 class CurriculumService:
@@ -246,8 +248,13 @@ class CurriculumService:
         if s.kind in ('final', 'task'):
             s.window.append(success)
             return s.kind == 'final' and self._window_mastered(s)
-        s.slot_outcomes.setdefault(slot, []).append(success)
-        return False  # candidates: the loop counts their m outcomes each
+        got = s.slot_outcomes.setdefault(slot, [])
+        got.append(success)
+        if s.decided is not None and slot not in s.settled and s.decided(sum(got), len(got)):
+            s.settled.add(slot)  # its verdict is settled: its tickets not yet out are not handed out
+            if s.pending is not None:
+                s.pending = collections.deque(j for j in s.pending if j != slot)
+        return False  # candidates: the loop counts their m outcomes each (or until settled)
 
     def _window_mastered(self, s: _StartSet) -> bool:
         return len(s.window) == self.final_window and float(np.mean(s.window)) >= self.mastery_threshold
@@ -331,10 +338,14 @@ class CurriculumService:
     def success_rate(self, state: State, rollouts: int) -> float:
         return self.success_rates([state], rollouts)[0]
 
-    def success_rates(self, states: Sequence[State], rollouts: int) -> List[float]:
+    def success_rates(self, states: Sequence[State], rollouts: int,
+                      decided: Optional[Callable[[int, int], bool]] = None) -> List[float]:
         """SuccessRate of each candidate, measured side by side: exactly `rollouts` tickets each, handed out
         interleaved (candidate 0, 1, .., 0, 1, ..) to whichever lanes ask, P_i's idle starts to the rest; blocks
-        until all have been reported (TRLConfig.candidate_batch says why more than one)."""
+        until all have been reported (TRLConfig.candidate_batch says why more than one). `decided(successes,
+        outcomes)`: True once a candidate's verdict is settled (TRLConfig.candidate_stop); its tickets not yet out
+        are then not handed out, its rate is the mean of the outcomes counted, and the wait does not wait for its
+        tickets still out."""
         if rollouts < 1:
             raise ValueError(f'rollouts = {rollouts}: must be >= 1')
         if not len(states):
@@ -342,12 +353,13 @@ class CurriculumService:
         with self._cv:
             previous = self._active
             s = self._publish(list(states), 'candidate', self._phase_index + 1)
+            s.decided = decided
             if previous is not None:  # m tickets each, then P_i's idle starts
                 s.pending = collections.deque(j for _ in range(rollouts) for j in range(len(states)))
                 s.overflow = previous
             # else (no phase yet): round robin, as many tickets as asked; the first m outcomes of each count
             self._wait(lambda: self._write_off_lost(s) or all(
-                len(s.slot_outcomes.get(j, ())) >= rollouts for j in range(len(states))))
+                j in s.settled or len(s.slot_outcomes.get(j, ())) >= rollouts for j in range(len(states))))
             rates = [float(np.mean(s.slot_outcomes[j][:rollouts])) for j in range(len(states))]
             self._active, self._counted = previous, None  # back to idle starts
             # what an extension has done so far, for the status (an extension of a long task runs for minutes)
@@ -367,7 +379,9 @@ class CurriculumService:
             now = self._clock()
             for serial in [n for n, at in s.issued_at.items() if now - at > self.ticket_timeout_s]:
                 del s.issued_at[serial]
-                s.pending.append(s.issued.pop(serial))
+                slot = s.issued.pop(serial)
+                if slot not in s.settled:  # a settled candidate needs no outcome in its place
+                    s.pending.append(slot)
                 s.written_off.add(serial)
         return False
 

@@ -104,7 +104,7 @@ class PhaseAdministrator:
         if not len(phase):
             raise ValueError('phase administrator: the current phase is empty')
         if success_rates is None:
-            def success_rates(states, m):
+            def success_rates(states, m, decided=None):  # one at a time, m rollouts each: nothing to stop early
                 return [success_rate(s, m) for s in states]
         k = cfg.phase_size
         x_i = self.step_size_for(n_i, earlier_n)
@@ -126,7 +126,9 @@ class PhaseAdministrator:
                 batch.append((s_new, vec))
             if not batch:
                 break
-            rates = success_rates([b for b, _ in batch], cfg.success_rollouts)
+            states = [b for b, _ in batch]
+            rates = (success_rates(states, cfg.success_rollouts, self.settled) if cfg.candidate_stop == 'decided'
+                     else success_rates(states, cfg.success_rollouts))
             for (s_new, vec), rate in zip(batch, rates):
                 if stop or len(p.new_states) >= k:
                     break  # measured side by side, but the extension was already decided
@@ -150,17 +152,30 @@ class PhaseAdministrator:
             status = 'failed'
         return Extension(new_states, x_i, x, p.candidates, p.too_hard, p.too_easy, p.duplicates, status, summary)
 
+    def verdict(self, rate: float) -> str:
+        """Alg. 2's filter on one SuccessRate: 'too_hard' (<= alpha), 'too_easy' (>= beta) or 'accepted'."""
+        cfg = self.config
+        return 'too_hard' if rate <= cfg.success_lower else 'too_easy' if rate >= cfg.success_upper else 'accepted'
+
+    def settled(self, successes: int, outcomes: int) -> bool:
+        """True when the m rollouts' verdict is known after `outcomes` of them (TRLConfig.candidate_stop): the
+        fewest and the most successes the rest can bring get the same verdict."""
+        m = self.config.success_rollouts
+        left = max(0, m - outcomes)
+        return self.verdict(successes / m) == self.verdict((successes + left) / m)
+
     def judge(self, p: 'ExtensionProgress', s_new: State, vec: np.ndarray, rate: float,
               new_vectors: List[np.ndarray], easy_vectors: List[np.ndarray], longest: int) -> bool:
         """Alg. 2's filter on one measured candidate, and the walk length's adaptation (TRLConfig.candidate_budget,
         walk_adaptation). True: K too easy in a row at the longest walk, so the extension stops
         (TRLConfig.accept_easy_extension)."""
         cfg, k = self.config, self.config.phase_size
-        accepted = cfg.success_lower < rate < cfg.success_upper
+        verdict = self.verdict(rate)
+        accepted = verdict == 'accepted'
         if accepted:
             p.new_states.append(s_new)
             new_vectors.append(vec)
-        elif rate <= cfg.success_lower:
+        elif verdict == 'too_hard':
             p.too_hard, p.run_hard = p.too_hard + 1, p.run_hard + 1
         else:
             p.too_easy, p.run_easy = p.too_easy + 1, p.run_easy + 1

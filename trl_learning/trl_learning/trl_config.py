@@ -11,6 +11,7 @@ STEP_SIZE_MODES = ('administrator', 'fixed')
 EASY_FRONTIERS = ('hardest', 'phase', 'goal')
 WALK_ADAPTATIONS = ('run', 'share')
 EXTENSION_WALKS = ('restart', 'carry')
+CANDIDATE_STOPS = ('full', 'decided')
 HINT_MAPPINGS = ('centered', 'sign')
 
 
@@ -82,6 +83,15 @@ class TRLConfig:
     the walk length in force when it was drawn; its candidates after the K-th accepted one are measured and
     dropped; one equal to an accepted state or to another of the batch is a duplicate and not measured. Choose it
     so that candidate_batch x m is at least the lanes (2 x 8 = 16: 2 at m = 10)."""
+    candidate_stop: str = 'full'
+    """Our option ('full', the default, is Alg. 2 as written: every candidate gets its m rollouts): 'decided' stops
+    handing out a candidate's rollouts once its verdict is settled, that is once no outcome of the rollouts left
+    can move it across alpha or beta (with s successes in n of m: s/m and (s + m - n)/m get the same verdict;
+    m = 10: accepted at 2 successes and 2 failures, too hard at 9 failures, too easy at 9 successes). Every
+    verdict is the one the m rollouts would give (an error rate of 0 against the literal rule); the rate kept is
+    s/n, which lies between the two (so 'hardest' of easy_frontier may order by it differently). Rollouts
+    already out when it settles run to their end. Why: failing rollouts run to candidate_max_steps, and an
+    accepted candidate is settled after a few of them."""
     accept_easy_extension: bool = True
     """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at its
     longest (easy_walk_limit * x_max; and the extension has too few states in (alpha, beta)), the policy masters
@@ -176,6 +186,7 @@ class TRLConfig:
              'an integer >= 1')
         need(self.easy_frontier in EASY_FRONTIERS, 'easy_frontier', f'one of {EASY_FRONTIERS}')
         need(self.extension_walk in EXTENSION_WALKS, 'extension_walk', f'one of {EXTENSION_WALKS}')
+        need(self.candidate_stop in CANDIDATE_STOPS, 'candidate_stop', f'one of {CANDIDATE_STOPS}')
         need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
              'an integer >= 1')
         need(0 < self.min_phase_fraction <= 1, 'min_phase_fraction', 'in (0, 1]')

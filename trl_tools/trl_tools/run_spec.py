@@ -34,12 +34,13 @@ RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES
 # Named sets of node parameters laid over a task config (trl_train.preset, `trl train --preset`). 'paper': Alg. 2 as
 # the paper writes it, whatever options the task's config chose: uniform random walks (walk_rule), SuccessRate
 # over m whole episodes (candidate_max_steps 0: the task's limit), Eq. 4 in its own form (eq4_scaling), every
-# extension from x_i (extension_walk), one candidate measured at a time (candidate_batch), the walk adapted after K
-# rejections in a row (walk_adaptation, our default: the paper is silent), candidates' episodes trained on as any
-# (candidate_learning), as many of them out at once as lanes ask (candidate_lanes); it fits every task.
+# extension from x_i (extension_walk), one candidate measured at a time (candidate_batch) with all its m rollouts
+# (candidate_stop), the walk adapted after K rejections in a row (walk_adaptation, our default: the paper is
+# silent), candidates' episodes trained on as any (candidate_learning), as many of them out at once as lanes ask
+# (candidate_lanes); it fits every task.
 # A shipped config may hold other measured options; this one flag brings the paper's rule back.
 PRESETS = {'paper': {'curriculum_node': {'walk_rule': 'uniform', 'candidate_max_steps': 0, 'eq4_scaling': 'paper',
-                                         'extension_walk': 'restart', 'candidate_batch': 1,
+                                         'extension_walk': 'restart', 'candidate_batch': 1, 'candidate_stop': 'full',
                                          'walk_adaptation': 'run', 'candidate_learning': 'all',
                                          'candidate_lanes': 0}}}
 
