@@ -27,6 +27,24 @@ def test_a_revisited_state_earns_no_tendency():
     assert terms.tendency == pytest.approx([1e-3, 0.0, 1e-3, 0.0])
 
 
+@pytest.mark.parametrize('rule,expected', [('zero', [-1e-3, 0.0, 1e-3, 0.0, 0.0]),
+                                           ('penalty', [-1e-3, -1e-3, 1e-3, 0.0, -1e-3])])
+def test_a_revisited_state_keeps_only_its_penalty_under_revisited_tendency_penalty(rule, expected):
+    """Standing still in front of an unfavourable state: 'zero' (the paper's) pays it 0 for what moving on would
+    cost; 'penalty' keeps the negative hint there and still pays nothing for a favourable revisit."""
+    hints = np.array([-1.0, -1.0, 1.0, 1.0, -1.0])
+    shaper = HybridReward(TRLConfig(revisited_tendency=rule), max_episode_steps=50, hint_fn=lambda obs: hints)
+    shaper.start_episode(_obs(0)[0])
+    terms = shaper.shape(_obs(1, 1, 2, 2, 1), np.zeros(5))
+    assert terms.revisited.tolist() == [False, True, False, True, True]
+    assert terms.tendency == pytest.approx(expected)
+
+
+def test_revisited_tendency_out_of_range_names_its_values():
+    with pytest.raises(ValueError, match="revisited_tendency.*zero.*penalty"):
+        TRLConfig(revisited_tendency='half').validate()
+
+
 def test_a_revisited_state_keeps_its_task_reward():
     shaper = HybridReward(TRLConfig(tendency_scale=0.5), max_episode_steps=50, hint_fn=lambda obs: np.ones(len(obs)))
     shaper.start_episode(_obs(0)[0])

@@ -9,7 +9,8 @@ from trl_learning.start_tickets import LEARNINGS
 
 # TRLConfig fields the curriculum does not use, and the node that does
 REWARD_PARAMETERS = {'tendency_scale': 'policy_node', 'revisit_threshold': 'policy_node',
-                     'revisit_window_fraction': 'policy_node', 'hint_mapping': 'tendency_node'}
+                     'revisit_window_fraction': 'policy_node', 'revisited_tendency': 'policy_node',
+                     'hint_mapping': 'tendency_node'}
 
 
 @dataclasses.dataclass

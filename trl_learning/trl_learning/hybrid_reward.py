@@ -1,7 +1,8 @@
 """The hybrid reward of Tendency RL (paper Eq. 3), with the revisit rule of Eq. 1-2.
 
 r(s) = lambda T(s) + r_f(s) for the state s the agent arrives at, except that a revisited state (rho > 0.9 over
-the d most recent frames of the episode) earns no tendency term. Terms are kept apart ('task' = r_f,
+the d most recent frames of the episode) earns no tendency term (or, with TRLConfig.revisited_tendency
+'penalty', only a negative one). Terms are kept apart ('task' = r_f,
 'tendency' = lambda T(s)) so logs and bags show both.
 
 Hints are fetched for a whole rollout in one call (`hint_fn(batch) -> hints`): in-process that is the
@@ -80,5 +81,8 @@ class HybridReward:
             hints = np.asarray(self.hint_fn(obs) if hints is None else hints, dtype=np.float64)
             if hints.shape != task.shape:
                 raise ValueError(f'hybrid reward: hint_fn gave {hints.shape} hints for {task.shape} steps')
-            tendency = np.where(revisited, 0.0, self.config.tendency_scale * hints)
+            tendency = self.config.tendency_scale * hints
+            # a revisited state earns nothing (the paper), or only its penalty (TRLConfig.revisited_tendency)
+            kept = np.minimum(tendency, 0.0) if self.config.revisited_tendency == 'penalty' else 0.0
+            tendency = np.where(revisited, kept, tendency)
         return RewardTerms(task=task, tendency=tendency, revisited=revisited)

@@ -109,6 +109,8 @@ class PolicyNodeConfig(DriverTimeoutParameters):
     """TRLConfig.kernel_sigma: sigma of the revisit kernel, Eq. 1."""
     kernel_delta: float = TRLConfig.kernel_delta
     """TRLConfig.kernel_delta: delta of the revisit kernel, Eq. 1."""
+    revisited_tendency: str = TRLConfig.revisited_tendency
+    """TRLConfig.revisited_tendency: the tendency term of a revisited state ('zero', the paper's, or 'penalty')."""
 
     def validate(self) -> 'PolicyNodeConfig':
         if self.mode not in ('train', 'eval'):
@@ -175,7 +177,7 @@ class PolicyNodeConfig(DriverTimeoutParameters):
             return TRLConfig(variant=self.variant, tendency_scale=self.tendency_scale,
                              revisit_threshold=self.revisit_threshold,
                              revisit_window_fraction=self.revisit_window_fraction, kernel_sigma=self.kernel_sigma,
-                             kernel_delta=self.kernel_delta).validate()
+                             kernel_delta=self.kernel_delta, revisited_tendency=self.revisited_tendency).validate()
         except ValueError as exc:
             raise ValueError(str(exc).replace('TRLConfig.', 'parameter ')) from exc
 

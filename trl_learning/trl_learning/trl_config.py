@@ -13,6 +13,7 @@ WALK_ADAPTATIONS = ('run', 'share')
 EXTENSION_WALKS = ('restart', 'carry')
 CANDIDATE_STOPS = ('full', 'decided')
 HINT_MAPPINGS = ('centered', 'sign')
+REVISITED_TENDENCIES = ('zero', 'penalty')
 
 
 @dataclasses.dataclass
@@ -32,6 +33,13 @@ class TRLConfig:
     """A state is revisited when rho (Eq. 2) exceeds this; revisited states earn no tendency reward. Paper: 0.9."""
     revisit_window_fraction: float = 0.2
     """d, the number of recent frames of Eq. 2, as a fraction of the task's max episode steps. Paper: 20 %."""
+    revisited_tendency: str = 'zero'
+    """The tendency term of a revisited state. 'zero' (the paper's "revisited states do not provide any reward"):
+    none. 'penalty' (our option): lambda T(s) where it is negative, none where positive, so that stalling still
+    earns nothing on a favourable state (the paper's aim) and no longer escapes the negative hints of
+    unfavourable ones. Why: with 'zero', walking into a wall (the same view again) earns 0 where moving on earns
+    -lambda |T|; on maze40 the policy learned to stall (95 % of its steps revisits, its entropy still low) and
+    then lost every success (docs/results.md)."""
 
     # --- phase administrator (Sec. 4.2, Eq. 4, Alg. 2)
     phase_size: int = 20
@@ -186,6 +194,7 @@ class TRLConfig:
              'an integer >= 1')
         need(self.easy_frontier in EASY_FRONTIERS, 'easy_frontier', f'one of {EASY_FRONTIERS}')
         need(self.extension_walk in EXTENSION_WALKS, 'extension_walk', f'one of {EXTENSION_WALKS}')
+        need(self.revisited_tendency in REVISITED_TENDENCIES, 'revisited_tendency', f'one of {REVISITED_TENDENCIES}')
         need(self.candidate_stop in CANDIDATE_STOPS, 'candidate_stop', f'one of {CANDIDATE_STOPS}')
         need(isinstance(self.candidate_budget, int) and self.candidate_budget >= 1, 'candidate_budget',
              'an integer >= 1')
