@@ -311,3 +311,15 @@ def test_a_gains_rollout_trains_the_policy_on_its_positive_advantages_only_and_g
     assert torch.isclose(got, expected, atol=1e-5)
     r.learning = 'all'
     assert not torch.isclose(lanes_loss(model, [r], [rewards], config), got)
+
+
+def test_the_logged_entropy_is_the_policys_whether_or_not_it_is_in_the_bonus():
+    lanes = _lanes(1, config=A3CConfig(workers=1, t_max=6, seed=0))
+    r = BatchedWorker(lanes).rollouts()[0]
+    rewards = np.zeros(len(r.actions))
+    logged = {}
+    for learning in ('all', 'gains'):
+        r.learning, terms = learning, {}
+        lanes_loss(lanes[0].local, [r], [rewards], lanes[0].config, terms)
+        logged[learning] = terms['entropy']
+    assert logged['gains'] == pytest.approx(logged['all']) and logged['all'] > 1.0  # near ln 4 at the start

@@ -57,8 +57,8 @@ def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config,
     policy_loss = -(log_probs * tensor(policy_advantages) * m).sum()
     value_loss = 0.5 * (((tensor(returns) - values) ** 2) * m).sum()
     entropy_sum = (entropy * tensor(mask & ~gains[None, :])).sum()
-    if terms is not None:
+    if terms is not None:  # the logged entropy is the policy's at every step, in the bonus or not
         n = float(mask.sum())
         terms.update(policy_loss=float(policy_loss.detach()) / n, value_loss=float(value_loss.detach()) / n,
-                     entropy=float(entropy_sum.detach()) / n)
+                     entropy=float((entropy * m).sum().detach()) / n)
     return policy_loss + config.value_loss_coef * value_loss - config.entropy_coef * entropy_sum

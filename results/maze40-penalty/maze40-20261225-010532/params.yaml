@@ -12,13 +12,13 @@
     walk_rule: self_avoiding
     candidate_max_steps: 400
     eq4_scaling: relative
-    candidate_lanes: 8
     candidate_batch: 8
     run_dir: .
     variant: trl
     goal_file: goal.yaml
 /**/policy_node:
   ros__parameters:
+    revisited_tendency: penalty
     eval_every_steps: 100000
     eval_episodes: 10
     a3c:

@@ -1,4 +1,5 @@
-# results/maze40-batch8-lanes8: the shipped maze40 config with candidate_lanes 8 (at most 8 of the 16 lanes measure candidates at once), 3 M env steps.
+# results/maze40-penalty: the shipped maze40 config with revisited_tendency penalty (a revisited state keeps a
+# negative hint: stalling no longer escapes it), 3 M env steps.
 # trl train maze40: the paper's 40 x 40 maze (App. C; shipped layout trl_sim/models/maze/maze40.txt).
 # Hours on 2 cores, not minutes: the paper trained it with 8-12 A3C threads on a GPU; the embedded engine
 # (--engine embedded) runs 3 M env steps in ~11 minutes here. The curriculum's options below are not the paper's:
@@ -26,10 +27,10 @@ trl_train:
     walk_rule: self_avoiding   # walks that travel along corridors (default uniform, the paper's)
     candidate_max_steps: 400   # SuccessRate episodes stop after 400 steps (default 0: the task's 1,600)
     eq4_scaling: relative      # Eq. 4's sigmoid on (N_i - mean N) / mean N (default paper: x_i fell to 1 after phase 3)
-    candidate_lanes: 8
     candidate_batch: 8         # 8 candidates measured side by side across the 16 lanes (default 1: one at a time)
 /**/policy_node:
   ros__parameters:
+    revisited_tendency: penalty # a revisited state keeps a negative hint (default zero, the paper's)
     eval_every_steps: 100000    # the task-start curve (task_start_eval.csv); failing episodes run their 1,600 steps
     eval_episodes: 10
     a3c:
