@@ -499,3 +499,23 @@ def test_a_settled_candidates_tickets_left_are_not_handed_out_and_its_rate_is_it
         service.report(ticket.start_id, ticket.phase_index, True)
     t.join(5)
     assert out['rates'] == [0.0, 1.0] and service.status().refused_outcomes == 0
+
+
+def test_phase_max_steps_caps_p_is_and_its_idle_starts_but_not_the_task_starts():
+    service = CurriculumService(0.8, final_window=1, candidate_max_steps=40, phase_max_steps=300)
+    service.resume_at(1, ['a'])
+    assert service.sample().max_steps == 300  # an idle start of P_1
+    t, out = _measure(service, 1)
+    candidate, idle = service.sample(), service.sample()
+    assert (candidate.max_steps, idle.max_steps) == (40, 300)
+    service.report(candidate.start_id, candidate.phase_index, True)
+    t.join(5)
+    final = threading.Thread(daemon=True, target=lambda: service.train_final(['task']))
+    final.start()
+    service.wait_until(lambda s: s.state == 'final', 5)
+    task = service.sample()
+    assert task.state == 'task' and task.max_steps == 0
+    service.report(task.start_id, task.phase_index, True)
+    final.join(5)
+    with pytest.raises(ValueError, match='phase_max_steps = -1'):
+        CurriculumService(0.8, phase_max_steps=-1)

@@ -53,6 +53,12 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     it well above the steps a success from the frontier takes. A limit at or above the task's changes nothing.
     A capped episode is an ordinary failure everywhere else too: variant trl hands it to the tendency node as a
     failed episode (its states labelled as such), as it does an episode that runs out the task's limit."""
+    phase_max_steps: int = 0
+    """Our option: the step limit of the episodes from P_i's starts (its training, and the idle starts between
+    phases), sent as SampleStart's max_steps like candidate_max_steps; 0 (the default, the paper's): the task's
+    limit. The task start's episodes (P_task, the final phase and the evaluations) keep the task's limit. Why: on
+    maze40 a failing episode runs the task's 1,600 steps and a success from the frontier ~150, so at 80 %
+    mastery the failing fifth of P_i's episodes make ~3/4 of its training steps, with no reward in them."""
     candidate_learning: str = 'all'
     """What the updates take from the episodes that measure a candidate's SuccessRate (Alg. 2); one of
     start_tickets.LEARNINGS. 'all' (the default; the paper does not say): they are ordinary A3C episodes.
@@ -94,6 +100,9 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
         if not 0 <= self.candidate_max_steps < 1 << 32:  # SampleStart's max_steps is a uint32
             raise ValueError(f"parameter candidate_max_steps = {self.candidate_max_steps}: must be >= 0 (0: the "
                              f"task's own step limit) and <= 4294967295 (SampleStart's uint32)")
+        if not 0 <= self.phase_max_steps < 1 << 32:  # SampleStart's max_steps is a uint32
+            raise ValueError(f'parameter phase_max_steps = {self.phase_max_steps}: must be >= 0 (0: the task\'s '
+                             f'limit) and <= 4294967295')
         if self.candidate_learning not in LEARNINGS:
             raise ValueError(f'parameter candidate_learning = {self.candidate_learning!r}: one of '
                              f'{", ".join(LEARNINGS)}')

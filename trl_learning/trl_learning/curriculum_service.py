@@ -17,10 +17,10 @@ curriculum_node only turns SampleStart / ReportOutcome requests into `sample()` 
   handed out, so the extension cannot hang; its late report is stale, no offence. With `candidate_max_steps`
   (not the paper's: 0, the default, leaves the task's limit) a candidate's tickets carry that step limit, so a
   failing measurement costs that many steps, not a whole episode (1,600 on maze40); a success that would have
-  come later counts as a failure. `candidate_learning` (not the paper's either) sets their tickets' `learning`
-  ('none': acted on and reported, learned nothing from; 'gains': only their better-than-expected steps train
-  the policy), and `candidate_lanes` bounds how many of a batch's tickets are out at once (the other lanes get
-  P_i's idle starts).
+  come later counts as a failure; `phase_max_steps` does the same for P_i's starts. `candidate_learning` (not
+  the paper's either) sets their tickets' `learning` ('none': acted on and reported, learned nothing from;
+  'gains': only their better-than-expected steps train the policy), and `candidate_lanes` bounds how many of a
+  batch's tickets are out at once (the other lanes get P_i's idle starts).
 
 Start ids: (generation << 32) | serial, one per ticket: every published start set (a phase, a candidate, the
 idle set between phases) is a new generation, and every ticket of it a new serial. The service trusts only what
@@ -104,12 +104,14 @@ class CurriculumService:
         """The service of a curriculum_node config (curriculum_config.CurriculumNodeConfig): both engines' way."""
         return cls(mastery_threshold, config.phase_episode_budget, config.final_window, on_change=on_change,
                    ticket_timeout_s=config.candidate_ticket_timeout_s, candidate_max_steps=config.candidate_max_steps,
-                   candidate_learning=config.candidate_learning, candidate_lanes=config.candidate_lanes)
+                   phase_max_steps=config.phase_max_steps, candidate_learning=config.candidate_learning,
+                   candidate_lanes=config.candidate_lanes)
 
     def __init__(self, mastery_threshold: float, phase_episode_budget: int = 5000, final_window: int = 20,
                  on_change: Optional[Callable[[Status], None]] = None, first_generation: Optional[int] = None,
                  ticket_timeout_s: float = 600.0, clock: Callable[[], float] = time.monotonic,
-                 candidate_max_steps: int = 0, candidate_learning: str = 'all', candidate_lanes: int = 0):
+                 candidate_max_steps: int = 0, candidate_learning: str = 'all', candidate_lanes: int = 0,
+                 phase_max_steps: int = 0):
         if phase_episode_budget < 1:
             raise ValueError(f'phase_episode_budget = {phase_episode_budget}: must be >= 1')
         if final_window < 1:
@@ -119,7 +121,10 @@ class CurriculumService:
         if not 0 <= candidate_max_steps < 1 << 32:
             raise ValueError(f'candidate_max_steps = {candidate_max_steps}: must be >= 0 (0: the task\'s limit) '
                              f'and <= 4294967295')
-        self.candidate_max_steps = int(candidate_max_steps)
+        if not 0 <= phase_max_steps < 1 << 32:
+            raise ValueError(f'phase_max_steps = {phase_max_steps}: must be >= 0 (0: the task\'s limit) and '
+                             f'<= 4294967295')
+        self.candidate_max_steps, self.phase_max_steps = int(candidate_max_steps), int(phase_max_steps)
         if candidate_learning not in LEARNINGS:
             raise ValueError(f'candidate_learning = {candidate_learning!r}: one of {", ".join(LEARNINGS)}')
         if candidate_lanes < 0:
@@ -168,11 +173,12 @@ class CurriculumService:
             s.issued[serial] = slot
             if s.pending is not None:
                 s.issued_at[serial] = self._clock()
-            # max_steps and learning: set on a candidate's tickets only (candidate_max_steps, 0 = the task's
-            # limit; candidate_learning)
+            # max_steps: a candidate's (candidate_max_steps) and P_i's (phase_max_steps; its idle starts too),
+            # 0 = the task's limit; learning: set on a candidate's tickets only (candidate_learning)
             candidate = s.kind == 'candidate'
-            return StartTicket((s.generation << SERIAL_BITS) | serial, s.states[slot], s.phase_index,
-                               self.candidate_max_steps if candidate else 0,
+            limit = self.candidate_max_steps if candidate else self.phase_max_steps if s.kind in ('phase', 'idle') \
+                else 0
+            return StartTicket((s.generation << SERIAL_BITS) | serial, s.states[slot], s.phase_index, limit,
                                self.candidate_learning if candidate else 'all')
 
     def report(self, start_id: int, phase_index: int, success: bool, steps: int = 0) -> bool:

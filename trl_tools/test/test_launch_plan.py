@@ -98,7 +98,7 @@ def test_the_paper_preset_brings_alg_2_back_over_a_configs_options_and_a_resume_
     data = yaml.safe_load((launch_plan.config_dir() / 'maze40.yaml').read_text())
     options = dict(walk_rule='self_avoiding', candidate_max_steps=400, eq4_scaling='relative', extension_walk='carry',
                    candidate_batch=2, walk_adaptation='share', candidate_stop='decided', candidate_learning='gains',
-                   candidate_lanes=4)
+                   candidate_lanes=4, phase_max_steps=400)
     data['/**/curriculum_node']['ros__parameters'].update(options)
     config = tmp_path / 'maze40-options.yaml'
     config.write_text(yaml.safe_dump(data))
@@ -106,7 +106,7 @@ def test_the_paper_preset_brings_alg_2_back_over_a_configs_options_and_a_resume_
     assert (chosen['walk_rule'], chosen['candidate_max_steps']) == ('self_avoiding', 400)
     cfg = launch_plan.resolve(launch_plan.task_config(str(config)), tmp_path / 'b', preset='paper')
     curriculum = cfg.params('curriculum_node')
-    assert [curriculum[k] for k in options] == ['uniform', 0, 'paper', 'restart', 1, 'run', 'full', 'all', 0]
+    assert [curriculum[k] for k in options] == ['uniform', 0, 'paper', 'restart', 1, 'run', 'full', 'all', 0, 0]
     from trl_learning.curriculum_config import CurriculumNodeConfig
     from trl_learning.trl_config import TRLConfig
     defaults = {**dataclasses.asdict(TRLConfig()), **dataclasses.asdict(CurriculumNodeConfig())}

@@ -37,12 +37,12 @@ RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES
 # extension from x_i (extension_walk), one candidate measured at a time (candidate_batch) with all its m rollouts
 # (candidate_stop), the walk adapted after K rejections in a row (walk_adaptation, our default: the paper is
 # silent), candidates' episodes trained on as any (candidate_learning), as many of them out at once as lanes ask
-# (candidate_lanes); it fits every task.
+# (candidate_lanes), P_i's episodes as long as the task's (phase_max_steps); it fits every task.
 # A shipped config may hold other measured options; this one flag brings the paper's rule back.
 PRESETS = {'paper': {'curriculum_node': {'walk_rule': 'uniform', 'candidate_max_steps': 0, 'eq4_scaling': 'paper',
                                          'extension_walk': 'restart', 'candidate_batch': 1, 'candidate_stop': 'full',
                                          'walk_adaptation': 'run', 'candidate_learning': 'all',
-                                         'candidate_lanes': 0}}}
+                                         'candidate_lanes': 0, 'phase_max_steps': 0}}}
 
 
 def _flag(name: str, **argparse_kwargs):
