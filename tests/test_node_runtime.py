@@ -176,3 +176,29 @@ def test_a_policy_node_stopped_while_its_driver_is_not_up_exits_at_once(tmp_path
         child.kill()
     assert rc == 0 and time.monotonic() - start < 10, log.read_text()
     assert 'Traceback' not in log.read_text()
+
+
+MASK_CHILD = """
+import os
+import rclpy
+from trl_common.ros.node_runtime import _init_rclpy
+_init_rclpy(args=[])
+node = rclpy.create_node('masks')
+stops = (1 << 1) | (1 << 14)  # SIGINT (2) and SIGTERM (15) in /proc's SigBlk
+blocked = []
+for task in sorted(os.listdir('/proc/self/task')):
+    status = open(f'/proc/self/task/{task}/status').read()
+    mask = int(next(line.split()[1] for line in status.splitlines() if line.startswith('SigBlk:')), 16)
+    blocked.append((int(task) == os.getpid(), mask & stops == stops))
+print(len(blocked) > 1, [b for main, b in blocked if main], all(b for main, b in blocked if not main))
+node.destroy_node()
+rclpy.shutdown()
+"""
+
+
+def test_the_middleware_threads_that_init_starts_block_the_stop_signals_and_the_main_thread_does_not():
+    """A stop the kernel handed to a DDS thread did not wake a main thread inside a blocking call (the 20 s
+    sleep of the tests above, now and then): rclpy.init runs with the stops blocked, so they reach the main thread."""
+    done = subprocess.run([sys.executable, '-c', MASK_CHILD], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.split() == ['True', '[False]', 'True'], done.stdout

@@ -83,6 +83,40 @@ def _hold_stops() -> None:
         signal.signal(sig, _interrupt)
 
 
+_MASK_NODES = []  # the node that holds the context's DDS participant from init on (see _init_rclpy)
+
+
+def _shutdown() -> None:
+    """rclpy.try_shutdown, for a context that rclpy's own signal handler may be shutting down at the same moment
+    (its thread checks and shuts down as ours does: the loser's rcl_shutdown fails with 'already called')."""
+    while _MASK_NODES:
+        try:
+            _MASK_NODES.pop().destroy_node()
+        except Exception:  # the context is down already: so is the node
+            pass
+    try:
+        rclpy.try_shutdown()
+    except Exception as exc:  # rclpy's RCLError; the context is down either way
+        if 'rcl_shutdown already called' not in str(exc):
+            raise
+
+
+def _init_rclpy(**kwargs) -> None:
+    """rclpy.init, then a hidden node (`_trl_stop_mask`, no parameter services, no rosout) that makes the
+    context's DDS participant and holds it, both with SIGINT and SIGTERM blocked: the middleware's threads
+    inherit them blocked, so a stop always reaches the main thread. Why: a stop the kernel handed to a DDS thread
+    only set Python's flag, and a main thread inside a blocking call (a sleep, a wait in C) did not see it until
+    that call returned. The participant lives as long as one node of the context does (it is made again, with new
+    threads, after the last one is destroyed), hence the node kept. A stop sent meanwhile is delivered when they
+    are unblocked (KeyboardInterrupt, after init)."""
+    previous = signal.pthread_sigmask(signal.SIG_BLOCK, STOP_SIGNALS)
+    try:
+        rclpy.init(**kwargs)
+        _MASK_NODES.append(rclpy.create_node('_trl_stop_mask', start_parameter_services=False, enable_rosout=False))
+    finally:
+        signal.pthread_sigmask(signal.SIG_SETMASK, previous)
+
+
 def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,),
              on_close=None, threads: int = 1) -> int:
     """The whole life of a trl-ros executable: --help, init, spin until Ctrl-C or SIGTERM, clean shutdown.
@@ -93,8 +127,9 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
         return 0
     _hold_stops()
     try:
-        rclpy.init(args=args)
+        _init_rclpy(args=args)
     except KeyboardInterrupt:  # stopped during init: nothing built yet
+        _shutdown()
         return 0
     node = None
     try:
@@ -116,7 +151,7 @@ def run_node(name: str, make_node, usage: str, args=None, refusals=(ValueError,)
             if on_close is not None:
                 on_close(node)
             getattr(node, 'ros_node', node).destroy_node()
-        rclpy.try_shutdown()
+        _shutdown()
     return 0
 
 
@@ -135,8 +170,9 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
     # would kill the process (-15) and Ctrl-C end it with a traceback.
     _hold_stops()
     try:
-        rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+        _init_rclpy(args=args, signal_handler_options=SignalHandlerOptions.NO)
     except KeyboardInterrupt:
+        _shutdown()
         return 0
     obj = spinner = None
     built = False
@@ -171,7 +207,7 @@ def run_working_node(name: str, make_node, work, usage: str, args=None) -> int:
             if spinner is not None:
                 spinner.join(timeout=5.0)
             obj.node.destroy_node()
-        rclpy.try_shutdown()
+        _shutdown()
 
 
 def _spin_until(node, stop: threading.Event) -> None:
