@@ -58,7 +58,9 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     phases), sent as SampleStart's max_steps like candidate_max_steps; 0 (the default, the paper's): the task's
     limit. The task start's episodes (P_task, the final phase and the evaluations) keep the task's limit. Why: on
     maze40 a failing episode runs the task's 1,600 steps and a success from the frontier ~150, so at 80 %
-    mastery the failing fifth of P_i's episodes make ~3/4 of its training steps, with no reward in them."""
+    mastery the failing fifth of P_i's episodes make ~3/4 of its training steps, with no reward in them, and
+    the policy broke (went uniform) within the first updates of a new phase in every collapse measured
+    (docs/results.md, 2026-12-25)."""
     candidate_learning: str = 'all'
     """What the updates take from the episodes that measure a candidate's SuccessRate (Alg. 2); one of
     start_tickets.LEARNINGS. 'all' (the default; the paper does not say): they are ordinary A3C episodes.
@@ -67,7 +69,8 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     critic did not expect); no entropy bonus. Why: on maze40 with candidates measured side by side
     (candidate_batch) up to 65 % of the env steps were candidates' episodes, most of them failing, and in 4 of 8
     runs of 3 M env steps the policy drifted to uniform (entropy ln 4) after a stretch with nearly every episode
-    a failure; 'none' kept it off uniform but came two thirds as far (docs/results.md)."""
+    a failure. Measured (one seed each, docs/results.md, 2026-12-25): 'none' never went uniform in 3 runs but came
+    37-86 steps out against 108; 'gains' went fastest and still broke, at 2.3 M."""
     candidate_lanes: int = 0
     """Our option: at most this many of a candidate batch's SuccessRate tickets out at once; the lanes beyond
     them train on P_i's idle starts meanwhile. 0 (the default): no bound, every lane that asks gets a

@@ -38,8 +38,8 @@ class TRLConfig:
     none. 'penalty' (our option): lambda T(s) where it is negative, none where positive, so that stalling still
     earns nothing on a favourable state (the paper's aim) and no longer escapes the negative hints of
     unfavourable ones. Why: with 'zero', walking into a wall (the same view again) earns 0 where moving on earns
-    -lambda |T|; on maze40 the policy learned to stall (95 % of its steps revisits, its entropy still low) and
-    then lost every success (docs/results.md)."""
+    -lambda |T|, so a policy could learn to stall. Measured on maze40 (one seed, docs/results.md, 2026-12-25):
+    it did not keep the policy from breaking (it broke sooner, at 0.97 M env steps)."""
 
     # --- phase administrator (Sec. 4.2, Eq. 4, Alg. 2)
     phase_size: int = 20
@@ -99,7 +99,7 @@ class TRLConfig:
     verdict is the one the m rollouts would give (an error rate of 0 against the literal rule); the rate kept is
     s/n, which lies between the two (so 'hardest' of easy_frontier may order by it differently). Rollouts
     already out when it settles run to their end. Why: failing rollouts run to candidate_max_steps, and an
-    accepted candidate is settled after a few of them."""
+    accepted candidate is settled after a few of them (maze40: 31 % fewer env steps a candidate, one seed)."""
     accept_easy_extension: bool = True
     """Our choice (the paper is silent): when K candidates in a row were too easy with the walk already at its
     longest (easy_walk_limit * x_max; and the extension has too few states in (alpha, beta)), the policy masters
