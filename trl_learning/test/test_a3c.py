@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from trl_learning.a3c import A3C, A3CConfig, FixedStartSet, Worker
+from trl_learning.a3c import A3C, A3CConfig, FixedStartSet, SharedAdam, Worker
 from trl_learning.checkpoint import load_checkpoint, save_checkpoint
 from trl_learning.start_tickets import StartTicket
 from trl_sim.maze import Maze, MazeFactory
@@ -195,3 +195,35 @@ def test_seeded_run_learns_a_small_maze_from_its_start():
             break
     assert rate >= 0.8 and length < 36, \
         f'last 50 episodes: success {rate:.2f}, mean successful length {length:.1f}, after {a3c.global_steps} steps'
+
+
+class RecordingLock:
+    def __init__(self):
+        self.held, self.entered = False, 0
+
+    def __enter__(self):
+        assert not self.held
+        self.held, self.entered = True, self.entered + 1
+
+    def __exit__(self, *exc):
+        self.held = False
+
+
+def test_shared_adam_steps_behind_its_lock_and_the_lock_travels_with_it():
+    import pickle
+    model = torch.nn.Linear(3, 1)
+    lock = RecordingLock()
+    opt = SharedAdam(model.parameters(), lr=0.1, lock=lock)
+    model(torch.ones(1, 3)).sum().backward()
+    before = model.weight.detach().clone()
+    opt.step()
+    assert lock.entered == 1 and not lock.held and not torch.equal(before, model.weight)
+    copy = pickle.loads(pickle.dumps(opt))  # what a worker process gets (Optimizer.__getstate__ drops the rest)
+    assert isinstance(copy.lock, RecordingLock) and SharedAdam(model.parameters(), lr=0.1).lock is None
+
+
+def test_a3c_trains_with_the_optimizer_lock():
+    a3c = A3C(A3CConfig(workers=2, t_max=10, seed=0, optimizer_lock=True), (5, 9, 9), 4)
+    assert a3c.optimizer.lock is not None
+    outcomes = a3c.train(MazeFactory(7, 30, layout_seed=3), 400, timeout_s=300)
+    assert a3c.global_steps >= 400 and outcomes

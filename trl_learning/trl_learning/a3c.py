@@ -61,6 +61,14 @@ class A3CConfig:
     """Weight of the critic's squared error (ikostrikov/pytorch-a3c: 0.5)."""
     max_grad_norm: float = 50.0
     """Gradient-norm clip (ikostrikov/pytorch-a3c: 50)."""
+    optimizer_lock: bool = False
+    """Our option (False, the default, is Hogwild as A3C and ikostrikov/pytorch-a3c run it: the workers step the
+    shared optimizer at once): True makes the workers take turns in SharedAdam.step, behind one lock. Why:
+    Adam's moments are shared tensors updated in place, so two workers stepping one parameter at once can lose
+    one's update of the second moment and keep its first; for a parameter that seldom has a gradient (its second
+    moment near 0) the step m / (sqrt(v) + eps) is then orders of magnitude larger than Adam allows (about 3 x
+    the learning rate). maze40 checkpoints held single weights of 18-353 after 15-20 k updates at a learning rate
+    of 5e-4, which Adam alone moves by at most ~30 in that many."""
     seed: int = 0
     """Worker w seeds torch and numpy with seed + w."""
     curiosity: bool = False
@@ -124,8 +132,9 @@ class SharedAdam(torch.optim.Adam):
     """Adam whose moment estimates and step counts are in shared memory, created eagerly so that worker
     processes share them (the pattern of ikostrikov/pytorch-a3c)."""
 
-    def __init__(self, params, lr: float):
+    def __init__(self, params, lr: float, lock=None):
         super().__init__(params, lr=lr)
+        self.lock = lock  # a multiprocessing lock the workers step behind (A3CConfig.optimizer_lock), or None
         for group in self.param_groups:
             for p in group['params']:
                 state = self.state[p]
@@ -139,6 +148,20 @@ class SharedAdam(torch.optim.Adam):
             for p in group['params']:
                 for value in self.state[p].values():
                     value.share_memory_()
+
+    def step(self, closure=None):
+        if self.lock is None:
+            return super().step(closure)
+        with self.lock:
+            return super().step(closure)
+
+    def __getstate__(self):  # the lock travels to the worker processes with the optimizer (Optimizer drops it)
+        return dict(super().__getstate__(), lock=self.lock)
+
+    def __setstate__(self, state):
+        lock = state.pop('lock', None)
+        super().__setstate__(state)
+        self.lock = lock
 
 
 @dataclasses.dataclass
@@ -602,7 +625,8 @@ class A3C:
         torch.manual_seed(config.seed)
         self.model = build_network(config.network, input_shape, num_actions, config.curiosity)
         self.model.share_memory()
-        self.optimizer = SharedAdam(self.model.parameters(), lr=config.learning_rate)
+        lock = multiprocessing.get_context('spawn').Lock() if config.optimizer_lock else None
+        self.optimizer = SharedAdam(self.model.parameters(), lr=config.learning_rate, lock=lock)
         self.global_steps = 0
         self.episodes = 0
 
