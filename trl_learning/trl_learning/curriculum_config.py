@@ -58,9 +58,10 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     phases), sent as SampleStart's max_steps like candidate_max_steps; 0 (the default, the paper's): the task's
     limit. The task start's episodes (P_task, the final phase and the evaluations) keep the task's limit. Why: on
     maze40 a failing episode runs the task's 1,600 steps and a success from the frontier ~150, so at 80 %
-    mastery the failing fifth of P_i's episodes make ~3/4 of its training steps, with no reward in them, and
-    the policy broke (went uniform) within the first updates of a new phase in every collapse measured
-    (docs/results.md, 2026-12-25)."""
+    mastery the failing fifth of P_i's episodes make ~3/4 of its training steps, with no reward in them; two of
+    four breaks of the policy (to uniform) came within a new phase's first updates. Measured (docs/results.md,
+    2026-12-25): it went as far as without it, and one of its two seeds broke all the same (during an
+    extension)."""
     candidate_learning: str = 'all'
     """What the updates take from the episodes that measure a candidate's SuccessRate (Alg. 2); one of
     start_tickets.LEARNINGS. 'all' (the default; the paper does not say): they are ordinary A3C episodes.
