@@ -290,7 +290,8 @@ def test_a_plain_worker_makes_no_update_from_an_episode_it_learns_nothing_from()
 
 def test_a_gains_rollout_trains_the_policy_on_its_positive_advantages_only_and_gets_no_entropy_bonus():
     """learning 'gains' (a candidate's SuccessRate episode under candidate_learning gains): the loss is
-    -sum over steps of log pi(a|s) * max(A, 0) plus the critic's term, against the definition computed here."""
+    -sum over steps of log pi(a|s) * max(A, 0) plus the critic's term ('actor_gains': without it), against the
+    definition computed here."""
     lanes = _lanes(1, config=A3CConfig(workers=1, t_max=8, seed=0, entropy_coef=0.5))
     r = BatchedWorker(lanes).rollouts()[0]
     rewards = np.array([0.0, 1.0, -1.0, 0.0, 0.5, 0.0, -0.5, 0.0])[:len(r.actions)]
@@ -309,6 +310,9 @@ def test_a_gains_rollout_trains_the_policy_on_its_positive_advantages_only_and_g
     expected = (-(log_p * torch.as_tensor(np.maximum(advantages, 0), dtype=torch.float32)).sum()
                 + config.value_loss_coef * 0.5 * ((torch.as_tensor(returns, dtype=torch.float32) - v) ** 2).sum())
     assert torch.isclose(got, expected, atol=1e-5)
+    r.learning = 'actor_gains'  # the same without the critic's term
+    policy_only = -(log_p * torch.as_tensor(np.maximum(advantages, 0), dtype=torch.float32)).sum()
+    assert torch.isclose(lanes_loss(model, [r], [rewards], config), policy_only, atol=1e-5)
     r.learning = 'all'
     assert not torch.isclose(lanes_loss(model, [r], [rewards], config), got)
 

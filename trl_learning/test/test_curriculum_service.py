@@ -436,7 +436,7 @@ def test_a_lost_ticket_of_a_batch_is_handed_out_again_for_the_same_candidate():
     assert out['rates'] == [0.0, 1.0]
 
 
-@pytest.mark.parametrize('learning', ['all', 'none', 'gains'])
+@pytest.mark.parametrize('learning', ['all', 'none', 'gains', 'actor_gains'])
 def test_only_a_candidates_tickets_carry_candidate_learning(learning):
     service = CurriculumService(0.8, candidate_learning=learning)
     service.resume_at(2, ['a'])

@@ -5,7 +5,8 @@ replayed together: padded to the longest, (T, E, ...) through ActorCritic.forwar
 runs over a mask of the real steps. The loss is the sum of the lanes' own A3C losses, each exactly the paper's
 per-worker loss: policy gradient with the n-step (or GAE) advantage, critic squared error, entropy bonus.
 A rollout whose `learning` is 'gains' (start_tickets.LEARNINGS) enters the policy gradient only at its steps of
-positive advantage, and the entropy bonus not at all; the critic learns from every step.
+positive advantage, and the entropy bonus not at all; the critic learns from every step ('actor_gains': from
+none).
 Returns and advantages come from trl_learning.returns, per lane (they are short numpy loops).
 """
 from typing import Optional, Sequence
@@ -51,11 +52,12 @@ def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config,
 
     def tensor(a):
         return torch.as_tensor(a, dtype=torch.float32, device=h0.device)
-    gains = np.array([r.learning == 'gains' for r in rollouts])
+    gains = np.array([r.learning in ('gains', 'actor_gains') for r in rollouts])
+    no_critic = np.array([r.learning == 'actor_gains' for r in rollouts])
     policy_advantages = np.where(gains[None, :], np.maximum(advantages, 0.0), advantages)
     m = tensor(mask)
     policy_loss = -(log_probs * tensor(policy_advantages) * m).sum()
-    value_loss = 0.5 * (((tensor(returns) - values) ** 2) * m).sum()
+    value_loss = 0.5 * (((tensor(returns) - values) ** 2) * tensor(mask & ~no_critic[None, :])).sum()
     entropy_sum = (entropy * tensor(mask & ~gains[None, :])).sum()
     if terms is not None:  # the logged entropy is the policy's at every step, in the bonus or not
         n = float(mask.sum())

@@ -67,7 +67,8 @@ class CurriculumNodeConfig(DriverTimeoutParameters):
     start_tickets.LEARNINGS. 'all' (the default; the paper does not say): they are ordinary A3C episodes.
     'none' (our option): the workers act on them and report them, and no update learns from them. 'gains' (our
     option): their steps train the critic, and the policy only where their advantage is positive (a success the
-    critic did not expect); no entropy bonus. Why: on maze40 with candidates measured side by side
+    critic did not expect); no entropy bonus. 'actor_gains' (our option): as 'gains', and the critic learns
+    nothing from them. Why: on maze40 with candidates measured side by side
     (candidate_batch) up to 65 % of the env steps were candidates' episodes, most of them failing, and in 4 of 8
     runs of 3 M env steps the policy drifted to uniform (entropy ln 4) after a stretch with nearly every episode
     a failure. Measured (one seed each, docs/results.md, 2026-12-25): 'none' never went uniform in 3 runs but came

@@ -13,12 +13,13 @@ from typing import Any, List, Optional, Protocol
 
 import numpy as np
 
-LEARNINGS = ('all', 'none', 'gains')
+LEARNINGS = ('all', 'none', 'gains', 'actor_gains')
 """What an update takes from an episode (StartTicket.learning; SampleStart.srv's LEARN_* constants, in this
 order). 'all': an ordinary A3C episode. 'none': no update learns from it (it only measures the policy). 'gains':
 its steps enter the policy-gradient term only where their advantage is positive (self-imitation, Oh et al.
-2018), and not the entropy bonus; the critic learns from all of them. The curriculum sets 'none' and 'gains'
-on a candidate's SuccessRate episodes only (CurriculumNodeConfig.candidate_learning)."""
+2018), and not the entropy bonus; the critic learns from all of them. 'actor_gains': as 'gains', and the
+critic learns from none of them. The curriculum sets the last three on a candidate's SuccessRate episodes only
+(CurriculumNodeConfig.candidate_learning)."""
 
 
 @dataclasses.dataclass(frozen=True)
