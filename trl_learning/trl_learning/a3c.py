@@ -68,7 +68,8 @@ class A3CConfig:
     one's update of the second moment and keep its first; for a parameter that seldom has a gradient (its second
     moment near 0) the step m / (sqrt(v) + eps) is then orders of magnitude larger than Adam allows (about 3 x
     the learning rate). maze40 checkpoints held single weights of 18-353 after 15-20 k updates at a learning rate
-    of 5e-4, which Adam alone moves by at most ~30 in that many."""
+    of 5e-4, which Adam alone moves by at most ~30 in that many; the one run with the lock held none (largest
+    0.49) and its policy broke all the same (docs/results.md, 2026-12-25)."""
     seed: int = 0
     """Worker w seeds torch and numpy with seed + w."""
     curiosity: bool = False
