@@ -1,4 +1,4 @@
-# results/maze40-phasecap-long: the shipped maze40 config (trl_tools/config/maze40.yaml, 2026-12-25) with phase_max_steps 400, a budget of 15 M env steps: how far past 3 M it gets (continued with trl train --resume);
+# results/maze40-none-long: the shipped maze40 config (trl_tools/config/maze40.yaml, 2026-12-25) with candidate_learning none (candidates' SuccessRate episodes train nothing: the one setting that never broke), a budget of 15 M env steps, continued with trl train --resume;
 # the embedded engine.
 trl_train:
   task: maze40
@@ -25,7 +25,7 @@ trl_train:
     candidate_max_steps: 400
     eq4_scaling: relative
     candidate_batch: 8
-    phase_max_steps: 400
+    candidate_learning: none
 /**/policy_node:
   ros__parameters:
     eval_every_steps: 100000
