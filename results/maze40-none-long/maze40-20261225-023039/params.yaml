@@ -1,16 +1,4 @@
-# results/maze40-phasecap-seed2: the shipped maze40 config (trl_tools/config/maze40.yaml, 2026-12-25) with phase_max_steps 400 (P_i's episodes stop after 400 steps, as its candidates' do), seed 2;
-# 3 M env steps, the embedded engine.
-trl_train:
-  task: maze40
-  workers: 2
-  variant: trl
-  keyframes: ''
-  record_topics:
-  - /trl/curriculum_node/phase_status
-  - /trl/policy_node/stats
-  max_minutes: 600.0
-  eval_episodes: 50
-  max_env_steps: 3000000
+# written by trl train; run-folder paths are relative to this folder (see trl_tools.launch_plan)
 /**/sim_node:
   ros__parameters:
     task: maze40
@@ -25,8 +13,10 @@ trl_train:
     candidate_max_steps: 400
     eq4_scaling: relative
     candidate_batch: 8
-    phase_max_steps: 400
-    seed: 2
+    candidate_learning: none
+    run_dir: .
+    variant: trl
+    goal_file: goal.yaml
 /**/policy_node:
   ros__parameters:
     eval_every_steps: 100000
@@ -35,7 +25,11 @@ trl_train:
       network: maze
       envs_per_worker: 8
       learning_rate: 0.0005
-      seed: 2
+      workers: 2
+    run_dir: .
+    variant: trl
+    max_env_steps: 15000000
 /**/tendency_node:
   ros__parameters:
-    seed: 2
+    run_dir: .
+# end of params.yaml
