@@ -76,5 +76,6 @@ def test_the_same_spec_under_both_engines_writes_the_same_curriculum(tmp_path):
     keep = ('phases_done', 'current', 'n_i', 'earlier_n', 'failures', 'keyframes_used')
     one, other = (json.loads((r / 'curriculum.json').read_text()) for r in (embedded, suite))
     assert {k: one[k] for k in keep} == {k: other[k] for k in keep}
+    assert one['status'] == other['status'] == 'failed'  # not 'training': the curriculum ended
     assert json.loads((embedded / 'status.json').read_text())['state'] == 'failed'
     assert json.loads((suite / 'status.json').read_text())['state'] == 'failed'

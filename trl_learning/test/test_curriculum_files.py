@@ -114,3 +114,16 @@ def test_a_keyframe_unlike_the_drivers_states_is_refused_naming_what_differs():
         env.start_like(TaskState(extra_names=['row', 'col'], extra_values=[2.0, 3.0]), template, 'keyframe 1')
     with pytest.raises(ValueError, match='keyframe 2: state: 2 extra names but 1 values'):
         env.start_like(TaskState(extra_names=['row', 'col'], extra_values=[2.0]), template, 'keyframe 2')
+
+
+def test_a_failed_curriculum_says_so_in_curriculum_json_and_keeps_its_resume_point(tmp_path):
+    env, maze = _env()
+    log = RunLog(tmp_path)
+    log.failed()  # no file yet: nothing written
+    assert not (tmp_path / 'curriculum.json').exists()
+    log.resume(ResumePoint(2, [maze.cell_state(5, 3)], 6.0, [3.0], []))
+    log.failed()
+    data = read_resume(tmp_path / 'curriculum.json')
+    assert data['status'] == 'failed' and data['phases_done'] == 2
+    assert resume_point(data, env.task_start_states()[0], env.fresh).n_i == 6.0
+    RunLog(None).failed()  # no run folder: nothing, no error

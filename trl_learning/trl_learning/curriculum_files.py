@@ -166,3 +166,11 @@ class RunLog:
         """curriculum.json (atomic)."""
         if self.run_dir is not None:
             atomic_json_save(resume_to_dict(point, status), self.run_dir / 'curriculum.json')
+
+    def failed(self) -> None:
+        """curriculum.json's status set to 'failed' (its resume point as it was: a resume begins there again), so
+        that the file does not say 'training' of a curriculum that ended; nothing when there is none yet."""
+        path = None if self.run_dir is None else self.run_dir / 'curriculum.json'
+        if path is not None and path.is_file():
+            data = json.loads(path.read_text())
+            atomic_json_save(dict(data, status='failed'), path)

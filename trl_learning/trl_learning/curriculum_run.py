@@ -55,6 +55,7 @@ def run_to_the_end(env, service: CurriculumService, trl: TRLConfig, run_log: Run
                                     on_phase_start=on_phase_start, on_checkpoint=run_log.resume, resume=resume,
                                     keyframe_updates=keyframe_updates)
             if result.status != 'done':
+                run_log.failed()
                 service.finish('failed', result.message)
                 logger.error(f'curriculum failed: {result.message}')
                 return 'failed'
