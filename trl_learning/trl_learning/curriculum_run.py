@@ -73,5 +73,9 @@ def run_to_the_end(env, service: CurriculumService, trl: TRLConfig, run_log: Run
     except Exception as exc:  # a refused goal, a dead driver: the status says why, the node stays up
         message = f'{type(exc).__name__}: {exc}'
         logger.error(f'curriculum failed: {message}')
+        try:
+            run_log.failed()
+        except (OSError, ValueError) as also:  # the run folder itself may be what failed
+            logger.error(f'curriculum.json not marked failed: {also}')
         service.finish('failed', message)
         return 'failed'
