@@ -9,8 +9,18 @@ import ast
 import dataclasses
 import difflib
 import inspect
+import pathlib
 import textwrap
 from typing import Iterable, Mapping
+
+
+def _body_docs(body) -> dict:
+    docs = {}
+    for node, nxt in zip(body, body[1:]):
+        if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(nxt, ast.Expr) \
+                and isinstance(getattr(nxt, 'value', None), ast.Constant) and isinstance(nxt.value.value, str):
+            docs[node.target.id] = ' '.join(nxt.value.value.split())
+    return docs
 
 
 def field_docs(cls) -> dict:
@@ -18,14 +28,23 @@ def field_docs(cls) -> dict:
     the typed configs document each value once, and the nodes reuse that text as the ROS parameter description."""
     docs = {}
     for klass in reversed(cls.__mro__):  # fields a config inherits (DriverTimeoutParameters) are documented there
-        if not dataclasses.is_dataclass(klass):
-            continue
-        body = ast.parse(textwrap.dedent(inspect.getsource(klass))).body[0].body
-        for node, nxt in zip(body, body[1:]):
-            if isinstance(node, ast.AnnAssign) and isinstance(node.target, ast.Name) and isinstance(nxt, ast.Expr) \
-                    and isinstance(getattr(nxt, 'value', None), ast.Constant) and isinstance(nxt.value.value, str):
-                docs[node.target.id] = ' '.join(nxt.value.value.split())
+        if dataclasses.is_dataclass(klass):
+            docs.update(_body_docs(ast.parse(textwrap.dedent(inspect.getsource(klass))).body[0].body))
     return docs
+
+
+def source_field_docs(module: str, class_name: str) -> dict:
+    """field_docs of a class read from its module's source, without importing the module (the CLI's --help
+    should not wait for torch); its own fields only."""
+    import importlib.util
+    spec = importlib.util.find_spec(module)
+    if spec is None or not spec.origin:
+        raise ValueError(f'{module}: no source to read {class_name} from')
+    tree = ast.parse(pathlib.Path(spec.origin).read_text())
+    for node in tree.body:
+        if isinstance(node, ast.ClassDef) and node.name == class_name:
+            return _body_docs(node.body)
+    raise ValueError(f'{module}: no class {class_name}')
 
 
 def coerce(name: str, value, default):

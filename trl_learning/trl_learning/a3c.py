@@ -45,7 +45,7 @@ class A3CConfig:
     """Asynchronous workers (processes). The paper ran 8 or 12 threads on a GPU; this machine has 2 cores."""
     envs_per_worker: int = 1
     """Environments each worker acts for, with one batched forward pass per step for all of them (each with
-    its own LSTM state) and one update from their rollouts (issue: fast learner). 1 is the paper's A3C."""
+    its own LSTM state) and one update from their rollouts. 1 is the paper's A3C."""
     t_max: int = 20
     """Steps per rollout before an update (A3C's t_max; 20 as in ikostrikov/pytorch-a3c and the LSTM agents of
     universe-starter-agent)."""

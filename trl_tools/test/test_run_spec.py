@@ -6,7 +6,7 @@ import pathlib
 import pytest
 import yaml
 
-from trl_common.typed_params import field_docs
+from trl_common.typed_params import field_docs, source_field_docs
 from trl_tools import cli, experiment, launch_plan, run_spec
 
 
@@ -103,3 +103,16 @@ def test_a_run_folder_of_before_a_rename_reads_back_with_the_new_name(tmp_path, 
     (run / 'params.yaml').write_text(yaml.safe_dump(params) + '# end of params.yaml\n')
     back = launch_plan.read_run_config(run).params('curriculum_node')
     assert back['candidate_learning'] == new and 'candidate_rollouts_train' not in back
+
+
+def test_the_envs_per_worker_help_is_the_a3c_fields_docstring_read_without_torch():
+    import subprocess
+    import sys
+    from trl_learning.a3c import A3CConfig
+    parser = cli.build_parser()
+    train = {a.dest: a for a in parser._subparsers._group_actions[0].choices['train']._actions}
+    assert train['envs_per_worker'].help.startswith(field_docs(A3CConfig)['envs_per_worker'])
+    probe = 'import sys; from trl_tools import cli; cli.build_parser(); print("torch" in sys.modules)'
+    assert subprocess.run([sys.executable, '-c', probe], capture_output=True, text=True).stdout.strip() == 'False'
+    with pytest.raises(ValueError, match='no class Nothing'):
+        source_field_docs('trl_learning.a3c', 'Nothing')

@@ -114,9 +114,12 @@ def _eval(args) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     from trl_tools import run_spec
-    # not a LaunchSpec field: the policy node's a3c.envs_per_worker (trl_learning.a3c imports torch, too slow here)
-    envs_help = ("Environments each worker acts for: the policy node's a3c.envs_per_worker; each worker's sim node "
-                 "then hosts E (-p envs:=E); default: the config's, else 1.")
+    # not a LaunchSpec field: the policy node's a3c.envs_per_worker, its docstring read from source (importing
+    # trl_learning.a3c imports torch, too slow for --help)
+    from trl_common.typed_params import source_field_docs
+    envs_help = (source_field_docs('trl_learning.a3c', 'A3CConfig')['envs_per_worker'] + " Sets the policy node's "
+                 "a3c.envs_per_worker; each worker's sim node then hosts E (-p envs:=E). Default: the config's, "
+                 "else 1.")
     parser = argparse.ArgumentParser(prog='trl', description='trl-ros: Tendency RL as a ROS 2 Jazzy node suite.')
     sub = parser.add_subparsers(dest='command', metavar='COMMAND')
     p = sub.add_parser('health', help='print a health report of the stack (ROS, trl packages, MuJoCo, torch)')
