@@ -25,8 +25,8 @@ trl_train:
     candidate_max_steps: 400   # SuccessRate episodes stop after 400 steps (default 0: the task's 1,600)
     eq4_scaling: relative      # Eq. 4's sigmoid on (N_i - mean N) / mean N (default paper: x_i fell to 1 after phase 3)
     candidate_batch: 8         # 8 candidates measured side by side across the 16 lanes (default 1: one at a time)
-    candidate_learning: none   # candidates' episodes measure, train nothing: the one setting whose policy never
-                               # went uniform (3 runs of 3 M; default all; docs/results.md, 2026-12-25)
+    candidate_learning: none   # candidates' episodes measure, train nothing: its policy went uniform latest (none of
+                               # 3 runs by 3 M, one at 5.0 M; default all; docs/results.md, 2026-12-25)
 /**/policy_node:
   ros__parameters:
     eval_every_steps: 100000    # the task-start curve (task_start_eval.csv); failing episodes run their 1,600 steps
