@@ -287,6 +287,16 @@ def _measure(service, rollouts):
     return t, out
 
 
+def _measure_all(service, states, rollouts, **kwargs):
+    """success_rates(states, rollouts, **kwargs) in a thread; returns (thread, out) once the batch is published."""
+    out = {}
+    t = threading.Thread(daemon=True, target=lambda: out.setdefault(
+        'rates', service.success_rates(states, rollouts, **kwargs)))
+    t.start()
+    service.wait_until(lambda s: service._counted is not None, 5)
+    return t, out
+
+
 def test_success_rate_is_the_mean_of_exactly_m_tickets_whatever_order_their_outcomes_arrive_in():
     """Successes end in a few steps, failures run a whole episode: with the candidate open to every lane, the
     first m outcomes to arrive were the quick successes (16 lanes on maze40: almost every candidate measured
@@ -402,10 +412,7 @@ def test_every_reported_env_step_is_accounted_to_its_phase_as_training_or_measur
 def test_success_rates_hands_each_candidate_exactly_m_tickets_interleaved_then_idle_starts():
     service = CurriculumService(0.8)
     service.resume_at(3, ['a'])
-    out = {}
-    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rates', service.success_rates(['x', 'y'], 2)))
-    t.start()
-    service.wait_until(lambda s: service._counted is not None, 5)
+    t, out = _measure_all(service, ['x', 'y'], 2)
     tickets = [service.sample() for _ in range(4)]
     assert [x.state for x in tickets] == ['x', 'y', 'x', 'y']
     assert service.sample().state == 'a'  # both candidates' tickets out: an idle start
@@ -419,10 +426,7 @@ def test_a_lost_ticket_of_a_batch_is_handed_out_again_for_the_same_candidate():
     now = [0.0]
     service = CurriculumService(0.8, ticket_timeout_s=60.0, clock=lambda: now[0])
     service.resume_at(1, ['a'])
-    out = {}
-    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rates', service.success_rates(['x', 'y'], 1)))
-    t.start()
-    service.wait_until(lambda s: service._counted is not None, 5)
+    t, out = _measure_all(service, ['x', 'y'], 1)
     x, y = service.sample(), service.sample()
     service.report(y.start_id, y.phase_index, True)
     now[0] = 61.0  # x's worker died
@@ -452,10 +456,7 @@ def test_only_a_candidates_tickets_carry_candidate_learning(learning):
 def test_candidate_lanes_bounds_the_candidates_tickets_out_at_once_the_other_lanes_train_on_p_i():
     service = CurriculumService(0.8, candidate_lanes=2)
     service.resume_at(1, ['a'])
-    out = {}
-    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rates', service.success_rates(['x', 'y'], 2)))
-    t.start()
-    service.wait_until(lambda s: service._counted is not None, 5)
+    t, out = _measure_all(service, ['x', 'y'], 2)
     first = [service.sample() for _ in range(3)]
     assert [x.state for x in first] == ['x', 'y', 'a']  # two out: the third lane gets an idle start
     service.report(first[0].start_id, first[0].phase_index, True)
@@ -484,11 +485,7 @@ def test_a_settled_candidates_tickets_left_are_not_handed_out_and_its_rate_is_it
     its 4; the measurement ends without x's ticket still out."""
     service = CurriculumService(0.8)
     service.resume_at(1, ['a'])
-    out = {}
-    t = threading.Thread(daemon=True, target=lambda: out.setdefault('rates', service.success_rates(
-        ['x', 'y'], 4, decided=lambda successes, n: n >= 2 and successes == 0)))
-    t.start()
-    service.wait_until(lambda s: service._counted is not None, 5)
+    t, out = _measure_all(service, ['x', 'y'], 4, decided=lambda successes, n: n >= 2 and successes == 0)
     first = [service.sample() for _ in range(4)]
     assert [x.state for x in first] == ['x', 'y', 'x', 'y']
     service.report(first[0].start_id, first[0].phase_index, False)
