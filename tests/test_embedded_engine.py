@@ -133,11 +133,70 @@ def test_an_unknown_config_key_is_refused_naming_the_nearest_parameter(tmp_path)
     assert "/**/curriculum_node: unknown parameter 'phase_sise'; did you mean phase_size?" in out.stderr
 
 
-def test_an_interrupted_embedded_run_leaves_no_process_and_says_how_to_go_on(tmp_path):
+def test_an_interrupted_embedded_run_is_evaluated_leaves_no_process_and_says_how_to_go_on(tmp_path):
     runs = tmp_path / 'runs'
     proc = _start(str(CONFIG), '--engine', 'embedded', '--runs', str(runs))
     run, out = _interrupt_after(proc, runs, 1)
     assert proc.returncode == 130, out[-2000:]
-    assert f'trl train --resume {run}' in out
+    assert f'trl train: stopped by Ctrl-C; continue with: trl train --resume {run}' in out
     assert (run / 'policy.pt').is_file() and consistent(run)[0] >= 1
+    summary = json.loads((run / 'summary.json').read_text())  # a stop ends with the files of any end
+    evaluated = json.loads((run / 'eval.json').read_text())
+    assert summary['ended'] == 'stopped by Ctrl-C' and summary['final_eval'] == 'done'
+    assert summary['eval_success_rate'] == evaluated['success_rate']
+    assert summary['eval_episodes'] == evaluated['episodes']
+    assert summary['mastered'] == (evaluated['success_rate'] >= summary['mastery_threshold'])
     assert not no_orphans(run)
+
+
+def test_a_run_its_time_budget_ends_is_evaluated_written_up_and_resumable(tmp_path):
+    runs = tmp_path / 'runs'
+    out = _train(tmp_path, str(CONFIG), '--engine', 'embedded', '--runs', str(runs), '--max-minutes', '0.1',
+                 timeout=240)
+    run = _only_run(runs)
+    summary = json.loads((run / 'summary.json').read_text())
+    assert summary['ended'] == 'the time budget of 0.1 min is spent', out.stdout[-3000:] + out.stderr[-2000:]
+    assert summary['final_eval'] == 'done'
+    assert summary['eval_episodes'] == yaml.safe_load(CONFIG.read_text())['trl_train']['eval_episodes']
+    assert out.returncode == (0 if summary['mastered'] else 1)
+    assert f'continue with: trl train --resume {run}' in out.stdout
+    assert status(run)['state'] != 'done'  # the curriculum did not end it: a resume goes on where it stopped
+    assert (run / 'learning_curve.png').is_file() and not no_orphans(run)
+
+
+def test_no_final_eval_ends_a_stopped_run_with_its_summary_and_no_evaluation(tmp_path):
+    runs = tmp_path / 'runs'
+    proc = _start(str(CONFIG), '--engine', 'embedded', '--runs', str(runs), '--no-final-eval')
+    run, out = _interrupt_after(proc, runs, 1)
+    assert proc.returncode == 130, out[-2000:]
+    summary = json.loads((run / 'summary.json').read_text())
+    assert summary['final_eval'] == 'skipped: --no-final-eval' and summary['ended'] == 'stopped by Ctrl-C'
+    assert summary['mastered'] is None and 'eval_success_rate' not in summary
+    assert not (run / 'eval.json').exists() and 'evaluating from the task start' not in out
+
+
+@pytest.mark.slow
+def test_a_second_ctrl_c_skips_the_final_evaluation_and_the_summary_says_so(tmp_path):
+    runs = tmp_path / 'runs'
+    # an evaluation of a million episodes: only the second Ctrl-C ends it
+    proc = _start(str(CONFIG), '--engine', 'embedded', '--runs', str(runs), '--eval-episodes', '1000000')
+    try:
+        run = wait_for(lambda: next((p for p in runs.iterdir() if p.is_dir()), None) if runs.exists() else None,
+                       120, 'the run folder')
+        wait_for(lambda: (run / 'policy.pt').is_file(), 240, 'a first checkpoint')
+        os.kill(proc.pid, signal.SIGINT)
+        lines = []
+        for line in proc.stdout:  # the second Ctrl-C once the evaluation has begun
+            lines.append(line)
+            if 'evaluating from the task start (Ctrl-C again skips it)' in line:
+                os.kill(proc.pid, signal.SIGINT)
+                break
+        out = ''.join(lines) + proc.communicate(timeout=120)[0]
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 130, out[-2000:]
+    summary = json.loads((run / 'summary.json').read_text())
+    assert summary['final_eval'] == 'skipped: stopped by Ctrl-C' and summary['ended'] == 'stopped by Ctrl-C'
+    assert not (run / 'eval.json').exists()  # a cut evaluation writes none: it would pass for the whole one
+    assert f'continue with: trl train --resume {run}' in out and not no_orphans(run)

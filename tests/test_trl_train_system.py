@@ -254,3 +254,19 @@ def test_a_killed_launcher_takes_its_nodes_and_workers_with_it_within_5_s(tmp_pa
     print(f'all {len(everything)} processes of the launcher gone {took:.1f} s after its SIGKILL')
     assert not left and took < 5.0, (took, left, slow)
     assert not no_orphans(run, timeout=1)
+
+
+@pytest.mark.slow  # ~50 s: the suite's start, 15 s of training, its evaluation node
+def test_a_run_its_time_budget_ends_is_evaluated_by_the_suite_and_written_up(tmp_path):
+    started = time.monotonic()
+    out = subprocess.run([TRL, 'train', str(CONFIG), '--runs', str(tmp_path), '--max-minutes', '0.25'],
+                         capture_output=True, text=True, timeout=240)
+    run = _only_run(tmp_path)
+    summary = json.loads((run / 'summary.json').read_text())
+    assert summary['ended'] == 'the time budget of 0.25 min is spent', out.stdout[-3000:] + out.stderr[-2000:]
+    assert summary['engine'] == 'suite' and summary['final_eval'] == 'done'
+    assert summary['eval_success_rate'] == json.loads((run / 'eval.json').read_text())['success_rate']
+    assert out.returncode == (0 if summary['mastered'] else 1)
+    assert f'continue with: trl train --resume {run}' in out.stdout
+    assert not no_orphans(run)
+    print(f'a suite run of a 15 s budget, evaluated and written up, in {time.monotonic() - started:.0f} s')

@@ -70,7 +70,8 @@ def _train(args) -> int:
     return train.train(task, args.workers, args.variant, args.record, args.resume, args.runs,
                        args.max_minutes, args.eval_episodes, args.dry_run, args.envs_per_worker,
                        args.max_env_steps, args.until, drivers=args.drivers, storage=args.record_storage,
-                       demonstrations=args.demonstrations, engine=args.engine, preset=args.preset)
+                       demonstrations=args.demonstrations, engine=args.engine, preset=args.preset,
+                       no_final_eval=args.no_final_eval)
 
 
 def _experiment(args) -> int:

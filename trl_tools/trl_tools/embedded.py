@@ -217,16 +217,20 @@ def close_loggers(run_dir: pathlib.Path) -> None:
 # ---------------------------------------------------------------------------------------------- the run
 class StopFlag:
     """Ctrl-C and SIGTERM set it (the suite's nodes stop the same way): the workers finish their update, policy.pt
-    is saved, the launcher says how to continue."""
+    is saved, the launcher says how to continue. `again` is set by the next one (it skips the final
+    evaluation)."""
 
     def __init__(self):
-        self.event = threading.Event()
+        self.event, self.again = threading.Event(), threading.Event()
         self.previous = {}
+
+    def _stop(self, *_) -> None:
+        (self.again if self.event.is_set() else self.event).set()
 
     def __enter__(self) -> 'StopFlag':
         if threading.current_thread() is threading.main_thread():
             for sig in (signal.SIGINT, signal.SIGTERM):
-                self.previous[sig] = signal.signal(sig, lambda *_: self.event.set())
+                self.previous[sig] = signal.signal(sig, self._stop)
         return self
 
     def __exit__(self, *exc) -> None:
@@ -345,17 +349,17 @@ def _policy_parts(configs: EngineConfigs, desk, hints, log_file: str) -> dict:
 
 
 def train_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: float, eval_episodes: int,
-                   resumed: bool) -> int:
+                   resumed: bool, no_final_eval: bool = False) -> int:
     """A prepared run folder (trl_tools.train.prepare) trained on the embedded engine; the exit code of `trl
     train` (0 mastered, 1 not or failed, 2 refused input, 130 Ctrl-C)."""
     try:
-        return _train_embedded(run_dir, cfg, budget_s, eval_episodes, resumed)
+        return _train_embedded(run_dir, cfg, budget_s, eval_episodes, resumed, no_final_eval)
     finally:
         close_loggers(run_dir)
 
 
 def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: float, eval_episodes: int,
-                    resumed: bool) -> int:
+                    resumed: bool, no_final_eval: bool) -> int:
     import torch
     from trl_learning.a3c import A3C
     from trl_learning.networks import encode_observation
@@ -434,31 +438,31 @@ def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: f
                 if desk is not None:
                     desk.close()
         wall = watch.elapsed()
-        if stop.event.is_set():
-            return _stopped(run_dir)
-        if verdict and verdict[0][0] != 'ended':
+        if verdict and verdict[0][0] == 'failed' and not stop.event.is_set():
             print(verdict[0][1], flush=True)
-            if verdict[0][0] == 'out_of_time':
-                suite.finish_plots(run_dir)
             return 1
-        ended = verdict[0][1] if verdict else f'the budget of {configs.policy.max_env_steps:,} env steps is spent'
-        rows = suite.tail_metrics(run_dir / 'metrics.csv', 1)
-        steps = int(rows[-1]['env_steps']) if rows else 0
-        print(f'trl train: {ended}, after {wall:.0f} s ({steps:,} env steps in finished episodes); evaluating '
-              f'from the task start', flush=True)
-        try:
-            result = evaluate_run(run_dir, configs, eval_episodes, stop.event.is_set)
-        except (ValueError, OSError, RuntimeError) as exc:  # a checkpoint that does not load, a task that fails
-            print(f'trl train: the final evaluation failed: {type(exc).__name__}: {exc}', file=sys.stderr)
-            return 1
-        if stop.event.is_set():  # Ctrl-C in the final evaluation: no verdict, as the suite
-            return _stopped(run_dir)
-    return suite.judge(run_dir, cfg, wall, steps, ended, result, suite.mastery_threshold(cfg), 'embedded')
-
-
-def _stopped(run_dir: pathlib.Path) -> int:
-    print(f'\ntrl train: stopped by Ctrl-C; continue with: trl train --resume {run_dir}', flush=True)
-    return 130
+        if stop.event.is_set():
+            print('', flush=True)
+            ended, resumable = suite.STOPPED, True
+        elif verdict:
+            ended, resumable = verdict[0][1], verdict[0][0] == 'out_of_time'
+        else:
+            ended, resumable = f'the budget of {configs.policy.max_env_steps:,} env steps is spent', False
+        steps = suite.finished_steps(run_dir)
+        result, final_eval = None, suite.final_eval_skipped(run_dir, no_final_eval)
+        if final_eval is None:
+            suite.announce_final_eval(ended, wall, steps)
+            cut = stop.again.is_set if ended == suite.STOPPED else stop.event.is_set  # a stop while it runs
+            try:
+                result = evaluate_run(run_dir, configs, eval_episodes, cut)
+                final_eval = 'done' if result is not None else suite.SKIPPED_BY_STOP
+            except (ValueError, OSError, RuntimeError) as exc:  # a checkpoint that does not load, a task fails
+                print(f'trl train: the final evaluation failed: {type(exc).__name__}: {exc}', file=sys.stderr)
+                final_eval = 'failed'
+            if final_eval == suite.SKIPPED_BY_STOP and ended != suite.STOPPED:
+                ended, resumable = suite.STOPPED, True  # the first stop came in the evaluation
+    return suite.judge(run_dir, cfg, wall, steps, ended, result, suite.mastery_threshold(cfg), 'embedded',
+                       final_eval, resumable)
 
 
 def _sim_config(session: launch_plan.RunSpec):

@@ -90,6 +90,10 @@ class LaunchSpec:
     """Time budget of the training, in minutes."""
     eval_episodes: int = dataclasses.field(default=50, metadata=_flag('--eval-episodes', metavar='N'))
     """Episodes of the final evaluation from the task start."""
+    no_final_eval: bool = dataclasses.field(default=False, metadata=_flag('--no-final-eval'))
+    """End without the final evaluation: summary.json still comes (its final_eval says 'skipped'), and the exit
+    code is 0 when the task-start curve reached the mastery threshold. Every end runs it otherwise: the step
+    budget, the time budget, the curriculum's end and Ctrl-C (a second Ctrl-C skips it)."""
     record: bool = dataclasses.field(default=False, metadata=_flag('--record'))
     """Record record_topics to <run>/bag (a rosbag2 folder)."""
     record_topics: List[str] = dataclasses.field(default_factory=list)

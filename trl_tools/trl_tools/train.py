@@ -339,7 +339,8 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
           max_minutes: Optional[float] = None, eval_episodes: Optional[int] = None, dry_run: bool = False,
           envs: Optional[int] = None, budget_steps: Optional[int] = None, until: Optional[str] = None,
           run_dir: Optional[str] = None, drivers: Optional[str] = None, storage: Optional[str] = None,
-          demonstrations: Optional[list] = None, engine: str = 'suite', preset: Optional[str] = None) -> int:
+          demonstrations: Optional[list] = None, engine: str = 'suite', preset: Optional[str] = None,
+          no_final_eval: bool = False) -> int:
     """`envs`: the policy node's a3c.envs_per_worker E (--envs-per-worker; default: the config's, else 1).
     `budget_steps`: stop after this many env steps (0: no budget); `until`: 'curriculum' (end when the
     curriculum is done) or 'task_start' (end when the task-start curve reaches the mastery threshold; the
@@ -350,10 +351,11 @@ def train(task: Optional[str], workers=None, variant=None, record=False, resume=
     mcap; default: the config's trl_train.record_storage, else sqlite3). `demonstrations`: state files, one
     trajectory each (trl_train.demonstrations), for the variants data_efficient and pbrs_demo. `engine`: 'suite'
     (the nodes) or 'embedded' (the same run in one process tree: trl_tools.embedded). `preset`: one of
-    launch_plan.PRESETS ('paper': Alg. 2 as written)."""
+    launch_plan.PRESETS ('paper': Alg. 2 as written). `no_final_eval`: end without the final evaluation
+    (LaunchSpec.no_final_eval)."""
     try:
         return _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-                      budget_steps, until, run_dir, drivers, storage, demonstrations, engine, preset)
+                      budget_steps, until, run_dir, drivers, storage, demonstrations, engine, preset, no_final_eval)
     except NoSpaceError as exc:  # a file the launcher writes (the nodes were stopped on the way out)
         print(f'trl train: {exc}', file=sys.stderr)
         return 1
@@ -405,7 +407,7 @@ class RunWatch:
 
     def check(self) -> Optional[Tuple[str, str]]:
         """None (go on), or (verdict, line): ('ended', why: the run is judged next), ('failed', the line to print:
-        exit 1) or ('out_of_time', the line: exit 1, the plots written)."""
+        exit 1) or ('out_of_time', why: the run is judged next, and can be resumed)."""
         run_dir, cfg = self.run_dir, self.cfg
         status = read_status(run_dir, self.launched_at)
         elapsed = self.elapsed()
@@ -428,13 +430,14 @@ class RunWatch:
                 return 'ended', (f'the task-start curve reached {100 * point.success_rate:.0f} % at '
                                  f'{point.env_steps:,} env steps')
         if elapsed > self.budget_s:
-            return 'out_of_time', (f'trl train: not done after {self.budget_s / 60:.1f} min (the time budget); '
-                                   f'stopped. Continue with: trl train --resume {run_dir}')
+            return 'out_of_time', f'the time budget of {self.budget_s / 60:g} min is spent'
+
         return None
 
 
 def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_episodes, dry_run, envs,
-           budget_steps, until, run_dir, drivers, storage, demonstrations=None, engine='suite', preset=None) -> int:
+           budget_steps, until, run_dir, drivers, storage, demonstrations=None, engine='suite', preset=None,
+           no_final_eval=False) -> int:
     from trl_tools.embedded import check_engine, train_embedded
     try:  # before the run folder is made: a refused start leaves nothing behind
         check_engine(engine, record=record)
@@ -467,7 +470,8 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     nodes = launch_plan.plan(cfg)
     if engine == 'embedded' and not dry_run:
         return train_embedded(run_dir, cfg, time_budget_s(cfg, max_minutes),
-                              int(eval_episodes or cfg.launch.eval_episodes), bool(resume))
+                              int(eval_episodes or cfg.launch.eval_episodes), bool(resume),
+                              bool(no_final_eval or cfg.launch.no_final_eval))
     if dry_run:
         _print(f'trl train: wrote {run_dir}/params.yaml, launcher.yaml, goal.yaml and {params.name} (what the '
                f'nodes get); the nodes would be:')
@@ -480,6 +484,7 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
     sup = Supervisor(run_dir, params)
     announce(cfg, run_dir, bool(resume), 'suite')
     watch = RunWatch(run_dir, cfg, budget_s)
+    resumable = False
     try:
         if launch_plan.external(cfg) and not wait_for_drivers(cfg):
             return 2
@@ -496,14 +501,12 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
                 sup.stop_all()
                 return 1
             verdict = watch.check()
-            if verdict is not None and verdict[0] == 'ended':
-                ended = verdict[1]
+            if verdict is not None and verdict[0] in ('ended', 'out_of_time'):
+                ended, resumable = verdict[1], verdict[0] == 'out_of_time'
                 break
             if verdict is not None:
                 _print(verdict[1])
                 sup.stop_all()
-                if verdict[0] == 'out_of_time':
-                    finish_plots(run_dir)
                 return 1
             time.sleep(0.2)
         wall = watch.elapsed()
@@ -514,49 +517,93 @@ def _train(task, workers, variant, record, resume, runs_root, max_minutes, eval_
                    f'trl train: policy_node {exit_reason(code)} while stopping: {last_line(policy.log)}')
             sup.stop_all()
             return 1
-        rows = tail_metrics(run_dir / 'metrics.csv', 1)
-        steps = int(rows[-1]['env_steps']) if rows else 0
-        # metrics.csv counts finished episodes only; the checkpoint's own count comes with the evaluation
-        _print(f'trl train: {ended}, after {wall:.0f} s ({steps:,} env steps in finished episodes); evaluating '
-               f'from the task start')
-        episodes = int(eval_episodes or cfg.launch.eval_episodes)
-        result = run_eval(sup, run_dir, episodes)
-    except KeyboardInterrupt:
+    except KeyboardInterrupt:  # the nodes had it too: each saves its files as it stops
+        wall, ended, resumable = watch.elapsed(), STOPPED, True
+        _print('')
         sup.stop_all()
-        _print(f'\ntrl train: stopped by Ctrl-C; continue with: trl train --resume {run_dir}')
-        return 130
+    try:
+        steps = finished_steps(run_dir)
+        result, final_eval = None, final_eval_skipped(run_dir, no_final_eval or cfg.launch.no_final_eval)
+        if final_eval is None:
+            announce_final_eval(ended, wall, steps)
+            try:
+                result = run_eval(sup, run_dir, int(eval_episodes or cfg.launch.eval_episodes))
+                final_eval = 'done' if result is not None else 'failed'
+            except KeyboardInterrupt:  # a second Ctrl-C, or the first one, in the evaluation
+                final_eval, ended, resumable = SKIPPED_BY_STOP, STOPPED, True
     finally:
         sup.stop_all()
-    return judge(run_dir, cfg, wall, steps, ended, result, threshold, 'suite')
+    return judge(run_dir, cfg, wall, steps, ended, result, threshold, 'suite', final_eval, resumable)
+
+
+STOPPED = 'stopped by Ctrl-C'  # summary.json's `ended` of a run that a stop ended (it can be resumed)
+SKIPPED_BY_STOP = 'skipped: stopped by Ctrl-C'
+
+
+def final_eval_skipped(run_dir: pathlib.Path, no_final_eval: bool) -> Optional[str]:
+    """summary.json's final_eval when the final evaluation does not run (--no-final-eval, or a stop before the
+    first checkpoint); None: it runs."""
+    if no_final_eval:
+        return 'skipped: --no-final-eval'
+    return None if (run_dir / 'policy.pt').is_file() else 'skipped: no policy.pt yet'
+
+
+def finished_steps(run_dir: pathlib.Path) -> int:
+    """The env steps of metrics.csv's last row (finished episodes only; the checkpoint's own count comes with
+    the evaluation)."""
+    rows = tail_metrics(run_dir / 'metrics.csv', 1)
+    return int(rows[-1]['env_steps']) if rows else 0
+
+
+def announce_final_eval(ended: str, wall: float, steps: int) -> None:
+    _print(f'trl train: {ended}, after {wall:.0f} s ({steps:,} env steps in finished episodes); evaluating '
+           f'from the task start' + (' (Ctrl-C again skips it)' if ended == STOPPED else ''))
 
 
 def judge(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, wall: float, steps: int, ended: str,
-          result: Optional[dict], threshold: float, engine: str) -> int:
-    """The end of a run under either engine: the plots, summary.json and the last line from the final evaluation
-    (`result`, eval.json's content; None: it failed). Exit 0 only when it reaches the mastery threshold."""
-    if not finish_plots(run_dir) or result is None:
-        return 1
+          result: Optional[dict], threshold: float, engine: str, final_eval: str = 'done',
+          resumable: bool = False) -> int:
+    """The end of a run under either engine, whichever ended it (`ended`: the step or time budget, the
+    curriculum, the curve, a stop): the plots, summary.json and the last line. `result`: eval.json's content when
+    the final evaluation ran (`final_eval` 'done'), else None ('failed', or 'skipped: ...'). Exit 130 after a stop
+    (ended STOPPED); else 0 only when the run reached the mastery threshold: in the final evaluation, or in the
+    task-start curve when that was skipped. `resumable`: a run its time budget or a stop ended, which `trl train
+    --resume` continues."""
+    plotted = finish_plots(run_dir)
     reached = curve_reached(run_dir, threshold)
-    mastered = result['success_rate'] >= threshold
-    # the checkpoint's count: metrics.csv's last row is the last *finished* episode's, short by the steps of the
-    # episodes still running when the policy stopped
-    steps = max(steps, int(result.get('env_steps_trained', 0)))
+    if result is not None:  # the checkpoint's count: metrics.csv's is the last *finished* episode's, short by
+        steps = max(steps, int(result.get('env_steps_trained', 0)))  # the episodes still running at the stop
+    mastered = result['success_rate'] >= threshold if result is not None else None
     summary = {'task': cfg.name, 'variant': cfg.launch.variant, 'workers': cfg.launch.workers,
                'engine': engine, 'wall_s': round(wall, 1), 'env_steps': steps, 'ended': ended,
-               'eval_success_rate': result['success_rate'], 'eval_episodes': result['episodes'],
-               'mastery_threshold': threshold, 'mastered': mastered,
+               'final_eval': final_eval, 'mastery_threshold': threshold, 'mastered': mastered,
                'curve_steps_to_threshold': reached.env_steps if reached else None}
-    if 'mean_progress' in result:  # a task that measures progress (PolicyNodeConfig.progress_extra): Mario
-        summary['eval_mean_progress'] = result['mean_progress']
+    if result is not None:
+        summary.update(eval_success_rate=result['success_rate'], eval_episodes=result['episodes'])
+        if 'mean_progress' in result:  # a task that measures progress (PolicyNodeConfig.progress_extra): Mario
+            summary['eval_mean_progress'] = result['mean_progress']
     atomic_text_save(json.dumps(summary, indent=2) + '\n', run_dir / 'summary.json')
-    progress = (f' (mean completion {100 * result["mean_progress"]:.0f} %)' if 'mean_progress' in result else '')
-    line = (f'{cfg.name}: {100 * result["success_rate"]:.0f} % of {result["episodes"]} episodes from the task start '
-            f'succeed{progress}, after {wall:.0f} s and {steps:,} env steps. Run folder: {run_dir}')
-    if not mastered:  # the final evaluation is the judge, not the curriculum's window
-        _print(f'trl train: NOT MASTERED: {line} (below the mastery threshold {threshold:.0%})')
-        return 1
-    _print(f'trl train: done. {line}')
-    return 0
+    again = f'; continue with: trl train --resume {run_dir}' if resumable and ended != STOPPED else ''
+    if result is None:
+        curve = (f'the task-start curve reached {threshold:.0%} at {reached.env_steps:,} env steps' if reached
+                 else f'the task-start curve did not reach {threshold:.0%}')
+        _print(f'trl train: {ended}; final evaluation {final_eval}; {curve}, after {wall:.0f} s and {steps:,} env '
+               f'steps. Run folder: {run_dir}{again}')
+        code = 0 if reached and final_eval != 'failed' else 1
+    else:
+        progress = (f' (mean completion {100 * result["mean_progress"]:.0f} %)' if 'mean_progress' in result
+                    else '')
+        line = (f'{cfg.name}: {100 * result["success_rate"]:.0f} % of {result["episodes"]} episodes from the task '
+                f'start succeed{progress}, after {wall:.0f} s and {steps:,} env steps. Run folder: {run_dir}{again}')
+        if not mastered:  # the final evaluation is the judge, not the curriculum's window
+            _print(f'trl train: NOT MASTERED: {line} (below the mastery threshold {threshold:.0%})')
+        else:
+            _print(f'trl train: done. {line}')
+        code = 0 if mastered else 1
+    if ended == STOPPED:
+        _print(f'trl train: stopped by Ctrl-C; continue with: trl train --resume {run_dir}')
+        return 130
+    return code if plotted else 1
 
 
 def wait_for_drivers(cfg: launch_plan.RunSpec) -> bool:
