@@ -4,7 +4,7 @@ import pytest
 import torch
 from torch import nn
 
-from trl_learning.networks import PRESETS, build_network, encode_observation, encode_observations
+from trl_learning.networks import NormLSTMCell, PRESETS, build_network, encode_observation, encode_observations
 
 
 def _convs(model):
@@ -74,12 +74,14 @@ def test_sequence_forward_equals_step_by_step():
     assert torch.allclose(s[0], final[0], atol=1e-6)
 
 
-@pytest.mark.parametrize('preset, shape', [('maze', (5, 9, 9)), ('mujoco', (1, 64, 64))])
-def test_lane_replay_equals_each_lanes_step_by_step_passes(preset, shape):
-    """forward_lanes (one torch.lstm call for E lanes, input projection batched) against T x E batch-1
-    forward calls through the LSTM cell the worker acts with: logits, values and final states."""
+@pytest.mark.parametrize('preset, shape, norm', [('maze', (5, 9, 9), False), ('mujoco', (1, 64, 64), False),
+                                                 ('maze', (5, 9, 9), True)])
+def test_lane_replay_equals_each_lanes_step_by_step_passes(preset, shape, norm):
+    """forward_lanes (one torch.lstm call for E lanes, input projection batched; with lstm_layer_norm a loop over
+    the steps) against T x E batch-1 forward calls through the LSTM cell the worker acts with: logits, values
+    and final states."""
     torch.manual_seed(1)
-    model = build_network(preset, shape, 4)
+    model = build_network(preset, shape, 4, lstm_layer_norm=norm)
     steps, lanes = 4, 3
     x = torch.rand((steps, lanes) + shape)
     state = (torch.rand(lanes, model.spec.lstm), torch.rand(lanes, model.spec.lstm))
@@ -113,3 +115,41 @@ def test_a_batch_of_frames_is_encoded_as_each_frame_alone(encoding, frame):
 def test_a_batch_of_wrong_frames_is_refused_naming_the_shape():
     with pytest.raises(ValueError, match=r'rgb8 observation of shape \(8, 6\)'):
         encode_observations([np.zeros((8, 6), np.uint8)] * 2, 'rgb8')
+
+
+def _layer_norm(v):  # Ba et al. 2016 eq. 4, gain 1 and bias 0 (as initialised), eps as torch's
+    return (v - v.mean(-1, keepdim=True)) / torch.sqrt(v.var(-1, unbiased=False, keepdim=True) + 1e-5)
+
+
+def test_the_layer_normalised_lstm_is_ba_et_als_cell():
+    """NormLSTMCell against Ba et al. (2016) eq. 20-22 written out: gates from LN(W_x x) + LN(W_h h), the cell
+    through LN before its tanh. With the gains and biases as initialised (1 and 0)."""
+    torch.manual_seed(2)
+    model = build_network('maze', (5, 9, 9), 4, lstm_layer_norm=True)
+    cell = model.lstm
+    assert isinstance(cell, NormLSTMCell) and not any(isinstance(m, nn.LSTMCell) for m in model.modules())
+    x, h, c = torch.rand(3, 432), torch.rand(3, 384), torch.rand(3, 384)
+    gates = _layer_norm(x @ cell.ih.weight.T) + _layer_norm(h @ cell.hh.weight.T)
+    i, f, g, o = gates.chunk(4, -1)
+    c_want = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
+    h_want = torch.sigmoid(o) * torch.tanh(_layer_norm(c_want))
+    h_got, c_got = cell(x, (h, c))
+    assert torch.allclose(h_got, h_want, atol=1e-5) and torch.allclose(c_got, c_want, atol=1e-5)
+    # the gates are centred whatever the weights' scale: a 100 x larger input projection leaves them as they are
+    with torch.no_grad():
+        cell.ih.weight.mul_(100.0)
+    assert torch.allclose(cell(x, (h, c))[0], h_want, atol=1e-3)  # eps against a variance of ~0.1
+
+
+def test_a_checkpoint_says_whether_its_lstm_is_layer_normalised(tmp_path):
+    from trl_learning.a3c import A3C, A3CConfig
+    from trl_learning.checkpoint import load_checkpoint, save_checkpoint
+    normed = A3C(A3CConfig(workers=1, lstm_layer_norm=True), (5, 9, 9), 4)
+    save_checkpoint(tmp_path / 'policy.pt', normed)
+    again = A3C(A3CConfig(workers=1, lstm_layer_norm=True, seed=5), (5, 9, 9), 4)
+    load_checkpoint(tmp_path / 'policy.pt', again)
+    assert all(torch.equal(a, b) for a, b in zip(normed.model.state_dict().values(),
+                                                 again.model.state_dict().values()))
+    with pytest.raises(ValueError, match=r'checkpoint of network maze without ICM, its LSTM layer-normalised '
+                                         r'\(a3c.lstm_layer_norm\) .* this learner is maze without ICM with'):
+        load_checkpoint(tmp_path / 'policy.pt', A3C(A3CConfig(workers=1), (5, 9, 9), 4))

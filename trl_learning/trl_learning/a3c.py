@@ -70,6 +70,12 @@ class A3CConfig:
     the learning rate). maze40 checkpoints held single weights of 18-353 after 15-20 k updates at a learning rate
     of 5e-4, which Adam alone moves by at most ~30 in that many; the one run with the lock held none (largest
     0.49) and its policy broke all the same (docs/results.md, 2026-12-25)."""
+    lstm_layer_norm: bool = False
+    """Our option (False, the default, is App. D's plain LSTM): the LSTM's gates and cell layer-normalised
+    (networks.NormLSTMCell, Ba et al. 2016), so that no gate saturates for good. Why: in three of the four
+    maze40 policies that broke (went uniform, 2026-12-24/25) 82-90 % of the LSTM's output gates were below 0.05
+    on every view, the LSTM's output ~0 whatever the agent saw (docs/results.md). The steps of an update then run
+    in a Python loop instead of torch's fused LSTM."""
     seed: int = 0
     """Worker w seeds torch and numpy with seed + w."""
     curiosity: bool = False
@@ -273,8 +279,8 @@ class Worker:
         self.hook = episode_hook
         self.episode_observations: Optional[List[np.ndarray]] = None
         self.rng = np.random.default_rng(config.seed + worker_id)
-        self.local = build_network(config.network, shared_model.input_shape,
-                                   shared_model.num_actions, config.curiosity).to(resolve_device(config.device))
+        self.local = build_network(config.network, shared_model.input_shape, shared_model.num_actions,
+                                   config.curiosity, config.lstm_layer_norm).to(resolve_device(config.device))
         self.lstm_state = None
         self.obs = None
         self.x = None  # self.obs encoded: each frame is encoded once, for the network and the revisit kernel
@@ -624,7 +630,8 @@ class A3C:
     def __init__(self, config: A3CConfig, input_shape: Sequence[int], num_actions: int):
         self.config = config.validate()
         torch.manual_seed(config.seed)
-        self.model = build_network(config.network, input_shape, num_actions, config.curiosity)
+        self.model = build_network(config.network, input_shape, num_actions, config.curiosity,
+                                   config.lstm_layer_norm)
         self.model.share_memory()
         lock = multiprocessing.get_context('spawn').Lock() if config.optimizer_lock else None
         self.optimizer = SharedAdam(self.model.parameters(), lr=config.learning_rate, lock=lock)

@@ -77,11 +77,14 @@ def _network_entry(a3c) -> dict:
     entry = {'preset': a3c.config.network, 'input_shape': list(model.input_shape), 'num_actions': model.num_actions}
     if getattr(model, 'icm', None) is not None:
         entry['curiosity'] = True
+    if a3c.config.lstm_layer_norm:  # only when set: older checkpoints still match a plain LSTM
+        entry['lstm_layer_norm'] = True
     return entry
 
 
 def _described(net: dict) -> str:
-    return (f'{net["preset"]}{" with ICM (a3c.curiosity)" if net.get("curiosity") else " without ICM"} with input '
+    return (f'{net["preset"]}{" with ICM (a3c.curiosity)" if net.get("curiosity") else " without ICM"}'
+            f'{", its LSTM layer-normalised (a3c.lstm_layer_norm)" if net.get("lstm_layer_norm") else ""} with input '
             f'shape {net["input_shape"]} and {net["num_actions"]} actions')
 
 

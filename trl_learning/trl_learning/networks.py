@@ -85,8 +85,35 @@ def encode_observations(observations, encoding: str) -> np.ndarray:
     raise ValueError(f'{encoding} observations of shape {arr.shape}: not a batch of frames')
 
 
+class NormLSTMCell(nn.Module):
+    """An LSTM cell with layer normalisation (Ba et al. 2016, Sec. 3.1): the input and the recurrent projections
+    of the four gates normalised each, and the cell before its tanh; the gates' biases are the normalisations'.
+    Our option (A3CConfig.lstm_layer_norm): the maze40 policies that broke had their LSTM's gates saturated (in
+    three of four, 82-90 % of the output gates below 0.05 on every view: h ~ 0 whatever the agent sees), where no
+    gradient moves them back (docs/results.md, 2026-12-25)."""
+
+    def __init__(self, inputs: int, hidden: int):
+        super().__init__()
+        self.ih = nn.Linear(inputs, 4 * hidden, bias=False)
+        self.hh = nn.Linear(hidden, 4 * hidden, bias=False)
+        self.norm_ih, self.norm_hh = nn.LayerNorm(4 * hidden), nn.LayerNorm(4 * hidden)
+        self.norm_c = nn.LayerNorm(hidden)
+        nn.init.zeros_(self.norm_hh.bias)  # one bias a gate: the input normalisation's
+
+    def step(self, projected_x: torch.Tensor, state: Tuple[torch.Tensor, torch.Tensor]):
+        """One step from the input's projection already normalised (norm_ih(ih(x))): forward_lanes computes that
+        for all steps at once."""
+        h, c = state
+        i, f, g, o = (projected_x + self.norm_hh(self.hh(h))).chunk(4, -1)
+        c = torch.sigmoid(f) * c + torch.sigmoid(i) * torch.tanh(g)
+        return torch.sigmoid(o) * torch.tanh(self.norm_c(c)), c
+
+    def forward(self, x: torch.Tensor, state: Tuple[torch.Tensor, torch.Tensor]):
+        return self.step(self.norm_ih(self.ih(x)), state)
+
+
 class ActorCritic(nn.Module):
-    def __init__(self, input_shape: Sequence[int], num_actions: int, spec: NetworkSpec):
+    def __init__(self, input_shape: Sequence[int], num_actions: int, spec: NetworkSpec, lstm_layer_norm: bool = False):
         super().__init__()
         self.input_shape = tuple(int(s) for s in input_shape)
         if len(self.input_shape) != 3:
@@ -102,7 +129,8 @@ class ActorCritic(nn.Module):
                 layers.append(nn.MaxPool2d(2, ceil_mode=True))
                 h, w = -(-h // 2), -(-w // 2)
         self.convs = nn.Sequential(*layers, nn.Flatten())
-        self.lstm = nn.LSTMCell(channels * h * w, spec.lstm)
+        self.lstm = NormLSTMCell(channels * h * w, spec.lstm) if lstm_layer_norm else nn.LSTMCell(channels * h * w,
+                                                                                                  spec.lstm)
         self.fc = nn.Sequential(nn.Linear(spec.lstm, spec.fc), nn.ReLU())
         self.actor = nn.Linear(spec.fc, num_actions)
         self.critic = nn.Linear(spec.fc, 1)
@@ -111,8 +139,9 @@ class ActorCritic(nn.Module):
         # Small initial policy logits: a near-uniform first policy explores (as in common A3C implementations).
         nn.init.normal_(self.actor.weight, std=0.01)
         nn.init.zeros_(self.actor.bias)
-        self.lstm.bias_ih.data.zero_()
-        self.lstm.bias_hh.data.zero_()
+        if not lstm_layer_norm:
+            self.lstm.bias_ih.data.zero_()
+            self.lstm.bias_hh.data.zero_()
 
     def initial_state(self, batch: int = 1) -> Tuple[torch.Tensor, torch.Tensor]:
         zeros = torch.zeros(batch, self.spec.lstm)
@@ -151,20 +180,28 @@ class ActorCritic(nn.Module):
         steps, lanes = x.shape[:2]
         features = self.convs(x.reshape(steps * lanes, *self.input_shape)).view(steps, lanes, -1)
         cell = self.lstm
-        out, h, c = torch.lstm(features, (state[0].unsqueeze(0), state[1].unsqueeze(0)),
-                               [cell.weight_ih, cell.weight_hh, cell.bias_ih, cell.bias_hh],
-                               True, 1, 0.0, self.training, False, False)
+        if isinstance(cell, NormLSTMCell):  # no fused kernel: the input projection batched, the steps in a loop
+            projected, (h, c), outs = cell.norm_ih(cell.ih(features)), state, []
+            for t in range(steps):
+                h, c = cell.step(projected[t], (h, c))
+                outs.append(h)
+            out, h, c = torch.stack(outs), h.unsqueeze(0), c.unsqueeze(0)
+        else:
+            out, h, c = torch.lstm(features, (state[0].unsqueeze(0), state[1].unsqueeze(0)),
+                                   [cell.weight_ih, cell.weight_hh, cell.bias_ih, cell.bias_hh],
+                                   True, 1, 0.0, self.training, False, False)
         out = self.fc(out.reshape(steps * lanes, -1))
         return (self.actor(out).view(steps, lanes, -1), self.critic(out).view(steps, lanes),
                 (h.squeeze(0), c.squeeze(0)))
 
 
-def build_network(preset: str, input_shape: Sequence[int], num_actions: int, curiosity: bool = False) -> ActorCritic:
+def build_network(preset: str, input_shape: Sequence[int], num_actions: int, curiosity: bool = False,
+                  lstm_layer_norm: bool = False) -> ActorCritic:
     """`curiosity`: with ICM (trl_learning.curiosity) as its `icm` submodule, so that sharing, the optimizer and
-    the checkpoint carry it along."""
+    the checkpoint carry it along. `lstm_layer_norm`: NormLSTMCell in place of the LSTM cell."""
     if preset not in PRESETS:
         raise ValueError(f'network preset {preset!r}: one of {sorted(PRESETS)}')
-    model = ActorCritic(input_shape, num_actions, PRESETS[preset])
+    model = ActorCritic(input_shape, num_actions, PRESETS[preset], lstm_layer_norm)
     if curiosity:
         from trl_learning.curiosity import ICM
         model.icm = ICM(input_shape, num_actions)
