@@ -101,7 +101,7 @@ class BanditEnv:
 
 def make_worker(monkeypatch, env, cfg, net, shaper=None, optimizer=None):
     """A Worker whose shared and local networks are copies of `net` (SGD with lr 0 unless told otherwise)."""
-    monkeypatch.setattr(a3c, 'build_network', lambda preset, shape, n, curiosity=False: copy.deepcopy(net))
+    monkeypatch.setattr(a3c, 'build_network', lambda *args, **kwargs: copy.deepcopy(net))
     shared = copy.deepcopy(net)
     opt = optimizer(shared.parameters()) if optimizer else torch.optim.SGD(shared.parameters(), lr=0.0)
     return Worker(0, cfg, shared, opt, env, shaper=shaper)
