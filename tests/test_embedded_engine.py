@@ -151,11 +151,12 @@ def test_an_interrupted_embedded_run_is_evaluated_leaves_no_process_and_says_how
 
 def test_a_run_its_time_budget_ends_is_evaluated_written_up_and_resumable(tmp_path):
     runs = tmp_path / 'runs'
-    out = _train(tmp_path, str(CONFIG), '--engine', 'embedded', '--runs', str(runs), '--max-minutes', '0.1',
+    # 15 s: past the first checkpoint even beside another training (6 s was not, on 2 cores)
+    out = _train(tmp_path, str(CONFIG), '--engine', 'embedded', '--runs', str(runs), '--max-minutes', '0.25',
                  timeout=240)
     run = _only_run(runs)
     summary = json.loads((run / 'summary.json').read_text())
-    assert summary['ended'] == 'the time budget of 0.1 min is spent', out.stdout[-3000:] + out.stderr[-2000:]
+    assert summary['ended'] == 'the time budget of 0.25 min is spent', out.stdout[-3000:] + out.stderr[-2000:]
     assert summary['final_eval'] == 'done'
     assert summary['eval_episodes'] == yaml.safe_load(CONFIG.read_text())['trl_train']['eval_episodes']
     assert out.returncode == (0 if summary['mastered'] else 1)
