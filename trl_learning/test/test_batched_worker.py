@@ -327,3 +327,39 @@ def test_the_logged_entropy_is_the_policys_whether_or_not_it_is_in_the_bonus():
         lanes_loss(lanes[0].local, [r], [rewards], lanes[0].config, terms)
         logged[learning] = terms['entropy']
     assert logged['gains'] == pytest.approx(logged['all']) and logged['all'] > 1.0  # near ln 4 at the start
+
+
+def test_normalised_advantages_are_the_updates_own_z_scores_in_the_policy_term_only():
+    """A3CConfig.normalize_advantage: the loss of two lanes' rollouts against its definition computed here: the
+    policy term with (A - mean) / (std + 1e-8) over both lanes' steps, the critic's and the entropy's as plain
+    A3C's; an update whose advantages are all negative then pushes down as many actions as it pushes up."""
+    config = A3CConfig(workers=1, t_max=6, seed=0, normalize_advantage=True)
+    lanes = _lanes(2, config=config)
+    rs = BatchedWorker(lanes).rollouts()
+    rewards = [np.full(len(r.actions), -0.5) for r in rs]  # a failing stretch: every advantage below 0
+    model = lanes[0].local
+    got = lanes_loss(model, rs, rewards, config)
+    log_ps, values, entropies, advantages, returns = [], [], [], [], []
+    for r, rw in zip(rs, rewards):
+        logits, v, _ = model.forward_lanes(torch.cat(r.inputs).unsqueeze(1), r.initial_state)
+        log_all = torch.log_softmax(logits[:, 0], -1)
+        log_ps.append(log_all.gather(-1, torch.as_tensor(r.actions).unsqueeze(-1)).squeeze(-1))
+        entropies.append(-(log_all.exp() * log_all).sum(-1))
+        values.append(v[:, 0])
+        ret, running = np.zeros(len(rw)), r.bootstrap
+        for t in reversed(range(len(rw))):
+            running = rw[t] + config.gamma * running
+            ret[t] = running
+        returns.append(ret)
+        advantages.append(ret - v[:, 0].detach().numpy())
+    plain = np.concatenate(advantages)
+    assert (plain < 0).all()
+    z = (plain - plain.mean()) / (plain.std() + 1e-8)
+    log_p, v, entropy = torch.cat(log_ps), torch.cat(values), torch.cat(entropies)
+    ret = torch.as_tensor(np.concatenate(returns), dtype=torch.float32)
+    expected = (-(log_p * torch.as_tensor(z, dtype=torch.float32)).sum()
+                + config.value_loss_coef * 0.5 * ((ret - v) ** 2).sum() - config.entropy_coef * entropy.sum())
+    assert torch.isclose(got, expected, atol=1e-4)
+    assert (z > 0).any() and (z < 0).any() and abs(z.mean()) < 1e-6
+    plain_config = A3CConfig(workers=1, t_max=6, seed=0)
+    assert not torch.isclose(lanes_loss(model, rs, rewards, plain_config), got)

@@ -70,6 +70,14 @@ class A3CConfig:
     the learning rate). maze40 checkpoints held single weights of 18-353 after 15-20 k updates at a learning rate
     of 5e-4, which Adam alone moves by at most ~30 in that many; the one run with the lock held none (largest
     0.49) and its policy broke all the same (docs/results.md, 2026-12-25)."""
+    normalize_advantage: bool = False
+    """Our option (False, the default, is A3C's plain advantage, Mnih et al. 2016): the policy-gradient term of
+    an update takes its advantages normalised over the update's steps (all its lanes' together: minus their
+    mean, over their std + 1e-8; as SB3's normalize_advantage), the critic's term stays as it is. Why: in a
+    stretch of failing episodes every advantage is negative, and the plain loss lowers the probability of
+    every action taken, pushing a near-uniform policy to the uniform one; maze40's policy broke so, from
+    success 0.9 to 0 within ~100 updates (docs/results.md, 2026-12-25). Normalised, such an update still ranks
+    the actions by their advantage but has no mean to push with. An update of one step is not normalised."""
     lstm_layer_norm: bool = False
     """Our option (False, the default, is App. D's plain LSTM): the LSTM's gates and cell layer-normalised
     (networks.NormLSTMCell, Ba et al. 2016), so that no gate saturates for good. Why: in three of the four

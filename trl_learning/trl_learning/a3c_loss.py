@@ -6,7 +6,8 @@ runs over a mask of the real steps. The loss is the sum of the lanes' own A3C lo
 per-worker loss: policy gradient with the n-step (or GAE) advantage, critic squared error, entropy bonus.
 A rollout whose `learning` is 'gains' (start_tickets.LEARNINGS) enters the policy gradient only at its steps of
 positive advantage, and the entropy bonus not at all; the critic learns from every step ('actor_gains': from
-none).
+none). With A3CConfig.normalize_advantage the policy gradient's advantages are normalised over the update's
+steps first (then the gains rule applies).
 Returns and advantages come from trl_learning.returns, per lane (they are short numpy loops).
 """
 from typing import Optional, Sequence
@@ -52,6 +53,9 @@ def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config,
 
     def tensor(a):
         return torch.as_tensor(a, dtype=torch.float32, device=h0.device)
+    if config.normalize_advantage and mask.sum() > 1:
+        real = advantages[mask]
+        advantages = np.where(mask, (advantages - real.mean()) / (real.std() + 1e-8), 0.0)
     gains = np.array([r.learning in ('gains', 'actor_gains') for r in rollouts])
     no_critic = np.array([r.learning == 'actor_gains' for r in rollouts])
     policy_advantages = np.where(gains[None, :], np.maximum(advantages, 0.0), advantages)
