@@ -1,11 +1,10 @@
-"""The Gymnasium adapter: Gymnasium's own env checker (render included), images with a channel axis, the
-registration (gymnasium.make('trl/<task>-v0')), render's RGB images, terminated kept apart from truncated."""
-import gymnasium
+"""The Gymnasium adapter: Gymnasium's own env checker (render included), images with a channel axis, render's
+RGB images, terminated kept apart from truncated. The ids trl/<task>-v0: trl_tools/test/test_gym_envs.py."""
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from trl_sim.gym_adapter import TaskGymEnv
+from trl_sim.gym_adapter import TaskGymEnv, make_env
 from trl_sim.maze import Maze, solve
 
 
@@ -13,9 +12,9 @@ from trl_sim.maze import Maze, solve
                                               ('conveyance', (64, 64, 3), np.uint8),
                                               ('pick_and_place', (32, 160, 3), np.uint8)])
 def test_made_by_name_it_passes_gymnasiums_env_checker_with_hwc_images(name, shape, dtype):
-    env = gymnasium.make(f'trl_sim.gym_adapter:trl/{name}-v0', render_mode='rgb_array')
+    env = make_env(name, render_mode='rgb_array')
     assert env.observation_space.shape == shape and env.observation_space.dtype == dtype
-    check_env(env.unwrapped)
+    check_env(env)
     obs, _ = env.reset(seed=0)
     assert obs.shape == shape and obs.dtype == dtype
     frame = env.render()
@@ -59,12 +58,3 @@ def test_truncation_is_reported_as_truncated():
     assert truncated and not terminated
     assert env.observation_space.contains(env.reset()[0])
     assert isinstance(env.reset()[0], np.ndarray)
-
-
-def test_importing_the_adapter_registers_every_shipped_task():
-    import trl_sim.gym_adapter  # noqa: F401
-    from trl_sim.gym_adapter import REGISTERED
-    assert all(f'trl/{name}-v0' in gymnasium.registry for name in REGISTERED)
-    env = gymnasium.make('trl/maze11-v0', max_episode_steps=5)
-    env.reset(seed=1)
-    assert env.unwrapped.task.name == 'maze11'

@@ -1,8 +1,10 @@
 """A gymnasium.Env over any trl_sim task, for users of the Gymnasium ecosystem (SB3, CleanRL, ...).
 
-    import gymnasium, trl_sim.gym_adapter          # importing the module registers trl/<task>-v0
-    env = gymnasium.make('trl/maze7-v0', render_mode='rgb_array')
-    # or without the import: gymnasium.make('trl_sim.gym_adapter:trl/maze7-v0')
+    env = TaskGymEnv(trl_sim.tasks.make_task('maze7'), render_mode='rgb_array')   # any task object
+    env = make_env('maze7')                       # a task by its registry name, with the registry's defaults
+
+The ids trl/<task>-v0, each the task that `trl train <task>` runs (its config's layout seed and step limit),
+are trl_tools.gym_envs's: `import trl_tools.gym_envs; gymnasium.make('trl/maze7-v0')`.
 
 reset(seed=..., options={'state': TaskState}) starts at the task start or at an arbitrary state (Assumption 1);
 step returns (obs, reward, terminated, truncated, info) with the reward terms in info['reward_terms'].
@@ -23,8 +25,6 @@ from trl_sim.maze import OUTSIDE
 
 # a maze's cell codes as colours for render(): free, wall, exit, agent, outside
 MAZE_COLOURS = np.array([[255, 255, 255], [40, 40, 40], [40, 170, 60], [220, 50, 40], [150, 150, 150]], np.uint8)
-# the names trl/<task>-v0 is registered for (any mazeN works through make_env(task='mazeN'))
-REGISTERED = ('maze7', 'maze11', 'maze40', 'maze100', 'grasp', 'conveyance', 'pick_and_place')
 
 
 class TaskGymEnv(gymnasium.Env):
@@ -77,15 +77,6 @@ class TaskGymEnv(gymnasium.Env):
 
 
 def make_env(task: str = 'maze7', seed=None, max_steps=None, render_mode=None) -> TaskGymEnv:
-    """The entry point of trl/<task>-v0: a fresh task from the registry (trl_sim.tasks), as the sim node makes it."""
+    """A fresh task from the registry (trl_sim.tasks) by name, with the registry's defaults where `seed` and
+    `max_steps` are None (not a `trl train` config's: trl_tools.gym_envs has those)."""
     return TaskGymEnv(tasks.make_task(task, seed=seed, max_steps=max_steps), render_mode=render_mode)
-
-
-def register_envs() -> None:
-    for name in REGISTERED:
-        env_id = f'trl/{name}-v0'
-        if env_id not in gymnasium.registry:
-            gymnasium.register(env_id, entry_point='trl_sim.gym_adapter:make_env', kwargs={'task': name})
-
-
-register_envs()

@@ -1,10 +1,10 @@
-"""The Gymnasium adapter with Stable-Baselines3 (a test dependency): SB3's own env checker passes, its CnnPolicy
-builds and trains on a MuJoCo task's HxWx3 images, and PPO with an MlpPolicy learns maze7 in a short run
-(success from the task start measured before and after, side by side)."""
+"""trl/<task>-v0 with Stable-Baselines3 (a test dependency): SB3's own env checker passes, its CnnPolicy builds
+and trains on a MuJoCo task's HxWx3 images, and PPO with an MlpPolicy learns maze7, the maze `trl train maze7`
+runs, in a short run (success from the task start measured before and after, side by side)."""
 import gymnasium
 import pytest
 
-import trl_sim.gym_adapter  # noqa: F401 (registers trl/<task>-v0)
+import trl_tools.gym_envs  # noqa: F401 (registers trl/<task>-v0)
 
 
 @pytest.fixture(autouse=True)
@@ -53,4 +53,4 @@ def test_ppo_with_an_mlp_policy_learns_maze7():
     before = _success(model)
     model.learn(20_000)
     after = _success(model)
-    assert after >= 0.9 and after > before, (before, after)  # measured here: 0.30 before, 1.00 after
+    assert after >= 0.9 and after > before, (before, after)  # measured here (2026-12-25): 0.06 before, 1.00 after
