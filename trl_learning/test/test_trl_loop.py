@@ -326,3 +326,32 @@ def test_the_loop_hands_each_extension_the_walk_length_the_previous_one_ended_wi
     result, _ = _run('plain', extension_walk='carry')
     assert result.status == 'done' and len(seen) >= 4
     assert seen[0] == 0 and seen[2::2] == seen[1:-1:2]  # each passed the one before's final walk
+
+
+def test_previous_phase_replay_adds_the_last_mastered_phases_states_and_keeps_no_history():
+    """TRLConfig.previous_phase_replay = 0.5: P_i trains from its own K states and K more drawn from P_{i-1}'s
+    (a retry of P_i from P_{i-1}'s as well); the curriculum keeps no history beyond that one phase."""
+    given = []
+
+    class Recording(TabularQTrainer):
+        def train_phase(self, start_states, hint_fn, threshold):
+            given.append(list(start_states))
+            return super().train_phase(start_states, hint_fn, threshold)
+
+    cfg = TRLConfig(variant='trl', phase_size=8, max_walk_steps=8, seed=0, max_phases=60, previous_phase_replay=0.5)
+    env = ChainMDP(length=LENGTH, max_steps=5 * LENGTH)
+    result = run_curriculum(env, Recording(env, cfg, seed=0, max_episodes_per_phase=500), cfg,
+                            tendency=TendencyClassifier((LENGTH,), epochs=3, seed=0), record_states=True)
+    assert result.status == 'done', result.message
+    phases = result.phases
+    assert given[0] == list(phases[0].states) and phases[0].training_starts == phases[0].size
+    previous = phases[0]
+    for record, starts in zip(phases[1:], given[1:]):
+        own, replayed = starts[:record.size], starts[record.size:]
+        assert own == list(record.states) and len(replayed) == record.size == record.training_starts - record.size
+        assert set(replayed) <= set(previous.states) and record.history_size == 0
+        if record.source != 'retry':
+            previous = record
+    assert TRLConfig(previous_phase_replay=0.0).validate() and len(given) == len(phases)
+    with pytest.raises(ValueError, match=r'previous_phase_replay .*in \[0, 1\)'):
+        TRLConfig(previous_phase_replay=1.0).validate()

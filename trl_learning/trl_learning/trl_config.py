@@ -141,6 +141,13 @@ class TRLConfig:
     """RCG: fraction of each phase's training start set drawn from all earlier phases' start states (Florensa et
     al. 2017 sample old starts alongside new ones; our choice 0.5, as in their code's default of one old start
     for each new one)."""
+    previous_phase_replay: float = 0.0
+    """Our option (0, the default, is TRL as the paper has it: P_i's training starts are P_i's alone): about this
+    fraction of P_i's training start set is drawn from P_{i-1}'s states, the phase mastered before it (a fixed
+    memory of K states, not RCG's growing history; 'trl' and 'plain'; a retry of P_i replays P_{i-1} too; a
+    resumed run replays from its next phase on). Why: maze40's policy broke as a phase's training began, every
+    lane starting from the new phase's states and failing for tens of thousands of env steps with no reward to
+    pull it back (docs/results.md, 2026-12-25)."""
     task_match_threshold: float = 0.9
     """P_i meets P_task when some s in P_i and t in P_task have k(s, t) > this (exact equality for discrete
     states gives k = 1). Our choice: the revisit threshold of the paper, 0.9."""
@@ -205,6 +212,7 @@ class TRLConfig:
         need(0 < self.keyframe_coverage <= 1, 'keyframe_coverage', 'in (0, 1]')
         need(self.variant in VARIANTS, 'variant', f'one of {VARIANTS}')
         need(0 <= self.rcg_replay_fraction < 1, 'rcg_replay_fraction', 'in [0, 1)')
+        need(0 <= self.previous_phase_replay < 1, 'previous_phase_replay', 'in [0, 1)')
         need(0 < self.task_match_threshold <= 1, 'task_match_threshold', 'in (0, 1]')
         need(isinstance(self.max_failed_extensions, int) and self.max_failed_extensions >= 1,
              'max_failed_extensions', 'an integer >= 1')

@@ -133,6 +133,9 @@ class _CurriculumRun:
             self.drop_used_keyframes(resume.keyframes_used)
         self.task_vectors = _vectors(env, env.task_start_states())
         self.history: List[State] = []   # RCG's replay of every earlier start state; stays empty for TRL and plain
+        # TRLConfig.previous_phase_replay: the last phase trained (not a retry), and the one replayed while P_i trains
+        self.last_trained: List[State] = []
+        self.replayed: List[State] = []
         self.earlier_n: List[float] = []
         self.phases: List[PhaseRecord] = []
         self.offset = 0                  # phases trained before a resume
@@ -278,6 +281,12 @@ class _CurriculumRun:
             n_old = int(round(cfg.rcg_replay_fraction / (1 - cfg.rcg_replay_fraction) * len(starts)))
             picks = self.rng.integers(len(self.history), size=max(1, n_old))
             starts += [self.history[int(p)] for p in picks]
+        if source != 'retry':
+            self.replayed = self.last_trained
+        if not cfg.keeps_history and self.replayed and cfg.previous_phase_replay > 0:
+            f = cfg.previous_phase_replay
+            picks = self.rng.integers(len(self.replayed), size=max(1, int(round(f / (1 - f) * len(states)))))
+            starts += [self.replayed[int(p)] for p in picks]
         # Phase 1 trains with the environment's reward alone (Alg. 1): the classifier has seen nothing yet.
         index = self.phases_done + 1
         hint_fn = tendency.hints if (cfg.uses_tendency and index > 1) else None
@@ -292,6 +301,8 @@ class _CurriculumRun:
                 tendency.update()  # and the phase's data is dropped inside
         if cfg.keeps_history:
             self.history.extend(states)
+        if source != 'retry':
+            self.last_trained = list(states)
         record = PhaseRecord(index=index, source=source, size=len(states), step_size=x,
                              iterations=result.iterations, mastered=result.mastered,
                              training_starts=len(starts), history_size=len(self.history),

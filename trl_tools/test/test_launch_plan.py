@@ -7,7 +7,7 @@ import shutil
 import pytest
 import yaml
 
-from trl_tools import launch_plan, train
+from trl_tools import launch_plan, run_spec, train
 
 
 # The task's facts, declared once by the task and read by the nodes from the driver's ~/task_spec: no shipped
@@ -98,7 +98,7 @@ def test_the_paper_preset_brings_alg_2_back_over_a_configs_options_and_a_resume_
     data = yaml.safe_load((launch_plan.config_dir() / 'maze40.yaml').read_text())
     options = dict(walk_rule='self_avoiding', candidate_max_steps=400, eq4_scaling='relative', extension_walk='carry',
                    candidate_batch=2, walk_adaptation='share', candidate_stop='decided', candidate_learning='gains',
-                   candidate_lanes=4, phase_max_steps=400)
+                   candidate_lanes=4, phase_max_steps=400, previous_phase_replay=0.5)
     data['/**/curriculum_node']['ros__parameters'].update(options)
     config = tmp_path / 'maze40-options.yaml'
     config.write_text(yaml.safe_dump(data))
@@ -106,11 +106,12 @@ def test_the_paper_preset_brings_alg_2_back_over_a_configs_options_and_a_resume_
     assert (chosen['walk_rule'], chosen['candidate_max_steps']) == ('self_avoiding', 400)
     cfg = launch_plan.resolve(launch_plan.task_config(str(config)), tmp_path / 'b', preset='paper')
     curriculum = cfg.params('curriculum_node')
-    assert [curriculum[k] for k in options] == ['uniform', 0, 'paper', 'restart', 1, 'run', 'full', 'all', 0, 0]
+    assert [curriculum[k] for k in options] == ['uniform', 0, 'paper', 'restart', 1, 'run', 'full', 'all', 0, 0, 0.0]
     from trl_learning.curriculum_config import CurriculumNodeConfig
     from trl_learning.trl_config import TRLConfig
     defaults = {**dataclasses.asdict(TRLConfig()), **dataclasses.asdict(CurriculumNodeConfig())}
     assert {k: defaults[k] for k in options} == {k: curriculum[k] for k in options}  # the paper's = the defaults
+    assert set(run_spec.PRESETS['paper']['curriculum_node']) == set(options)  # and the test checks every one
     assert cfg.launch.preset == 'paper'
     for name in ('maze7', 'grasp', 'mario'):  # it fits every task
         launch_plan.resolve(launch_plan.task_config(name), tmp_path / name, preset='paper')

@@ -42,7 +42,7 @@ RECORD_STORAGES = ('sqlite3', 'mcap')  # the recorder's (trl_tools.bags.STORAGES
 PRESETS = {'paper': {'curriculum_node': {'walk_rule': 'uniform', 'candidate_max_steps': 0, 'eq4_scaling': 'paper',
                                          'extension_walk': 'restart', 'candidate_batch': 1, 'candidate_stop': 'full',
                                          'walk_adaptation': 'run', 'candidate_learning': 'all',
-                                         'candidate_lanes': 0, 'phase_max_steps': 0}}}
+                                         'candidate_lanes': 0, 'phase_max_steps': 0, 'previous_phase_replay': 0.0}}}
 
 
 def _flag(name: str, **argparse_kwargs):
