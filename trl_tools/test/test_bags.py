@@ -41,6 +41,33 @@ def test_raw_cdr_round_trips_with_trl_types(tmp_path, storage):
     assert phases[0].phase_index == 3 and phases[0].success_rate == 0.85 and phases[0].state == 'training'
 
 
+@pytest.mark.parametrize('storage', ['sqlite3', 'mcap'])
+def test_every_metadata_record_of_a_bag_names_the_ros_distro(tmp_path, storage, monkeypatch):
+    """metadata.yaml, the db3's schema and metadata tables, the mcap's rosbag2 metadata record: each says the
+    distro (rosbags alone writes 'rosbags' into the storage's)."""
+    import sqlite3
+    import yaml
+    monkeypatch.setenv('ROS_DISTRO', 'jazzy')
+    path = tmp_path / 'bag'
+    with BagWriter(path, storage) as bag:
+        bag.add_topic('/chatter', 'std_msgs/msg/String')
+        bag.write('/chatter', 1_000, serialize_message(String(data='hi')))
+    assert yaml.safe_load((path / 'metadata.yaml').read_text())['rosbag2_bagfile_information']['ros_distro'] == 'jazzy'
+    if storage == 'sqlite3':
+        with sqlite3.connect(path / 'bag.db3') as db:
+            assert db.execute('SELECT ros_distro FROM schema').fetchall() == [('jazzy',)]
+            [(text,)] = db.execute('SELECT metadata FROM metadata').fetchall()
+    else:
+        raw = (path / 'bag.mcap').read_bytes()
+        start = raw.index(b'serialized_metadata') + len(b'serialized_metadata')
+        size = struct.unpack('<I', raw[start:start + 4])[0]
+        text = raw[start + 4:start + 4 + size].decode()
+    stored = yaml.safe_load(text)
+    assert stored['ros_distro'] == 'jazzy' and stored['message_count'] == 1
+    with Reader(path) as reader:  # and the bag still reads
+        assert [c.topic for c, _, _ in reader.messages()] == ['/chatter']
+
+
 def test_bad_input(tmp_path):
     with pytest.raises(ValueError, match="storage 'zip'"):
         BagWriter(tmp_path / 'a', 'zip')

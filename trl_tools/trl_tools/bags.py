@@ -9,14 +9,16 @@ trl_msgs types are registered from the .msg files of the installed trl_msgs pack
 definitions and any rosbags or ROS 2 reader can decode them.
 """
 import dataclasses
+import io
 import pathlib
 from typing import Dict, List, Optional
 
 from rosbags.rosbag2 import Reader, StoragePlugin, Writer
 from rosbags.rosbag2.errors import ReaderError
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from ruamel.yaml import YAML
 
-from trl_tools.bag_metadata import storage_files, write_metadata
+from trl_tools.bag_metadata import ros_distro, storage_files, write_metadata
 
 STORAGES = {'sqlite3': StoragePlugin.SQLITE3, 'mcap': StoragePlugin.MCAP}
 
@@ -32,6 +34,17 @@ def trl_typestore(msg_dir: Optional[pathlib.Path] = None):
         types.update(get_types_from_msg(path.read_text(), f'trl_msgs/msg/{path.stem}'))
     store.register(types)
     return store
+
+
+def with_ros_distro(metadata_text: str) -> str:
+    """rosbags' serialized bag metadata (YAML) with ros_distro set to bag_metadata.ros_distro()."""
+    yaml = YAML(typ='safe')
+    yaml.default_flow_style = False
+    info = yaml.load(metadata_text)
+    info['ros_distro'] = ros_distro()
+    out = io.StringIO()
+    yaml.dump(info, out)
+    return out.getvalue().strip()
 
 
 class BagWriter:
@@ -52,6 +65,11 @@ class BagWriter:
             # Without spilling, uncommitted pages never reach the file: between commits it stays consistent,
             # so a killed recorder's bag reads without a rollback (costs memory for one flush interval).
             self._writer.storage.conn.execute('PRAGMA cache_spill = OFF')
+            self._writer.storage.conn.execute('UPDATE schema SET ros_distro = ?', (ros_distro(),))
+        # rosbags' close() hands its storage the metadata with ros_distro 'rosbags' (the db3's metadata table, the
+        # mcap's rosbag2 record): the storage gets it with the distro the bag's types are (as metadata.yaml has)
+        close_storage = self._writer.storage.close
+        self._writer.storage.close = lambda version, text: close_storage(version, with_ros_distro(text))
         self._connections: Dict[str, object] = {}
         self.counts: Dict[str, int] = {}
         self._dirty = True
