@@ -106,6 +106,23 @@ def test_images_are_published(ros):
         if got:
             break
     assert got and got[-1].encoding == 'mono8' and got[-1].width == 9
+    # a maze advertises what it publishes: no camera_info (no camera model), no joint_states (no joints)
+    topics = _advertised(node, executor, '/w0', '/w0/sim_node/image_raw')
+    assert '/w0/sim_node/task_spec' in topics
+    assert '/w0/sim_node/camera_info' not in topics and '/w0/joint_states' not in topics
+
+
+def _advertised(node, executor, namespace, expected, timeout=10.0):
+    """The topics sim_node in `namespace` publishes, once the graph shows `expected` among them."""
+    deadline = time.monotonic() + timeout
+    while True:
+        try:
+            topics = {name for name, _ in node.get_publisher_names_and_types_by_node('sim_node', namespace)}
+        except Exception:  # not discovered yet
+            topics = set()
+        if expected in topics or time.monotonic() > deadline:
+            return topics
+        executor.spin_once(timeout_sec=0.1)
 
 
 # the one-line exit 2 of a started node (the config's other refusals: trl_sim/test/test_sim_config.py)
@@ -289,6 +306,8 @@ def test_mujoco_tasks_through_sim_node(tmp_path, task, encoding, size, joints):
                 if got:
                     break
             assert got and len(got[-1].name) == joints
+            topics = _advertised(node, executor, '/mj', '/mj/sim_node/camera_info')
+            assert {'/mj/sim_node/camera_info', '/mj/joint_states', '/mj/sim_node/image_raw'} <= topics
     finally:
         assert stop_process(proc) == 0, (tmp_path / 'mj.log').read_text()
 

@@ -33,9 +33,12 @@ class EnvServer:
         at = f'~/{ns}/' if ns else '~/'
         images = qos_profile_sensor_data if image_qos == 'sensor_data' else QoSProfile(depth=10)
         self.image_pub = node.create_publisher(Image, at + 'image_raw', images)
-        self.info_pub = node.create_publisher(CameraInfo, at + 'camera_info', images)
+        # advertised only where published: a maze has no camera model and no joints
+        self.info_pub = (node.create_publisher(CameraInfo, at + 'camera_info', images)
+                         if self.camera_info is not None else None)
         # public (the node's namespace), where robot_state_publisher in that namespace listens
-        self.joint_pub = node.create_publisher(JointState, f'{ns}/joint_states' if ns else 'joint_states', 10)
+        self.joint_pub = (node.create_publisher(JointState, f'{ns}/joint_states' if ns else 'joint_states', 10)
+                          if self.has_joints else None)
         self.tf_pub = None
         if frames and hasattr(task, 'frames'):
             from tf2_msgs.msg import TFMessage

@@ -11,10 +11,11 @@ again from memory, not applied twice):
   ~/get_state  trl_msgs/srv/GetState    the full resettable state
 Topics:
   ~/task_spec (trl_msgs/TaskSpec, latched): the task's action count, observation shape and encodings, step limit;
-  ~/image_raw (sensor_msgs/Image), ~/camera_info (sensor_msgs/CameraInfo) after every reset, step or set_state;
-  joint_states (sensor_msgs/JointState; in the node's namespace, where robot_state_publisher listens) for
-  tasks with joints; ~/image_raw and ~/camera_info offer the sensor-data QoS (best effort, keep last 5;
-  -p image_qos:=reliable for reliable): subscribe with qos_profile_sensor_data, or best effort;
+  ~/image_raw (sensor_msgs/Image) after every reset, step or set_state, and for tasks with a camera model
+  (MuJoCo) ~/camera_info (sensor_msgs/CameraInfo), for tasks with joints joint_states (sensor_msgs/JointState;
+  in the node's namespace, where robot_state_publisher listens): a maze advertises neither; ~/image_raw and
+  ~/camera_info offer the sensor-data QoS (best effort, keep last 5; -p image_qos:=reliable for reliable):
+  subscribe with qos_profile_sensor_data, or best effort;
   camera_info (MuJoCo tasks) has K, R, P from the camera's fovy and the image size (trl_sim.camera_model),
   plumb_bob with zero distortion, frame camera_optical_frame;
   /clock (rosgraph_msgs/Clock, lockstep mode, -p clock:=true): 0 at start, plus the task's control period per
