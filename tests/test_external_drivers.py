@@ -36,7 +36,7 @@ def _config(tmp_path, name, **launcher):
     data['/**/policy_node']['ros__parameters'].update(service_timeout_s=5.0, sim_node_format='/robot{worker}/driver',
                                                       eval_every_steps=300)
     data['/**/curriculum_node']['ros__parameters'].update(driver='/robot_sim/driver')
-    data['/**/tendency_node']['ros__parameters'].update(task_spec='/robot0/driver/task_spec')
+    # no tendency_node task_spec: the launcher points it at lane 0's driver (/robot0/driver/task_spec)
     path = tmp_path / f'{name}.yaml'
     path.write_text(yaml.safe_dump(data, sort_keys=False))
     return path

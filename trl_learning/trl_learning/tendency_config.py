@@ -25,7 +25,8 @@ class TendencyNodeConfig:
 
     DESCRIPTIONS = {
         'task_spec': "a driver's latched trl_msgs/TaskSpec topic: the observations' shape and encodings come from "
-                     "it (the parameters below, when set, must agree); empty: standalone, set them here",
+                     "it (the parameters below, when set, must agree; trl train sets it to lane 0's driver's); empty: "
+                     "standalone, set them here",
         'task_spec_timeout_s': 'how long to wait for the task spec at start (> 0)',
         'obs_shape': 'shape of one observation image: [height, width] (mono8, 32FC1) or [height, width, 3] '
                      "(rgb8); []: the task spec's",

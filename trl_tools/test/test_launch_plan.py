@@ -470,3 +470,19 @@ def test_an_evaluation_on_another_task_is_refused_for_a_run_on_external_drivers(
     launch_plan.write_params(cfg, run / 'params.yaml')
     assert train.evaluate(str(run), None, 'mario1-4') == 2  # refused before any node starts
     assert 'level 1-4: its length is not measured' in capsys.readouterr().err
+
+
+def test_the_tendency_node_reads_the_task_spec_of_lane_0s_driver_wherever_the_config_puts_the_drivers(tmp_path):
+    """Not set by hand: from the policy node's sim_node_format (sim nodes: worker 0's; robots: their driver's);
+    a value the config sets stands; no tendency node, no task_spec."""
+    sim = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'a')
+    assert sim.params('tendency_node')['task_spec'] == '/trl/worker0/sim_node/task_spec'
+    robots = launch_plan.task_config('maze7')
+    robots.params('policy_node')['sim_node_format'] = '/robot{worker}/driver'
+    robots.launch.goal, robots.launch.drivers = 'goal.yaml', 'external'
+    assert launch_plan.resolve(robots, tmp_path / 'b').params('tendency_node')['task_spec'] == \
+        '/robot0/driver/task_spec'
+    robots.params('tendency_node')['task_spec'] = '/elsewhere/task_spec'
+    assert launch_plan.resolve(robots, tmp_path / 'c').params('tendency_node')['task_spec'] == '/elsewhere/task_spec'
+    rcg = launch_plan.resolve(launch_plan.task_config('maze7'), tmp_path / 'd', variant='rcg')
+    assert 'task_spec' not in rcg.params('tendency_node')

@@ -228,6 +228,8 @@ def resolve(cfg: RunSpec, run_dir: pathlib.Path, workers: Optional[int] = None,
     v = launch.variant
     # run-folder paths relative to the run folder (params.yaml stays valid when the folder moves)
     out.params('tendency_node')['run_dir'] = '.'
+    if v == 'trl':  # the observations' spec from lane 0's driver, wherever the config puts the drivers
+        out.params('tendency_node').setdefault('task_spec', driver_prefixes(out)[0] + '/task_spec')
     curriculum = out.params('curriculum_node')
     curriculum.update(run_dir='.', variant=v, goal_file='goal.yaml')
     if launch.keyframes:
