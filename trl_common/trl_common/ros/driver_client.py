@@ -50,9 +50,11 @@ class DriverClient:
         if self._in_flight is not None:
             raise RuntimeError(f'{self.prefix}/{name}: called while a step is in flight (step_wait first)')
 
-    def reset(self, link=None):
-        """Reset to the task start. The response: observation, state."""
-        return self._call(self.Reset, 'reset', self.Reset.Request(), link)
+    def reset(self, link=None, seed: Optional[int] = None):
+        """Reset to the task start (`seed`: the driver reseeds its generator first). The response: observation,
+        state."""
+        request = self.Reset.Request() if seed is None else self.Reset.Request(use_seed=True, seed=int(seed))
+        return self._call(self.Reset, 'reset', request, link)
 
     def set_state(self, state_msg, link=None):
         """Put the driver in `state_msg` (a trl_msgs/TaskState). The response: observation."""
