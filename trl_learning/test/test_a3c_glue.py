@@ -390,8 +390,8 @@ def test_the_logged_loss_terms_are_the_closed_forms_parts_per_step(monkeypatch, 
     policy = sum(-lp[a] * (R[t] - values[t]) for t, (lp, a) in enumerate(zip(logps, r.actions)))
     value = sum(0.5 * (R[t] - values[t]) ** 2 for t in range(T))
     entropy = sum(-(np.exp(lp) * lp).sum() for lp in logps)
-    assert terms == pytest.approx({'policy_loss': policy / T, 'value_loss': value / T, 'entropy': entropy / T},
-                                  rel=1e-5, abs=1e-6)
+    assert terms == pytest.approx({'policy_loss': policy / T, 'value_loss': value / T, 'entropy': entropy / T,
+                                   'entropy_coef': cfg.entropy_coef}, rel=1e-5, abs=1e-6)
     w.note_loss({'policy_loss': 1.0, 'value_loss': 2.0, 'entropy': 3.0})
     w.note_loss({'policy_loss': 3.0, 'value_loss': 4.0, 'entropy': 5.0})
     assert w.episode_updates == 2 and w.episode_loss == {'policy_loss': 4.0, 'value_loss': 6.0, 'entropy': 8.0}

@@ -2,6 +2,7 @@
 its own batch-1 pass would (LSTM states never mix), a lane whose episode ends resets only its own state, the
 update is the gradient of the sum of the lanes' A3C losses, and A3C.train runs with envs_per_worker > 1."""
 import copy
+import dataclasses
 
 import numpy as np
 import pytest
@@ -363,3 +364,36 @@ def test_normalised_advantages_are_the_updates_own_z_scores_in_the_policy_term_o
     assert (z > 0).any() and (z < 0).any() and abs(z.mean()) < 1e-6
     plain_config = A3CConfig(workers=1, t_max=6, seed=0)
     assert not torch.isclose(lanes_loss(model, rs, rewards, plain_config), got)
+
+
+def test_with_an_entropy_target_the_coefficient_follows_sacs_rule_and_the_loss_uses_it():
+    """A3CConfig.entropy_target: after an update of mean entropy H, beta <- beta * exp(rate * (target - H)) in
+    [1e-6, 1]; the next update's loss takes the new beta; without a target beta stays entropy_coef."""
+    import math
+    from trl_learning.a3c_loss import EntropyCoefficient
+    config = A3CConfig(workers=1, t_max=6, seed=0, entropy_target=1.0, entropy_adapt_rate=0.5)
+    coef = EntropyCoefficient(config)
+    coef.after_update({'entropy': 1.386})  # flatter than the target: beta falls
+    assert coef.value == pytest.approx(0.01 * math.exp(0.5 * (1.0 - 1.386)))
+    coef.after_update({'entropy': 0.2})  # sharper: it rises
+    assert coef.value == pytest.approx(0.01 * math.exp(0.5 * (1.0 - 1.386)) * math.exp(0.5 * 0.8))
+    for _ in range(200):
+        coef.after_update({'entropy': 0.0})
+    assert coef.value == 1.0  # the bound
+    fixed = EntropyCoefficient(A3CConfig(workers=1))
+    fixed.after_update({'entropy': 0.0})
+    assert fixed.value == 0.01
+    # the worker's loss uses the coefficient it holds, and logs it
+    lanes = _lanes(1, config=config)
+    r = BatchedWorker(lanes).rollouts()[0]
+    rewards = np.zeros(len(r.actions))
+    model, lane = lanes[0].local, lanes[0]
+    lane.entropy_coef.value = 0.25
+    terms = {}
+    got = lanes_loss(model, [r], [rewards], config, terms, lane.entropy_coef.value)
+    plain = lanes_loss(model, [r], [rewards], dataclasses.replace(config, entropy_coef=0.25))
+    assert torch.isclose(got, plain) and terms['entropy_coef'] == 0.25
+    lane.loss(r, rewards)
+    assert lane.entropy_coef.value == pytest.approx(0.25 * math.exp(0.5 * (1.0 - terms['entropy'])), rel=1e-6)
+    with pytest.raises(ValueError, match='A3CConfig.entropy_target'):
+        A3CConfig(entropy_target=-1.0).validate()

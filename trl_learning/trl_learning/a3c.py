@@ -27,7 +27,7 @@ import torch
 from torch import nn
 
 from trl_common.task_types import Step
-from trl_learning.a3c_loss import lanes_loss
+from trl_learning.a3c_loss import EntropyCoefficient, lanes_loss
 from trl_learning.curiosity import icm_loss, intrinsic_rewards
 from trl_learning.lane_eval import evaluate_lanes
 from trl_learning.networks import ActorCritic, build_network, encode_observation, encode_observations
@@ -56,7 +56,16 @@ class A3CConfig:
     learning_rate: float = 1e-4
     """Adam step size (ikostrikov/pytorch-a3c: 1e-4)."""
     entropy_coef: float = 0.01
-    """Entropy bonus beta (Mnih et al. 2016: 0.01)."""
+    """Entropy bonus beta (Mnih et al. 2016: 0.01); with entropy_target, its value at the start."""
+    entropy_target: float = 0.0
+    """Our option (0, the default: beta fixed, as A3C): the entropy bonus's coefficient adapts so that the
+    policy's entropy per step stays near this many nats (SAC's automatic temperature, Haarnoja et al. 2018):
+    after each update beta <- beta * exp(entropy_adapt_rate * (target - the update's mean entropy)), within
+    [1e-6, 1] (a3c_loss.EntropyCoefficient; each worker its own). Why: on maze40 the fixed 0.01 kept the policy
+    near uniform while it succeeded (1.2-1.3 of ln 4 = 1.386), and a stretch without reward tipped it to uniform;
+    without a bonus it turned deterministic and stuck (success 0.9 to 0.2 by 0.5 M; docs/results.md, 2026-12-25)."""
+    entropy_adapt_rate: float = 0.05
+    """With entropy_target: the step of the coefficient's log per nat of entropy off the target, per update."""
     value_loss_coef: float = 0.5
     """Weight of the critic's squared error (ikostrikov/pytorch-a3c: 0.5)."""
     max_grad_norm: float = 50.0
@@ -109,6 +118,8 @@ class A3CConfig:
             (0 <= self.gae_lambda <= 1, 'gae_lambda', 'in [0, 1]'),
             (self.learning_rate > 0, 'learning_rate', '> 0'),
             (self.entropy_coef >= 0, 'entropy_coef', '>= 0'),
+            (self.entropy_target >= 0, 'entropy_target', '>= 0 (0: the coefficient is fixed)'),
+            (self.entropy_adapt_rate > 0, 'entropy_adapt_rate', '> 0'),
             (self.value_loss_coef >= 0, 'value_loss_coef', '>= 0'),
             (self.max_grad_norm > 0, 'max_grad_norm', '> 0'),
             (self.icm_eta >= 0, 'icm_eta', '>= 0 (and finite)'),
@@ -195,15 +206,17 @@ class EpisodeOutcome:
     policy_loss: float = 0.0
     value_loss: float = 0.0
     entropy: float = 0.0
+    entropy_coef: float = 0.0  # the entropy bonus's coefficient (A3CConfig.entropy_target adapts it)
     # ICM's inverse and forward losses per step (trl_learning.curiosity), the same means; None without ICM
     icm_inverse_loss: Optional[float] = None
     icm_forward_loss: Optional[float] = None
 
 
-def update_loss(model: ActorCritic, rollouts, rewards, config: A3CConfig, terms: Optional[dict] = None):
+def update_loss(model: ActorCritic, rollouts, rewards, config: A3CConfig, terms: Optional[dict] = None,
+                entropy_coef: Optional[float] = None):
     """The loss of an update: the A3C loss of the rollouts (trl_learning.a3c_loss), plus ICM's when the network
     has it (trl_learning.curiosity)."""
-    loss = lanes_loss(model, rollouts, rewards, config, terms)
+    loss = lanes_loss(model, rollouts, rewards, config, terms, entropy_coef)
     if getattr(model, 'icm', None) is not None:
         loss = loss + icm_loss(model.icm, rollouts, config.curiosity_constants(), terms)
     return loss
@@ -287,6 +300,7 @@ class Worker:
         self.hook = episode_hook
         self.episode_observations: Optional[List[np.ndarray]] = None
         self.rng = np.random.default_rng(config.seed + worker_id)
+        self.entropy_coef = EntropyCoefficient(config)  # fixed, or adapted (A3CConfig.entropy_target)
         self.local = build_network(config.network, shared_model.input_shape, shared_model.num_actions,
                                    config.curiosity, config.lstm_layer_norm).to(resolve_device(config.device))
         self.lstm_state = None
@@ -408,7 +422,8 @@ class Worker:
         """A3C loss: policy gradient with the n-step (or GAE) advantage, critic MSE, entropy bonus
         (trl_learning.a3c_loss, here for one lane)."""
         terms = {}
-        loss = update_loss(model or self.local, [r], [rewards], self.config, terms)
+        loss = update_loss(model or self.local, [r], [rewards], self.config, terms, self.entropy_coef.value)
+        self.entropy_coef.after_update(terms)
         self.note_loss(terms)
         return loss
 
@@ -553,9 +568,10 @@ class BatchedWorker:
         rewards = [lane.rewards(r, h) for lane, r, h in zip(lanes, rs, hints)]
         learn = [k for k, r in enumerate(rs) if r.learning != 'none']  # lanes measuring only act, learn nothing
         if learn:
-            terms = {}
+            terms, coef = {}, self.lanes[0].entropy_coef  # the worker's: its lanes' updates are one
             self.lanes[0].apply(update_loss(self.local, [rs[k] for k in learn], [rewards[k] for k in learn],
-                                            self.config, terms))  # one replay for all the learning lanes
+                                            self.config, terms, coef.value))  # one replay for all the lanes
+            coef.after_update(terms)
             for k in learn:  # each lane's episode logs the batch's terms (one update for all of them)
                 lanes[k].note_loss(terms)
         return [o for o in (lane.finish_rollout(r, rw) for lane, r, rw in zip(lanes, rs, rewards)) if o]

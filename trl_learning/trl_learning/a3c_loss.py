@@ -10,6 +10,7 @@ none). With A3CConfig.normalize_advantage the policy gradient's advantages are n
 steps first (then the gains rule applies).
 Returns and advantages come from trl_learning.returns, per lane (they are short numpy loops).
 """
+import math
 from typing import Optional, Sequence
 
 import numpy as np
@@ -19,9 +20,11 @@ from trl_learning.returns import gae, n_step_returns
 
 
 def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config,
-               terms: Optional[dict] = None) -> torch.Tensor:
+               terms: Optional[dict] = None, entropy_coef: Optional[float] = None) -> torch.Tensor:
     """Sum of the A3C losses of `rollouts` (each with its shaped `rewards`), replayed through `model`. `terms`: a
-    dict to fill with the update's policy_loss, value_loss and entropy per step (plain floats, for logs)."""
+    dict to fill with the update's policy_loss, value_loss and entropy per step and the entropy_coef used (plain
+    floats, for logs). `entropy_coef`: the bonus's coefficient (None: config.entropy_coef; EntropyCoefficient)."""
+    beta = config.entropy_coef if entropy_coef is None else float(entropy_coef)
     lengths = [len(r.actions) for r in rollouts]
     steps, lanes = max(lengths), len(rollouts)
     x = torch.zeros((steps, lanes) + tuple(model.input_shape))
@@ -66,5 +69,27 @@ def lanes_loss(model, rollouts: Sequence, rewards: Sequence[np.ndarray], config,
     if terms is not None:  # the logged entropy is the policy's at every step, in the bonus or not
         n = float(mask.sum())
         terms.update(policy_loss=float(policy_loss.detach()) / n, value_loss=float(value_loss.detach()) / n,
-                     entropy=float((entropy * m).sum().detach()) / n)
-    return policy_loss + config.value_loss_coef * value_loss - config.entropy_coef * entropy_sum
+                     entropy=float((entropy * m).sum().detach()) / n, entropy_coef=beta)
+    return policy_loss + config.value_loss_coef * value_loss - beta * entropy_sum
+
+
+class EntropyCoefficient:
+    """The entropy bonus's coefficient a worker uses: A3CConfig.entropy_coef, fixed; with entropy_target > 0
+    adapted after every update towards the target (SAC's automatic temperature, Haarnoja et al. 2018, as a
+    multiplicative step on its log): beta <- beta * exp(rate * (target - the update's mean entropy)), kept in
+    [MIN, MAX]. A policy flatter than the target lowers it (no pull towards the uniform policy), a sharper one
+    raises it."""
+
+    MIN, MAX = 1e-6, 1.0
+
+    def __init__(self, config):
+        self.target, self.rate = config.entropy_target, config.entropy_adapt_rate
+        self.value = float(config.entropy_coef)
+        if self.target > 0:
+            self.value = min(self.MAX, max(self.MIN, self.value))
+
+    def after_update(self, terms: dict) -> None:
+        """`terms`: lanes_loss's, with the update's mean entropy per step."""
+        if self.target > 0 and 'entropy' in terms:
+            step = self.rate * (self.target - terms['entropy'])
+            self.value = min(self.MAX, max(self.MIN, self.value * math.exp(step)))

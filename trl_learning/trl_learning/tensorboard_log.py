@@ -7,6 +7,7 @@ its env-step count at the x axis) and every task-start evaluation (TaskStartCurv
   episode/task_return, episode/shaped_return (task reward plus the tendency term), episode/success,
   episode/length, episode/hint_rate (steps whose reward got a tendency hint / steps), curriculum/phase (the
   start state's phase), loss/policy, loss/value, loss/entropy (per step, the mean of the episode's updates;
+  loss/entropy_coef the entropy bonus's coefficient, which A3CConfig.entropy_target adapts;
   with curiosity also loss/icm_inverse and loss/icm_forward),
   eval/task_start_success, eval/task_start_mean_steps, time/env_steps_per_s (over the last RATE_WINDOW_S of
   episodes). A resumed run appends to the same folder: its steps go on from the checkpoint's count.
@@ -40,6 +41,7 @@ class TensorBoardLog:
         add('loss/policy', o.policy_loss, step)
         add('loss/value', o.value_loss, step)
         add('loss/entropy', o.entropy, step)
+        add('loss/entropy_coef', o.entropy_coef, step)
         if o.icm_inverse_loss is not None:  # a curious learner (trl_learning.curiosity)
             add('loss/icm_inverse', o.icm_inverse_loss, step)
             add('loss/icm_forward', o.icm_forward_loss, step)
