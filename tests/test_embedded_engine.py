@@ -165,6 +165,7 @@ def test_a_run_its_time_budget_ends_is_evaluated_written_up_and_resumable(tmp_pa
     assert (run / 'learning_curve.png').is_file() and not no_orphans(run)
 
 
+@pytest.mark.slow  # a run of its own to Ctrl-C (~20 s): the fast tier has the evaluated stop above
 def test_no_final_eval_ends_a_stopped_run_with_its_summary_and_no_evaluation(tmp_path):
     runs = tmp_path / 'runs'
     proc = _start(str(CONFIG), '--engine', 'embedded', '--runs', str(runs), '--no-final-eval')

@@ -57,6 +57,7 @@ def test_ppo_with_an_mlp_policy_learns_maze7():
     assert after >= 0.9 and after > before, (before, after)  # measured here (2026-12-25): 0.06 before, 1.00 after
 
 
+@pytest.mark.slow  # 20,000 PPO steps (~15 s); the MLP policy's run above stays in the fast tier
 def test_the_stock_cnn_policy_refuses_the_maze_and_small_view_cnn_learns_it():
     """SB3's NatureCNN needs 36 x 36 images; trl_tools.sb3_extractors.SmallViewCNN (App. D's maze convolutions on
     the one-hot cell codes) makes CnnPolicy train on trl/maze7-v0's 9 x 9 window, channel-last or transposed."""
