@@ -11,6 +11,7 @@ trl_train:
   preset: ''
   max_minutes: 600.0
   eval_episodes: 50
+  no_final_eval: false
   record: false
   record_topics:
   - /trl/curriculum_node/phase_status
