@@ -2,7 +2,7 @@
 scripted deterministic policy, writes the same curriculum row for row.
 
 The policy is made deterministic without touching the product: a sitecustomize on PYTHONPATH (every process of
-either engine inherits it, the spawned A3C workers too) replaces trl_learning.a3c.sample_actions with one
+either engine inherits it, the spawned A3C workers too) replaces trl_learning.networks.sample_actions with one
 constant action. Then every episode's outcome depends on its start state alone, not on the policy's training or
 on which lane ran it when, so whatever differs between the engines' files is a difference in the algorithm's
 code path: the curriculum's random walks, Alg. 2's candidates and their SuccessRate, the phases, the retries.
@@ -21,9 +21,9 @@ from helpers.train_run import CONFIG, TRL
 HOOK = '''import os
 if os.environ.get('TRL_TEST_CONSTANT_ACTION'):
     import torch
-    import trl_learning.a3c as a3c
+    import trl_learning.networks as networks
     action = int(os.environ['TRL_TEST_CONSTANT_ACTION'])
-    a3c.sample_actions = lambda logits: torch.full(logits.shape[:-1], action, dtype=torch.long)
+    networks.sample_actions = lambda logits: torch.full(logits.shape[:-1], action, dtype=torch.long)
 '''
 TIMINGS = ('wall_time', 'train_env_steps')  # phases.csv columns that depend on when things ran
 

@@ -30,6 +30,7 @@ from trl_common.task_types import Step
 from trl_learning.a3c_loss import EntropyCoefficient, lanes_loss
 from trl_learning.curiosity import icm_loss, intrinsic_rewards
 from trl_learning.lane_eval import evaluate_lanes
+from trl_learning import networks  # networks.sample_actions: looked up per call (tests/test_engines_agree.py)
 from trl_learning.networks import ActorCritic, build_network, encode_observation, encode_observations
 from trl_learning.start_tickets import TASK_START, EpisodeSink, StartTicket
 from trl_learning.task_start_eval import EpisodePolicy, TaskStartCurve, evaluate_policy
@@ -230,12 +231,6 @@ def pull(local: nn.Module, shared: nn.Module) -> None:
             mine.copy_(theirs)
 
 
-def sample_actions(logits: torch.Tensor) -> torch.Tensor:
-    """One action per row of logits, drawn from softmax(logits) (what Categorical(logits=).sample() does,
-    without building a distribution object per step)."""
-    return torch.multinomial(torch.softmax(logits, dim=-1), 1).squeeze(-1)
-
-
 class ModelPolicy(EpisodePolicy):
     """A network acting alone (no update): its LSTM state reset at every episode, actions sampled from its
     softmax as in training. What evaluation from the task start drives."""
@@ -252,7 +247,7 @@ class ModelPolicy(EpisodePolicy):
         x = torch.from_numpy(encode_observation(observation, self.encoding)).unsqueeze(0).to(self.device)
         with torch.no_grad():
             logits, _, self.state = self.model(x, self.state)
-        return int(sample_actions(logits)[0])
+        return int(networks.sample_actions(logits)[0])
 
 
 class TaskStartSource:
@@ -353,7 +348,7 @@ class Worker:
             for _ in range(self.config.t_max):
                 x = self.x
                 logits, _, self.lstm_state = self.local(x.to(device), self.lstm_state)
-                action = int(sample_actions(logits)[0])
+                action = int(networks.sample_actions(logits)[0])
                 if self.act(r, x, action):
                     break
             if not r.terminated:
@@ -520,7 +515,7 @@ class BatchedWorker:
                 h = torch.cat([lanes[i].lstm_state[0] for i in active])
                 c = torch.cat([lanes[i].lstm_state[1] for i in active])
                 logits, _, (h, c) = self.local(torch.cat(xs).to(h.device), (h, c))
-                actions = sample_actions(logits).tolist()
+                actions = networks.sample_actions(logits).tolist()
                 for k, i in enumerate(active):  # every lane's step is sent before any answer is awaited
                     lanes[i].lstm_state = (h[k:k + 1], c[k:k + 1])
                     lanes[i].send(int(actions[k]))

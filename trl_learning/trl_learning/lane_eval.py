@@ -14,6 +14,7 @@ from typing import Callable, List, Optional, Sequence
 import numpy as np
 import torch
 
+from trl_learning import networks
 from trl_learning.networks import encode_observations
 
 
@@ -32,7 +33,6 @@ def evaluate_lanes(envs: Sequence, model, encoding: str, episodes: int,
     """`episodes` episodes from the task start spread over `envs` (at most one per environment at a time).
     Returns what evaluate_policy returns; when should_stop() says so, the episodes that ended (fewer than
     `episodes`: the caller drops such a cut evaluation)."""
-    from trl_learning.a3c import sample_actions
     if episodes < 1:
         raise ValueError(f'evaluate_lanes: episodes = {episodes}: must be >= 1')
     if not envs:
@@ -57,7 +57,7 @@ def evaluate_lanes(envs: Sequence, model, encoding: str, episodes: int,
             h = torch.cat([lanes[i][1][0] for i in ids])
             c = torch.cat([lanes[i][1][1] for i in ids])
             logits, _, (h, c) = model(x, (h, c))
-            actions = sample_actions(logits).tolist()
+            actions = networks.sample_actions(logits).tolist()
             for k, i in enumerate(ids):
                 lanes[i][1] = (h[k:k + 1], c[k:k + 1])
                 _send(envs[i], int(actions[k]))

@@ -195,6 +195,13 @@ class ActorCritic(nn.Module):
                 (h.squeeze(0), c.squeeze(0)))
 
 
+def sample_actions(logits: torch.Tensor) -> torch.Tensor:
+    """One action per row of logits, drawn from softmax(logits) (what Categorical(logits=).sample() does,
+    without building a distribution object per step). The learner's workers and the evaluation both act through
+    it, by attribute (networks.sample_actions), so one replacement reaches both (tests/test_engines_agree.py)."""
+    return torch.multinomial(torch.softmax(logits, dim=-1), 1).squeeze(-1)
+
+
 def build_network(preset: str, input_shape: Sequence[int], num_actions: int, curiosity: bool = False,
                   lstm_layer_norm: bool = False) -> ActorCritic:
     """`curiosity`: with ICM (trl_learning.curiosity) as its `icm` submodule, so that sharing, the optimizer and
