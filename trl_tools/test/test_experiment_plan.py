@@ -7,7 +7,7 @@ import pathlib
 
 import pytest
 
-from trl_tools import experiment
+from trl_tools import experiment, experiment_catalog
 
 
 def test_a_plan_holds_the_experiments_defaults_and_a_resume_only_adds():
@@ -32,7 +32,8 @@ def test_a_plan_holds_the_experiments_defaults_and_a_resume_only_adds():
 
 def test_a_runs_config_has_the_variant_the_seed_and_the_budget(tmp_path):
     plan = experiment.make_plan('phase-admin', seeds=2, tasks=['maze7'], budget_steps=6000)
-    cfg = experiment.run_config(plan, 'maze7', experiment.EXPERIMENTS['phase-admin'].variant('fixed5'), 1, tmp_path)
+    fixed5 = experiment_catalog.EXPERIMENTS['phase-admin'].variant('fixed5')
+    cfg = experiment.run_config(plan, 'maze7', fixed5, 1, tmp_path)
     assert cfg['trl_train']['until'] == 'task_start' and cfg['trl_train']['max_env_steps'] == 6000
     curriculum = cfg['/**/curriculum_node']['ros__parameters']
     assert curriculum['step_size_mode'] == 'fixed' and curriculum['fixed_step_size'] == 5 and curriculum['seed'] == 1
@@ -73,7 +74,7 @@ def test_the_keyframes_experiments_sets_are_written_to_the_results(tmp_path):
     """maze100 runs with its shipped 8 (+ 4 misleading); a maze that ships none (maze11) with 2 along its
     shortest path (+ 2 misleading, the 'at least 2'); both files stay in the results; a MuJoCo task is refused."""
     from trl_sim.maze import Maze, load_keyframes
-    exp = experiment.EXPERIMENTS['keyframes']
+    exp = experiment_catalog.EXPERIMENTS['keyframes']
     plan = experiment.make_plan('keyframes', seeds=1, tasks=['maze11', 'maze100'], budget_steps=200_000)
     for task in ('maze11', 'maze100'):
         for variant in ('keyframes', 'misleading'):
@@ -96,7 +97,7 @@ def test_the_demonstrations_experiment_feeds_trl_and_the_baselines_the_same_stat
     """Fig. 6's fairness: TRL's reasonable keyframes are states of the reasonable demonstration (the shortest
     path), its unreasonable keyframes states of the unreasonable one (the path with side trips to the detour
     cells, which are the extra keyframes); every variant's config names its file in the results."""
-    exp = experiment.EXPERIMENTS['demonstrations']
+    exp = experiment_catalog.EXPERIMENTS['demonstrations']
     plan = experiment.make_plan('demonstrations', seeds=1, tasks=['maze11'], budget_steps=200_000)
     assert plan.variants == ['trl', 'trl_unreasonable', 'data_efficient', 'data_efficient_unreasonable', 'pbrs',
                              'pbrs_unreasonable']
@@ -180,7 +181,7 @@ def test_mario_table_trains_on_mario_only():
 
 def test_an_experiment_without_transfer_tasks_writes_no_transfer_table(tmp_path):
     plan = experiment.make_plan('grasp', budget_steps=20000)
-    assert experiment.EXPERIMENTS['grasp'].transfer == []
+    assert experiment_catalog.EXPERIMENTS['grasp'].transfer == []
     from trl_tools import experiment_report
     (tmp_path / 'experiment.json').write_text(json.dumps({'experiment': 'grasp', 'budget_steps': plan.budget_steps}))
     assert experiment_report.write_transfer(tmp_path, [{'task': 'grasp', 'variant': 'trl', 'seed': '0'}]) == []
@@ -191,7 +192,7 @@ def test_a_resumed_experiment_makes_its_runs_from_the_task_spec_it_began_with(tm
     changed since (a new option measured to help) does not reach the runs still to make."""
     from trl_tools import launch_plan
     plan = experiment.make_plan('ablation', seeds=1, tasks=['maze7'], budget_steps=4000)
-    trl = experiment.EXPERIMENTS['ablation'].variant('trl')
+    trl = experiment_catalog.EXPERIMENTS['ablation'].variant('trl')
     first = experiment.run_config(plan, 'maze7', trl, 0, tmp_path)
     assert (tmp_path / 'base' / 'maze7.yaml').is_file()
     shipped = launch_plan.task_config

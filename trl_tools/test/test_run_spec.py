@@ -7,7 +7,7 @@ import pytest
 import yaml
 
 from trl_common.typed_params import field_docs, source_field_docs
-from trl_tools import cli, experiment, launch_plan, run_spec
+from trl_tools import cli, experiment, experiment_catalog, launch_plan, run_spec
 
 
 def _own_config(tmp_path, change):
@@ -83,7 +83,7 @@ def test_bad_launch_values_name_their_flag():
 
 def test_an_experiments_variant_is_a_replace_of_the_tasks_spec(tmp_path):
     plan = experiment.make_plan('ablation', seeds=1, tasks=['maze7'], budget_steps=20000)
-    exp = experiment.EXPERIMENTS['ablation']
+    exp = experiment_catalog.EXPERIMENTS['ablation']
     config = experiment.run_config(plan, 'maze7', exp.variant('rcg'), 0, tmp_path)
     expected = dataclasses.replace(launch_plan.task_config('maze7').launch, variant='rcg', until='task_start',
                                    max_env_steps=20000)

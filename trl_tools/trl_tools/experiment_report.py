@@ -24,15 +24,11 @@ from typing import Dict, List, Optional
 
 import numpy as np
 
+from trl_tools.experiment_catalog import EXPERIMENTS, run_name
+
 RUN_FIELDS = ['experiment', 'task', 'variant', 'seed', 'steps_to_80', 'final_success', 'wall_s', 'env_steps',
               'mastery_threshold', 'exit_code', 'ended', 'engine']
 OLD_ENGINE = 'suite'  # the engine of runs made before runs.csv and summary.json named it: the node suite's
-
-
-def task_name(task: str) -> str:
-    """The task of a task config (a shipped name or a config file's trl_train.task)."""
-    from trl_tools import launch_plan
-    return launch_plan.task_config(task).name if task.endswith(('.yaml', '.yml')) else task
 
 
 def _json(path: pathlib.Path) -> Optional[dict]:
@@ -183,7 +179,6 @@ def write_figures(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path]
     """Per task, the task-start success figure; for a task whose curves measure progress (Mario), the
     completion-degree figure too."""
     from trl_learning.task_start_eval import CURVE_FILE, read_curve
-    from trl_tools.experiment import run_name
     written = []
     for task in dict.fromkeys(r['task'] for r in rows):
         written += _figure(results, rows, task, 'success_rate')
@@ -201,7 +196,6 @@ def _figure(results: pathlib.Path, rows: List[Dict], task: str, measure: str) ->
     from matplotlib import pyplot as plt
 
     from trl_learning.task_start_eval import CURVE_FILE, read_curve
-    from trl_tools.experiment import run_name
     written = []
     ylabel, title, stem = MEASURES[measure]
     budget = int((_json(results / 'experiment.json') or {}).get('budget_steps', 0))
@@ -248,10 +242,9 @@ TRANSFER_FIELDS = ['task', 'variant', 'seed', 'eval_task', 'episodes', 'success_
 
 
 def transfer_rows(results: pathlib.Path, rows: List[Dict]) -> List[Dict]:
-    """transfer.csv's rows, for an experiment with transfer tasks (experiment.Experiment.transfer): per finished
+    """transfer.csv's rows, for an experiment with transfer tasks (experiment_catalog.Experiment.transfer): per finished
     run, its final evaluation on its own task (eval.json) and on each transfer task (eval-<task>.json); a missing
     evaluation gives empty values."""
-    from trl_tools.experiment import EXPERIMENTS, run_name
     from trl_tools.train import eval_file
     exp = EXPERIMENTS.get((_json(results / 'experiment.json') or {}).get('experiment'))
     if exp is None or not exp.transfer:
@@ -273,7 +266,6 @@ def write_transfer(results: pathlib.Path, rows: List[Dict]) -> List[pathlib.Path
     """transfer.csv and transfer.md (mean +- std over seeds per variant and evaluated task: the completion degree
     where the task measures one, else the success rate; the paper's numbers beside them); nothing for an
     experiment without transfer tasks."""
-    from trl_tools.experiment import EXPERIMENTS
     table = transfer_rows(results, rows)
     if not table:
         return []
