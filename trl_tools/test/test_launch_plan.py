@@ -7,7 +7,7 @@ import shutil
 import pytest
 import yaml
 
-from trl_tools import launch_plan, run_spec, train
+from trl_tools import launch_plan, run_end, run_spec, train
 
 
 # The task's facts, declared once by the task and read by the nodes from the driver's ~/task_spec: no shipped
@@ -284,22 +284,22 @@ def test_progress_line_reads_status_and_metrics(tmp_path):
     (tmp_path / 'metrics.csv').write_text('wall_time,env_steps,worker,phase_index,start_id,success,steps,'
                                           'task_return,tendency_return,hinted_steps\n'
                                           '1.0,100,0,3,65536,1,10,1,0.01,5\n1.5,120,1,3,65537,0,20,0,0,5\n1.6,1')
-    line = train.progress_line(tmp_path, 10.0, 60.0)
+    line = run_end.progress_line(tmp_path, 10.0, 60.0)
     assert 'phase 3 training' in line and 'start-set success 50 %' in line and 'env steps 120' in line
     assert 'last 2 episodes 50 %' in line and 'hint rate 0.33' in line  # the torn last row is skipped
     assert 'ETA ~0.5 min (25 % of the way)' in line  # 10 s for a quarter: 30 s to go
     assert '(12/s)' in line  # no window given: the average since the start, 120 steps in 10 s
     (tmp_path / 'status.json').write_text(json.dumps({'state': 'extending', 'progress': 0.01}))
-    assert 'ETA' not in train.progress_line(tmp_path, 10.0, 60.0)  # it cannot be estimated yet: left out
+    assert 'ETA' not in run_end.progress_line(tmp_path, 10.0, 60.0)  # it cannot be estimated yet: left out
     message = 'extending P_3: 7 candidates measured, the last SuccessRate 1.00'
     (tmp_path / 'status.json').write_text(json.dumps({'state': 'extending', 'message': message}))
-    assert f'| {message} |' in train.progress_line(tmp_path, 10.0, 60.0)  # how far Alg. 2 has got
+    assert f'| {message} |' in run_end.progress_line(tmp_path, 10.0, 60.0)  # how far Alg. 2 has got
     (tmp_path / 'status.json').write_text(json.dumps({'state': 'training', 'message': message}))
-    assert message not in train.progress_line(tmp_path, 10.0, 60.0)
+    assert message not in run_end.progress_line(tmp_path, 10.0, 60.0)
 
 
 def test_the_progress_rate_is_the_recent_one():
-    recent = train.RecentRate(window_s=20.0)
+    recent = run_end.RecentRate(window_s=20.0)
     assert recent.rate(0.0, 0) == 0.0
     assert recent.rate(10.0, 1000) == 100.0
     assert recent.rate(20.0, 2000) == 100.0
@@ -440,7 +440,8 @@ def test_curiosity_is_a3c_from_the_task_start_with_icm_and_no_curriculum(tmp_pat
 
 def test_an_evaluation_on_another_task_runs_its_sim_node_and_measures_that_levels_completion():
     from trl_sim.mario import LEVEL_END_X, TILE
-    from trl_tools.train import eval_file, other_task_overrides
+    from trl_tools.run_end import eval_file
+    from trl_tools.train import other_task_overrides
     sim, policy = other_task_overrides('mario1-3')
     assert sim == ['-p', 'task:=mario1-3'] and eval_file('mario1-3') == 'eval-mario1-3.json'
     assert policy == ['-p', 'progress_extra:=x', '-p', 'progress_from:=2.5', '-p',

@@ -3,7 +3,7 @@ folder still holds the last run's status.json ('failed', say) until then, and mu
 import json
 import time
 
-from trl_tools.train import read_status
+from trl_tools.run_end import read_status
 
 
 def test_a_status_from_before_the_launch_is_not_acted_on(tmp_path):

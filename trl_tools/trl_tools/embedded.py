@@ -27,7 +27,7 @@ import traceback
 from typing import Optional
 
 from trl_common.typed_params import from_params, refuse_unknown
-from trl_tools import launch_plan
+from trl_tools import launch_plan, run_end
 
 ENGINES = ('suite', 'embedded')
 """How `trl train`, `trl eval` and `trl experiment` run a run: 'suite' (the ROS 2 nodes, the product; robots
@@ -366,7 +366,6 @@ def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: f
     from trl_learning.policy_run import PolicyRun
     from trl_learning.task_start_eval import CURVE_FILE, TaskStartCurve
     from trl_learning.local_links import TicketDesk
-    from trl_tools import train as suite
     variant = cfg.launch.variant
     session = launch_plan.session_config(cfg, run_dir)
     try:
@@ -379,9 +378,9 @@ def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: f
     torch.set_num_threads(1)  # the workers' rule: one torch thread a process, so three do not fight for 2 cores
     ctx = multiprocessing.get_context('spawn')
     log = node_logger(run_dir, 'policy_node')
-    suite.announce(cfg, run_dir, resumed, 'embedded')
+    run_end.announce(cfg, run_dir, resumed, 'embedded')
     side = desk = None
-    watch = suite.RunWatch(run_dir, cfg, budget_s)
+    watch = run_end.RunWatch(run_dir, cfg, budget_s)
     verdict = []
     with StopFlag() as stop:
         try:
@@ -443,26 +442,26 @@ def _train_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, budget_s: f
             return 1
         if stop.event.is_set():
             print('', flush=True)
-            ended, resumable = suite.STOPPED, True
+            ended, resumable = run_end.STOPPED, True
         elif verdict:
             ended, resumable = verdict[0][1], verdict[0][0] == 'out_of_time'
         else:
             ended, resumable = f'the budget of {configs.policy.max_env_steps:,} env steps is spent', False
-        steps = suite.finished_steps(run_dir)
-        result, final_eval = None, suite.final_eval_skipped(run_dir, no_final_eval)
+        steps = run_end.finished_steps(run_dir)
+        result, final_eval = None, run_end.final_eval_skipped(run_dir, no_final_eval)
         if final_eval is None:
-            suite.announce_final_eval(ended, wall, steps)
-            cut = stop.again.is_set if ended == suite.STOPPED else stop.event.is_set  # a stop while it runs
+            run_end.announce_final_eval(ended, wall, steps)
+            cut = stop.again.is_set if ended == run_end.STOPPED else stop.event.is_set  # a stop while it runs
             try:
                 result = evaluate_run(run_dir, configs, eval_episodes, cut)
-                final_eval = 'done' if result is not None else suite.SKIPPED_BY_STOP
+                final_eval = 'done' if result is not None else run_end.SKIPPED_BY_STOP
             except (ValueError, OSError, RuntimeError) as exc:  # a checkpoint that does not load, a task fails
                 print(f'trl train: the final evaluation failed: {type(exc).__name__}: {exc}', file=sys.stderr)
                 final_eval = 'failed'
-            if final_eval == suite.SKIPPED_BY_STOP and ended != suite.STOPPED:
-                ended, resumable = suite.STOPPED, True  # the first stop came in the evaluation
-    return suite.judge(run_dir, cfg, wall, steps, ended, result, suite.mastery_threshold(cfg), 'embedded',
-                       final_eval, resumable)
+            if final_eval == run_end.SKIPPED_BY_STOP and ended != run_end.STOPPED:
+                ended, resumable = run_end.STOPPED, True  # the first stop came in the evaluation
+    return run_end.judge(run_dir, cfg, wall, steps, ended, result, launch_plan.mastery_threshold(cfg),
+                         'embedded', final_eval, resumable)
 
 
 def _sim_config(session: launch_plan.RunSpec):
@@ -491,7 +490,6 @@ def evaluate_run(run_dir: pathlib.Path, configs: EngineConfigs, episodes: int, s
 def evaluate_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, episodes: int,
                       task: Optional[str] = None) -> Optional[dict]:
     """`trl eval RUN --engine embedded [--task T]`: as the suite's run_eval, in this process."""
-    from trl_tools import train as suite
     session = launch_plan.session_config(cfg, run_dir)
     sim = _sim_config(session)
     _, spec = _spec_of(sim)
@@ -499,9 +497,9 @@ def evaluate_embedded(run_dir: pathlib.Path, cfg: launch_plan.RunSpec, episodes:
     progress = None
     if task:
         sim = dataclasses.replace(sim, task=task)
-        progress = suite.progress_of(task)
+        progress = run_end.progress_of(task)
     with StopFlag() as stop:
-        result = evaluate_run(run_dir, configs, episodes, stop.event.is_set, suite.eval_file(task), sim, progress)
+        result = evaluate_run(run_dir, configs, episodes, stop.event.is_set, run_end.eval_file(task), sim, progress)
     if stop.event.is_set():
         raise KeyboardInterrupt  # an evaluation cut short by Ctrl-C: `trl eval` exits 130, as the suite's
     return result

@@ -262,7 +262,7 @@ def transfer_evaluations(exp: Experiment, run_dir: pathlib.Path, eval_fn: Callab
                          engine: str = 'suite') -> int:
     """The run's policy on each of the experiment's transfer tasks (eval-<task>.json), those it lacks. Returns
     130 on Ctrl-C; a failed evaluation is said and left out (the report shows it missing)."""
-    from trl_tools.train import eval_file
+    from trl_tools.run_end import eval_file
     for other in exp.transfer:
         if (run_dir / eval_file(other)).is_file():
             continue

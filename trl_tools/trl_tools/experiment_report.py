@@ -69,8 +69,7 @@ def run_row(run_dir: pathlib.Path) -> Dict:
 
 def _threshold(run_dir: pathlib.Path) -> float:
     from trl_tools import launch_plan
-    from trl_tools.train import mastery_threshold
-    return mastery_threshold(launch_plan.read_run_config(run_dir))
+    return launch_plan.mastery_threshold(launch_plan.read_run_config(run_dir))
 
 
 def read_runs(results: pathlib.Path) -> List[Dict]:
@@ -245,7 +244,7 @@ def transfer_rows(results: pathlib.Path, rows: List[Dict]) -> List[Dict]:
     """transfer.csv's rows, for an experiment with transfer tasks (experiment_catalog.Experiment.transfer): per finished
     run, its final evaluation on its own task (eval.json) and on each transfer task (eval-<task>.json); a missing
     evaluation gives empty values."""
-    from trl_tools.train import eval_file
+    from trl_tools.run_end import eval_file
     exp = EXPERIMENTS.get((_json(results / 'experiment.json') or {}).get('experiment'))
     if exp is None or not exp.transfer:
         return []

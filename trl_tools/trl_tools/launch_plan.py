@@ -169,6 +169,13 @@ def until(cfg: RunSpec) -> str:
     return 'task_start' if not uses_curriculum(cfg) else cfg.launch.until
 
 
+def mastery_threshold(cfg: RunSpec) -> float:
+    """The curriculum's mastery threshold (TRLConfig's default when the config leaves it out): also the bar of
+    the task-start curve and of the final evaluation."""
+    from trl_learning.trl_config import TRLConfig
+    return cfg.typed(TRLConfig, 'curriculum_node').mastery_threshold
+
+
 def set_record(cfg: RunSpec, record: bool, storage: Optional[str] = None) -> None:
     """--record [--storage S]: whether this start records its bag, and in which storage (trl_train.record_storage
     of the config, else sqlite3). ValueError for a storage the recorder does not write, or --storage alone."""

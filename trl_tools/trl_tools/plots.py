@@ -181,8 +181,7 @@ def _run_task(run_dir: pathlib.Path):
 def _threshold(run_dir: pathlib.Path) -> Optional[float]:
     try:
         from trl_tools import launch_plan
-        from trl_tools.train import mastery_threshold
-        return mastery_threshold(launch_plan.read_run_config(run_dir))
+        return launch_plan.mastery_threshold(launch_plan.read_run_config(run_dir))
     except Exception:  # noqa: B902
         return None
 
