@@ -10,6 +10,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import trl_tools.gym_envs  # noqa: F401 (registers trl/<task>-v0)
+from helpers.gym_success import success_rate
 from helpers.ros_proc import REPO, start_process, stop_process
 from trl_tools.gym_envs import sim_config
 
@@ -85,19 +86,6 @@ def test_a_driver_that_is_not_there_is_named_within_the_timeout():
         DriverGymEnv('/nobody/driver', timeout_s=1.0)
 
 
-def _success(model, env, episodes=50):
-    wins = 0
-    for i in range(episodes):
-        obs, _ = env.reset(seed=i)
-        while True:
-            action, _ = model.predict(obs, deterministic=False)
-            obs, reward, terminated, truncated, _ = env.step(action)
-            if terminated or truncated:
-                wins += reward > 0
-                break
-    return wins / episodes
-
-
 @pytest.mark.slow  # ~1 min: 20,000 steps through ROS 2 and as many in-process
 def test_sb3_ppo_learns_maze7_through_ros_exactly_as_in_process(maze7_node, tmp_path, monkeypatch):
     import torch
@@ -118,7 +106,7 @@ def test_sb3_ppo_learns_maze7_through_ros_exactly_as_in_process(maze7_node, tmp_
             t0 = time.perf_counter()
             model.learn(20_000)
             wall = time.perf_counter() - t0
-            results[where] = (_success(model, gymnasium.make('trl/maze7-v0')), wall)
+            results[where] = (success_rate(model), wall)
             print(f'{where}: success {results[where][0]:.2f} from the task start after 20,000 steps, '
                   f'{20_000 / wall:,.0f} env steps/s of learning')
         assert results['ros'][0] >= 0.9 and results['ros'][0] == results['in-process'][0], results

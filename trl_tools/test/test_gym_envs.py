@@ -22,14 +22,10 @@ def test_every_shipped_task_is_registered_and_each_id_names_a_shipped_config():
                                               ('conveyance', (64, 64, 3), np.uint8),
                                               ('pick_and_place', (32, 160, 3), np.uint8)])
 def test_made_by_its_id_it_passes_gymnasiums_env_checker_with_hwc_images(name, shape, dtype):
-    env = gymnasium.make(f'trl_tools.gym_envs:trl/{name}-v0', render_mode='rgb_array')
+    """Made through Gymnasium's registry (the adapter itself, render included: trl_sim/test/test_gym_adapter.py)."""
+    env = gymnasium.make(f'trl_tools.gym_envs:trl/{name}-v0')
     assert env.observation_space.shape == shape and env.observation_space.dtype == dtype
     check_env(env.unwrapped)
-    obs, _ = env.reset(seed=0)
-    assert obs.shape == shape and obs.dtype == dtype
-    frame = env.render()
-    assert frame.dtype == np.uint8 and frame.ndim == 3 and frame.shape[2] == 3 and frame.shape[:2] == shape[:2]
-    assert frame.std() > 0  # a picture, not a blank
     env.close()
 
 

@@ -6,26 +6,13 @@ import numpy as np
 import pytest
 
 import trl_tools.gym_envs  # noqa: F401 (registers trl/<task>-v0)
+from helpers.gym_success import success_rate
 
 
 @pytest.fixture(autouse=True)
 def _sb3_logs_in_tmp_path(tmp_path, monkeypatch):
     """SB3's learn() makes a log folder even when it logs nothing: $SB3_LOGDIR, else a new /tmp/SB3-<date>."""
     monkeypatch.setenv('SB3_LOGDIR', str(tmp_path / 'sb3'))
-
-
-def _success(model, episodes=50):
-    env = gymnasium.make('trl/maze7-v0')
-    wins = 0
-    for i in range(episodes):
-        obs, _ = env.reset(seed=i)
-        while True:
-            action, _ = model.predict(obs, deterministic=False)
-            obs, reward, terminated, truncated, _ = env.step(action)
-            if terminated or truncated:
-                wins += reward > 0
-                break
-    return wins / episodes
 
 
 @pytest.mark.parametrize('name', ['maze7', 'conveyance', 'grasp'])
@@ -51,9 +38,9 @@ def test_ppo_with_an_mlp_policy_learns_maze7():
     torch.set_num_threads(1)
     model = PPO('MlpPolicy', make_vec_env('trl/maze7-v0', n_envs=4, seed=0), n_steps=256, batch_size=256,
                 learning_rate=1e-3, ent_coef=0.01, seed=0, verbose=0)
-    before = _success(model)
+    before = success_rate(model)
     model.learn(20_000)
-    after = _success(model)
+    after = success_rate(model)
     assert after >= 0.9 and after > before, (before, after)  # measured here (2026-12-25): 0.06 before, 1.00 after
 
 
@@ -76,7 +63,7 @@ def test_the_stock_cnn_policy_refuses_the_maze_and_small_view_cnn_learns_it():
     assert torch.allclose(extractor(obs), transposed(obs.permute(0, 3, 1, 2)))  # the same features either way
     model = PPO('CnnPolicy', make_vec_env('trl/maze7-v0', n_envs=4, seed=0), n_steps=256, batch_size=256,
                 learning_rate=1e-3, ent_coef=0.01, seed=0, verbose=0, policy_kwargs=policy_kwargs())
-    before = _success(model)
+    before = success_rate(model)
     model.learn(20_000)
-    after = _success(model)
+    after = success_rate(model)
     assert after >= 0.9 and after > before, (before, after)
